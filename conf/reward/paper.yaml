@@ -1,0 +1,4 @@
+# The paper's reward as written: eq. (4)-(5) only, no terminal terms.
+w: [-0.02, -0.02, -0.02, -0.02, -0.02, -0.02, -0.02, -0.02, -1.0, -0.2]
+collision: 0.0
+goal: 0.0

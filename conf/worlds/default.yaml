@@ -1,0 +1,22 @@
+# World generation (DESIGN.md section 4). Training and unseen worlds draw from disjoint seed
+# streams: world i of split k uses numpy's generator seeded with [seed, k, i] (k = 0 train, 1 unseen).
+seed: 0
+train:                 # the paper: per environment, one goal and 10 random start points
+  n_worlds: 5
+  goals_per_world: 1
+  starts_per_goal: 10
+unseen:                # evaluation worlds, never seen in training
+  n_worlds: 100
+  goals_per_world: 5
+  starts_per_goal: 1
+generator:
+  size: [10.0, 10.0]            # [m] a 10 m square room
+  n_obstacles: [10, 16]         # inclusive; most straight start-goal lines are blocked
+  shape_mix: {rect: 1.0, circle: 1.0, polygon: 1.0}  # relative weights
+  rect_side: [0.4, 2.0]         # [m]
+  circle_radius: [0.25, 0.8]    # [m]
+  polygon_radius: [0.4, 1.0]    # [m] circumradius of random convex polygons
+  polygon_vertices: [3, 7]
+  min_start_goal_distance: 4.0  # [m] so that most tasks need to pass obstacles
+  start_clearance: 0.15         # [m] beyond the robot radius for generated starts and goals
+  max_attempts: 200             # worlds (and points per task) tried before a clear error

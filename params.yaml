@@ -1,0 +1,98 @@
+paths:
+  train_worlds: data/worlds/train
+  unseen_worlds: data/worlds/unseen
+  metrics: reports/metrics
+env:
+  robot:
+    radius: 0.25
+    max_speed: 1.0
+    max_turn_rate: 1.74
+  sonar:
+    angles_deg:
+    - 90.0
+    - 50.0
+    - 30.0
+    - 10.0
+    - -10.0
+    - -30.0
+    - -50.0
+    - -90.0
+    min_range: 0.1
+    max_range: 5.0
+    cone_deg: 30.0
+    rays_per_cone: 1
+    noise_std: 0.0
+  actions:
+    forward:
+      v: 0.5
+      omega: 0.0
+      duration: 0.5
+    left:
+      v: 0.15
+      omega: 1.5707963267948966
+      duration: 0.5
+    right:
+      v: 0.15
+      omega: -1.5707963267948966
+      duration: 0.5
+    rotate:
+      v: 0.0
+      omega: 1.5707963267948966
+      duration: 2.0
+    stop:
+      v: 0.0
+      omega: 0.0
+      duration: 0.5
+  goal_radius: 0.3
+  max_steps: 500
+  max_chord_angle: 0.2
+reward:
+  w:
+  - -0.02
+  - -0.02
+  - -0.02
+  - -0.02
+  - -0.02
+  - -0.02
+  - -0.02
+  - -0.02
+  - -1.0
+  - -0.2
+  collision: -5.0
+  goal: 5.0
+worlds:
+  seed: 0
+  train:
+    n_worlds: 5
+    goals_per_world: 1
+    starts_per_goal: 10
+  unseen:
+    n_worlds: 100
+    goals_per_world: 5
+    starts_per_goal: 1
+  generator:
+    size:
+    - 10.0
+    - 10.0
+    n_obstacles:
+    - 10
+    - 16
+    shape_mix:
+      rect: 1.0
+      circle: 1.0
+      polygon: 1.0
+    rect_side:
+    - 0.4
+    - 2.0
+    circle_radius:
+    - 0.25
+    - 0.8
+    polygon_radius:
+    - 0.4
+    - 1.0
+    polygon_vertices:
+    - 3
+    - 7
+    min_start_goal_distance: 4.0
+    start_clearance: 0.15
+    max_attempts: 200

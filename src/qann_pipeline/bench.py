@@ -1,0 +1,91 @@
+"""Benchmarks that print figures (speed targets live here, not in timed tests).
+
+``qann bench env``: env steps/s on a default world against the raw pymunk loop the env is built
+on (8 segment queries + one ``Space.step``), measured in the same run; medians over repeats.
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+import time
+
+import numpy as np
+
+
+def _default_world(seed: int):
+    from .worlds import GeneratorConfig, generate_world
+
+    return generate_world(np.random.default_rng(seed), GeneratorConfig(), 0.25, 5, 1)
+
+
+def _raw_pymunk(space, steps: int, rng: np.random.Generator) -> float:
+    """The reference loop: 8 ray casts of 5 m from a wandering point, then one Space.step."""
+    from .envs.space import QUERY_FILTER
+
+    xs = rng.uniform(1, 9, steps).tolist()
+    ys = rng.uniform(1, 9, steps).tolist()
+    hs = rng.uniform(-math.pi, math.pi, steps).tolist()
+    mounts = [math.radians(a) for a in (90, 50, 30, 10, -10, -30, -50, -90)]
+    query = space.segment_query_first
+    t0 = time.perf_counter()
+    for x, y, h in zip(xs, ys, hs):
+        for m in mounts:
+            a = h + m
+            query((x, y), (x + 5.0 * math.cos(a), y + 5.0 * math.sin(a)), 0.0, QUERY_FILTER)
+        space.step(0.1)
+    return steps / (time.perf_counter() - t0)
+
+
+def _env_steps(env, steps: int, rng: np.random.Generator) -> tuple[float, int]:
+    actions = rng.integers(0, 4, steps).tolist()  # the 4 motion actions
+    env.reset(seed=0)
+    episodes = 0
+    step = env.step
+    t0 = time.perf_counter()
+    for a in actions:
+        _, _, term, trunc, _ = step(a)
+        if term or trunc:
+            env.reset()
+            episodes += 1
+    return steps / (time.perf_counter() - t0), episodes
+
+
+def bench_env(steps: int = 50_000, repeats: int = 3, seed: int = 0) -> dict:
+    import gymnasium as gym
+
+    from .envs import ENV_ID
+    from .envs.space import build_space
+
+    world = _default_world(seed)
+    env = gym.make(ENV_ID, world=world)
+    rng = np.random.default_rng(seed)
+    env_rates, wrapped_rates, ref_rates = [], [], []
+    episodes = 0
+    for _ in range(repeats):
+        ref_rates.append(_raw_pymunk(build_space(world), steps, rng))
+        rate, episodes = _env_steps(env.unwrapped, steps, rng)
+        env_rates.append(rate)
+        wrapped_rates.append(_env_steps(env, steps, rng)[0])
+    out = {
+        "steps": steps,
+        "repeats": repeats,
+        "episodes_per_run": episodes,
+        "obstacles": len(world.obstacles),
+        "env_steps_per_s": statistics.median(env_rates),
+        "env_wrapped_steps_per_s": statistics.median(wrapped_rates),
+        "reference_steps_per_s": statistics.median(ref_rates),
+    }
+    out["ratio"] = out["env_steps_per_s"] / out["reference_steps_per_s"]
+    out["ratio_wrapped"] = out["env_wrapped_steps_per_s"] / out["reference_steps_per_s"]
+    return out
+
+
+def print_env(res: dict) -> None:
+    print(f"world: default generator, seed 0, {res['obstacles']} obstacles; {res['steps']} steps x "
+          f"{res['repeats']} repeats (medians), random motion actions, {res['episodes_per_run']} episodes per run")
+    print(f"env (unwrapped)         : {res['env_steps_per_s']:10,.0f} steps/s")
+    print(f"env (gymnasium.make)    : {res['env_wrapped_steps_per_s']:10,.0f} steps/s")
+    print(f"raw pymunk reference    : {res['reference_steps_per_s']:10,.0f} steps/s  (8 segment queries + Space.step)")
+    print(f"ratio env / reference   : {res['ratio']:.2f}  (gymnasium.make: {res['ratio_wrapped']:.2f}); "
+          "target >= 0.5 and >= 20,000 steps/s")

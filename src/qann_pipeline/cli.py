@@ -1,0 +1,180 @@
+"""The ``qann`` command line.
+
+    qann world generate --seed S --out FILE     a valid random world
+    qann world validate FILE|DIR...             exit 0 when all are valid, else 1
+    qann world render FILE --out PNG            the world, its tasks and optimal paths
+    qann bench env                              env steps/s against raw pymunk
+    qann params                                 compose params.yaml from conf/ (as DVC does)
+
+Commands that need config read the ``params.yaml`` of the current folder when there is one
+(``--params`` names another), else the defaults, which equal ``conf/``'s.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+from .config import ConfigError, load_params
+
+
+def _params(path: str | None) -> dict[str, Any]:
+    if path is not None:
+        return load_params(path)
+    return load_params("params.yaml") if Path("params.yaml").is_file() else {}
+
+
+def _robot_radius(params: dict, override: float | None) -> float:
+    from .envs.config import env_config
+
+    return override if override is not None else env_config(params.get("env")).robot.radius
+
+
+def cmd_world_generate(args) -> int:
+    import numpy as np
+
+    from .worlds import GenerationError, generate_world, save_world, worlds_config
+
+    params = _params(args.params)
+    gen = worlds_config(params.get("worlds")).generator
+    radius = _robot_radius(params, None)
+    try:
+        world = generate_world(np.random.default_rng(args.seed), gen, radius, args.goals, args.starts_per_goal)
+    except GenerationError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    save_world(world, args.out)
+    print(f"{args.out}: {len(world.obstacles)} obstacles, {len(world.tasks)} tasks (seed {args.seed})")
+    return 0
+
+
+def cmd_world_validate(args) -> int:
+    from .worlds import WorldError, load_world, world_files
+
+    radius = _robot_radius(_params(args.params), args.robot_radius)
+    files = world_files(args.files)
+    if not files:
+        print("error: no world files given (folders are searched for *.json)", file=sys.stderr)
+        return 1
+    bad = 0
+    for f in files:
+        try:
+            w = load_world(f, robot_radius=radius, check_reachable=not args.no_reachability)
+        except WorldError as exc:
+            bad += 1
+            for line in str(exc).splitlines():
+                print(line)
+            continue
+        if not args.quiet:
+            print(f"{f}: ok ({len(w.obstacles)} obstacles, {len(w.tasks)} tasks)")
+    print(f"{len(files) - bad} of {len(files)} world files valid (robot radius {radius} m)", file=sys.stderr)
+    return 1 if bad else 0
+
+
+def cmd_world_render(args) -> int:
+    from .render import render_world_png
+    from .worlds import WorldError, load_world
+
+    radius = _robot_radius(_params(args.params), args.robot_radius)
+    try:
+        world = load_world(args.file, robot_radius=radius)
+    except WorldError as exc:
+        print(exc, file=sys.stderr)
+        return 1
+    render_world_png(world, args.out, robot_radius=radius, with_paths=not args.no_paths, title=str(args.file))
+    print(f"wrote {args.out}")
+    return 0
+
+
+def cmd_bench_env(args) -> int:
+    from .bench import bench_env, print_env
+
+    print_env(bench_env(steps=args.steps, repeats=args.repeats, seed=args.seed))
+    return 0
+
+
+def compose_params(config_dir: str | Path = "conf", overrides: list[str] | None = None) -> str:
+    """The YAML that DVC's Hydra composition writes to params.yaml (compose, resolve, dump)."""
+    from hydra import compose, initialize_config_dir
+    from omegaconf import OmegaConf
+
+    with initialize_config_dir(str(Path(config_dir).resolve()), version_base=None):
+        cfg = compose(config_name="config", overrides=list(overrides or []))
+    OmegaConf.resolve(cfg)
+    return OmegaConf.to_yaml(cfg)
+
+
+def cmd_params(args) -> int:
+    from .io import atomic_write_text
+
+    text = compose_params(args.config_dir, args.overrides)
+    if args.check:
+        current = Path(args.out).read_text(encoding="utf-8") if Path(args.out).exists() else ""
+        if current != text:
+            print(f"{args.out} is out of date with {args.config_dir}/: run `qann params`", file=sys.stderr)
+            return 1
+        print(f"{args.out} is up to date")
+        return 0
+    atomic_write_text(args.out, text)
+    print(f"wrote {args.out} from {args.config_dir}/")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="qann", description="Q-ANN path planning pipeline")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    world = sub.add_parser("world", help="make, check and draw world files").add_subparsers(dest="sub", required=True)
+    g = world.add_parser("generate", help="write a valid random world")
+    g.add_argument("--seed", type=int, required=True)
+    g.add_argument("--out", required=True)
+    g.add_argument("--goals", type=int, default=5, help="distinct goals (default 5)")
+    g.add_argument("--starts-per-goal", type=int, default=1, help="start points per goal (default 1)")
+    g.add_argument("--params", help="params file for worlds.generator and env.robot (default ./params.yaml)")
+    g.set_defaults(func=cmd_world_generate)
+
+    v = world.add_parser("validate", help="check world files; exit 1 if any is invalid")
+    v.add_argument("files", nargs="+", help="world files or folders of *.json")
+    v.add_argument("--robot-radius", type=float, help="[m] default env.robot.radius")
+    v.add_argument("--no-reachability", action="store_true", help="skip the planner's reachability proof")
+    v.add_argument("--quiet", "-q", action="store_true", help="print problems only")
+    v.add_argument("--params")
+    v.set_defaults(func=cmd_world_validate)
+
+    r = world.add_parser("render", help="draw a world file to PNG")
+    r.add_argument("file")
+    r.add_argument("--out", required=True)
+    r.add_argument("--no-paths", action="store_true", help="leave out the optimal paths")
+    r.add_argument("--robot-radius", type=float)
+    r.add_argument("--params")
+    r.set_defaults(func=cmd_world_render)
+
+    bench = sub.add_parser("bench", help="benchmarks").add_subparsers(dest="sub", required=True)
+    be = bench.add_parser("env", help="env steps/s against the raw pymunk loop")
+    be.add_argument("--steps", type=int, default=50_000)
+    be.add_argument("--repeats", type=int, default=3)
+    be.add_argument("--seed", type=int, default=0)
+    be.set_defaults(func=cmd_bench_env)
+
+    pa = sub.add_parser("params", help="compose params.yaml from conf/ (what DVC does on `dvc exp run`)")
+    pa.add_argument("overrides", nargs="*", help="Hydra overrides, e.g. env.max_steps=300")
+    pa.add_argument("--config-dir", default="conf")
+    pa.add_argument("--out", default="params.yaml")
+    pa.add_argument("--check", action="store_true", help="exit 1 if the file differs from a fresh composition")
+    pa.set_defaults(func=cmd_params)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except ConfigError as exc:
+        print(f"config error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,45 @@
+"""The Pioneer 3's front sonar ring: 8 transducers on the body rim, ARIA numbering.
+
+Sonar #0 points at +90 deg (left) ... #7 at -90 deg (right), counter-clockwise positive from the
+heading. Each reading is the distance [m] from the transducer (on the rim, at the sonar's angle)
+to the first obstacle or wall along the beam, clipped to [min_range, max_range]. With
+``rays_per_cone = k > 1`` the beam is k rays spread evenly across the cone and the reading is
+the nearest (a sonar's echo comes from the nearest surface in its cone).
+"""
+
+from __future__ import annotations
+
+import math
+
+import pymunk
+
+from .config import SonarConfig
+from .space import QUERY_FILTER
+
+
+class SonarArray:
+    def __init__(self, cfg: SonarConfig, robot_radius: float):
+        self.cfg = cfg
+        self.radius = robot_radius
+        self.mount = [math.radians(a) for a in cfg.angles_deg]  # [rad] transducer positions
+        half = math.radians(cfg.cone_deg) / 2.0
+        k = cfg.rays_per_cone
+        self.offsets = [0.0] if k == 1 else [-half + 2 * half * j / (k - 1) for j in range(k)]
+
+    def read(self, space: pymunk.Space, x: float, y: float, heading: float) -> list[float]:
+        """Noise-free readings [m] of the 8 sonars for a robot at (x, y, heading)."""
+        cfg = self.cfg
+        rmax, rmin, r = cfg.max_range, cfg.min_range, self.radius
+        query = space.segment_query_first
+        out = []
+        for mount in self.mount:
+            a = heading + mount
+            ox, oy = x + r * math.cos(a), y + r * math.sin(a)  # transducer on the rim
+            best = rmax
+            for off in self.offsets:
+                b = a + off
+                hit = query((ox, oy), (ox + rmax * math.cos(b), oy + rmax * math.sin(b)), 0.0, QUERY_FILTER)
+                if hit is not None and hit.alpha * rmax < best:
+                    best = hit.alpha * rmax
+            out.append(rmin if best < rmin else best)
+        return out

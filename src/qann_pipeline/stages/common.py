@@ -1,0 +1,42 @@
+"""What every stage shares: the resolved paths, reading params.yaml, a timer."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ..config import from_mapping
+
+
+@dataclass(frozen=True)
+class PathsConfig:
+    train_worlds: str = "data/worlds/train"  # generated training worlds (qann-world/1 files)
+    unseen_worlds: str = "data/worlds/unseen"  # generated evaluation worlds
+    metrics: str = "reports/metrics"  # small JSON metrics, committed
+
+
+class Paths:
+    """``paths`` from the config, resolved against a root folder (the repo, or a sweep job's dir)."""
+
+    def __init__(self, cfg: dict[str, Any], root: str | Path = "."):
+        self.cfg = from_mapping(PathsConfig, cfg.get("paths"), "paths")
+        self.root = Path(root)
+
+    def __getattr__(self, name: str) -> Path:
+        if name in PathsConfig.__dataclass_fields__:
+            return self.root / getattr(self.cfg, name)
+        raise AttributeError(name)
+
+    def metrics_file(self, stage: str) -> Path:
+        return self.metrics / f"{stage}.json"
+
+
+class Timer:
+    def __enter__(self):
+        self.start = time.perf_counter()
+        return self
+
+    def __exit__(self, *exc):
+        self.seconds = time.perf_counter() - self.start

@@ -1,0 +1,93 @@
+"""conf/ is the one source of truth: params.yaml, the code's defaults and dvc.yaml agree with it."""
+
+from pathlib import Path
+
+import pytest
+import yaml
+
+from qann_pipeline.cli import compose_params, main as qann
+from qann_pipeline.config import ConfigError, load_params
+from qann_pipeline.envs.config import EnvConfig, env_config
+from qann_pipeline.reward import RewardConfig, reward_config
+from qann_pipeline.stages import generate_worlds
+from qann_pipeline.stages.common import Paths
+from qann_pipeline.worlds import WorldsConfig, load_world, worlds_config
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def params():
+    return yaml.safe_load(compose_params(ROOT / "conf"))
+
+
+def test_params_yaml_is_composed_from_conf(params):
+    assert load_params(ROOT / "params.yaml") == params
+
+
+def test_params_check_command(tmp_path, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    stale = tmp_path / "params.yaml"
+    stale.write_text("env: {}\n")
+    assert qann(["params", "--check", "--out", str(stale)]) == 1
+    assert qann(["params", "--out", str(stale)]) == 0
+    assert qann(["params", "--check", "--out", str(stale)]) == 0
+
+
+def test_code_defaults_equal_conf_defaults(params):
+    # gymnasium.make() without arguments must behave like the pipeline's default config.
+    assert env_config(params["env"]) == EnvConfig()
+    assert reward_config(params["reward"]) == RewardConfig()
+    assert worlds_config(params["worlds"]) == WorldsConfig()
+
+
+def test_paper_reward_preset_has_no_terminal_terms():
+    p = yaml.safe_load(compose_params(ROOT / "conf", ["reward=paper"]))
+    assert p["reward"]["collision"] == 0 and p["reward"]["goal"] == 0
+
+
+def test_dvc_stage_params_exist(params):
+    stages = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
+    for name, stage in stages.items():
+        assert f"src/qann_pipeline/stages/{name}.py" in stage["deps"], name
+        for key in stage.get("params", []):
+            node = params
+            for part in key.split("."):
+                assert part in node, f"{name}: params key {key} not in params.yaml"
+                node = node[part]
+
+
+def tiny(params, n_train=2, n_unseen=3):
+    cfg = yaml.safe_load(yaml.safe_dump(params))
+    cfg["worlds"]["train"]["n_worlds"] = n_train
+    cfg["worlds"]["train"]["starts_per_goal"] = 3
+    cfg["worlds"]["unseen"]["n_worlds"] = n_unseen
+    cfg["worlds"]["unseen"]["goals_per_world"] = 2
+    return cfg
+
+
+def test_generate_worlds_stage(tmp_path, params):
+    cfg = tiny(params)
+    m = generate_worlds.run(cfg, Paths(cfg, tmp_path), progress=False)
+    train = sorted((tmp_path / "data/worlds/train").glob("*.json"))
+    unseen = sorted((tmp_path / "data/worlds/unseen").glob("*.json"))
+    assert [p.name for p in train] == ["world_000.json", "world_001.json"]
+    assert len(unseen) == 3
+    assert m["train"]["tasks"] == 6 and m["unseen"]["tasks"] == 6
+    worlds = [load_world(p) for p in train + unseen]
+    assert all(len({t.goal for t in w.tasks}) == 1 for w in worlds[:2])  # one goal, many starts
+    assert len({w.obstacles for w in worlds}) == len(worlds)  # disjoint seed streams
+    assert (tmp_path / "reports/metrics/generate_worlds.json").is_file()
+    # Same config and seed, same bytes.
+    again = tmp_path / "again"
+    generate_worlds.run(cfg, Paths(cfg, again), progress=False)
+    for p in train + unseen:
+        assert p.read_bytes() == (again / p.relative_to(tmp_path)).read_bytes()
+
+
+def test_stage_rejects_bad_config(tmp_path, params):
+    cfg = tiny(params)
+    cfg["worlds"]["generator"]["n_obstacles"] = [3, 1]
+    with pytest.raises(ConfigError, match=r"worlds\.generator\.n_obstacles"):
+        generate_worlds.run(cfg, Paths(cfg, tmp_path), progress=False)
+    assert not (tmp_path / "data").exists()  # nothing half-written
