@@ -21,3 +21,74 @@ stages:
     metrics:
       - ${paths.metrics}/generate_worlds.json:
           cache: false
+
+  qlearn:
+    cmd: python -m qann_pipeline.stages.qlearn
+    deps:
+      - src/qann_pipeline/stages/qlearn.py
+      - src/qann_pipeline/stages/common.py
+      - src/qann_pipeline/qlearning.py
+      - src/qann_pipeline/quantize.py
+      - src/qann_pipeline/reward.py
+      - src/qann_pipeline/envs
+      - ${paths.train_worlds}
+    params:
+      - env
+      - reward
+      - quantization
+      - qlearning.seed
+      - qlearning.gamma
+      - qlearning.episodes
+      - qlearning.episodes_per
+      - qlearning.order
+      - qlearning.max_steps
+      - qlearning.alpha
+      - qlearning.epsilon
+      - qlearning.convergence
+      - qlearning.eval_every
+      - qlearning.eval_max_steps
+      - qlearning.record_last
+      - qlearning.init_q
+      - qlearning.keep
+      - paths.train_worlds
+      - paths.qtable
+      - paths.metrics
+      - paths.plots
+    outs:
+      - ${paths.qtable}/qtable.npz
+    metrics:
+      - ${paths.metrics}/qlearn.json:
+          cache: false
+    plots:
+      - ${paths.plots}/qlearn_curve.csv:
+          cache: false
+          x: episode
+          y: return
+      - ${paths.plots}/qlearn_greedy.csv:
+          cache: false
+          x: episode
+          y: success_rate
+
+  export_qtable:
+    cmd: python -m qann_pipeline.stages.export_qtable
+    deps:
+      - src/qann_pipeline/stages/export_qtable.py
+      - src/qann_pipeline/stages/common.py
+      - src/qann_pipeline/export.py
+      - src/qann_pipeline/qlearning.py
+      - src/qann_pipeline/quantize.py
+      - src/qann_pipeline/envs
+      - ${paths.qtable}/qtable.npz
+      - ${paths.train_worlds}
+    params:
+      - env
+      - qlearning.export
+      - paths.train_worlds
+      - paths.qtable
+      - paths.metrics
+    outs:
+      - ${paths.qtable}/tables.parquet
+      - ${paths.qtable}/samples.parquet
+    metrics:
+      - ${paths.metrics}/export_qtable.json:
+          cache: false

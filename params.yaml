@@ -1,7 +1,9 @@
 paths:
   train_worlds: data/worlds/train
   unseen_worlds: data/worlds/unseen
+  qtable: data/qtable
   metrics: reports/metrics
+  plots: reports/plots
 env:
   robot:
     radius: 0.25
@@ -60,6 +62,7 @@ reward:
   - -0.2
   collision: -5.0
   goal: 5.0
+  time_cost: 0.3
 worlds:
   seed: 0
   train:
@@ -96,3 +99,41 @@ worlds:
     min_start_goal_distance: 4.0
     start_clearance: 0.15
     max_attempts: 200
+quantization:
+  name: paper
+  sonar_edges:
+  - 0.75
+  goal_distance_edges:
+  - 1.0
+  - 3.0
+  bearing_edges:
+  - 0.3
+  - 1.5707963267948966
+  bearing_signed: false
+qlearning:
+  seed: 0
+  gamma: 0.9
+  episodes: 1000
+  episodes_per: world
+  order: interleaved
+  max_steps: 5000
+  alpha:
+    schedule: visits
+    omega: 1.0
+    value: 0.1
+    min: 0.0
+  epsilon:
+    start: 1.0
+    end: 0.05
+    decay_share: 0.6
+  convergence:
+    window: 200
+    tol: 0.001
+  eval_every: 250
+  eval_max_steps: 500
+  record_last: 300
+  init_q: 0.0
+  keep: best
+  export:
+    greedy_max_steps: 500
+    max_state_repeats: 3

@@ -6,4 +6,7 @@ defaults:
   - env: default
   - reward: default
   - worlds: default
+  - quantization: paper
+  - qlearning: default
+  - experiment: null   # e.g. experiment=debug: tiny budgets for tests
   - _self_

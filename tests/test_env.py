@@ -228,7 +228,8 @@ def test_reward_terms_sum_to_reward(cluttered_world):
     env.reset(seed=3)
     for a in [0, 1, 0, 2, 0, 0]:
         _, r, term, trunc, info = env.step(a)
-        parts = [info[k] for k in ("reward_obstacle", "reward_goal_distance", "reward_goal_bearing", "reward_terminal")]
+        parts = [info[k] for k in ("reward_obstacle", "reward_goal_distance", "reward_goal_bearing", "reward_terminal",
+                                   "reward_time")]
         assert r == pytest.approx(sum(parts))
         if term or trunc:
             break

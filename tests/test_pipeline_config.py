@@ -8,6 +8,8 @@ import yaml
 from qann_pipeline.cli import compose_params, main as qann
 from qann_pipeline.config import ConfigError, load_params
 from qann_pipeline.envs.config import EnvConfig, env_config
+from qann_pipeline.qlearning import QLearningConfig, qlearning_config
+from qann_pipeline.quantize import QuantizationConfig, quantization_config
 from qann_pipeline.reward import RewardConfig, reward_config
 from qann_pipeline.stages import generate_worlds
 from qann_pipeline.stages.common import Paths
@@ -39,6 +41,8 @@ def test_code_defaults_equal_conf_defaults(params):
     assert env_config(params["env"]) == EnvConfig()
     assert reward_config(params["reward"]) == RewardConfig()
     assert worlds_config(params["worlds"]) == WorldsConfig()
+    assert quantization_config(params["quantization"]) == QuantizationConfig()
+    assert qlearning_config(params["qlearning"]) == QLearningConfig()
 
 
 def test_paper_reward_preset_has_no_terminal_terms():

@@ -2,4 +2,6 @@
 # deps and outs from these keys (${paths.*}), so the paths live in one place.
 train_worlds: data/worlds/train
 unseen_worlds: data/worlds/unseen
+qtable: data/qtable
 metrics: reports/metrics
+plots: reports/plots

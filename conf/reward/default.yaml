@@ -6,3 +6,9 @@
 w: [-0.02, -0.02, -0.02, -0.02, -0.02, -0.02, -0.02, -0.02, -1.0, -0.2]
 collision: -5.0   # terminal term on a collision (~20 steps' worth of progress)
 goal: 5.0         # terminal term when the stop rule fires
+# [1/s] cost per second of each action (forward 0.5 s: -0.15, net +0.1 with its 0.25 m of
+# progress; rotate 2 s: -0.6). Without it every closed loop is worth 0 and the greedy table
+# rotates in place for ever (measured: 50-70 % time-outs on the training tasks at 0, paper
+# preset); 0.3 gave 76-86 % greedy success with the signed preset over seeds 0-2 (0.05: 56 %,
+# 0.2: 84 %, 0.5: 82 %, seed 0).
+time_cost: 0.3

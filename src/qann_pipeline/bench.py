@@ -89,3 +89,38 @@ def print_env(res: dict) -> None:
     print(f"raw pymunk reference    : {res['reference_steps_per_s']:10,.0f} steps/s  (8 segment queries + Space.step)")
     print(f"ratio env / reference   : {res['ratio']:.2f}  (gymnasium.make: {res['ratio_wrapped']:.2f}); "
           "target >= 0.5 and >= 20,000 steps/s")
+
+
+def bench_qlearn(episodes: int = 300, repeats: int = 3, seed: int = 0, preset: str = "paper") -> dict:
+    """Q-learning steps/s (greedy evaluations excluded) against the env's raw step rate with
+    random motion actions on the same world, measured in the same run."""
+    from .envs import PioneerNavEnv
+    from .envs.config import EnvConfig
+    from .qlearning import QLearningConfig, train
+    from .quantize import QuantizationConfig
+    from .reward import RewardConfig
+    from .worlds import GeneratorConfig, generate_world
+
+    world = generate_world(np.random.default_rng(seed), GeneratorConfig(), 0.25, 1, 10)
+    quant = QuantizationConfig() if preset == "paper" else QuantizationConfig(
+        name="signed", bearing_edges=(-math.pi / 2, -0.3, 0.3, math.pi / 2), bearing_signed=True)
+    q_cfg = QLearningConfig(seed=seed, episodes=episodes, eval_every=10 * episodes, eval_max_steps=1)
+    learn, env_rates, steps = [], [], 0
+    for r in range(repeats):
+        res = train([world], EnvConfig(), RewardConfig(), q_cfg, quant)
+        steps = res.steps
+        learn.append(res.steps / (res.wall_time_s - res.eval_time_s))
+        env = PioneerNavEnv(world=world, config={"max_steps": 5000})
+        env_rates.append(_env_steps(env, res.steps, np.random.default_rng(seed + r))[0])
+    out = {"episodes": episodes, "steps": steps, "repeats": repeats, "preset": quant.name,
+           "learning_steps_per_s": statistics.median(learn), "env_steps_per_s": statistics.median(env_rates)}
+    out["ratio"] = out["learning_steps_per_s"] / out["env_steps_per_s"]
+    return out
+
+
+def print_qlearn(res: dict) -> None:
+    print(f"Q-learning [{res['preset']}] on a default world with 10 starts: {res['episodes']} episodes, "
+          f"{res['steps']} steps x {res['repeats']} repeats (medians)")
+    print(f"learning (eq. 2 updates)  : {res['learning_steps_per_s']:10,.0f} steps/s")
+    print(f"env alone (random actions): {res['env_steps_per_s']:10,.0f} steps/s")
+    print(f"ratio learning / env      : {res['ratio']:.2f}  (target >= 0.8)")

@@ -4,6 +4,7 @@
     qann world validate FILE|DIR...             exit 0 when all are valid, else 1
     qann world render FILE --out PNG            the world, its tasks and optimal paths
     qann bench env                              env steps/s against raw pymunk
+    qann bench qlearn                           Q-learning steps/s against the env alone
     qann params                                 compose params.yaml from conf/ (as DVC does)
 
 Commands that need config read the ``params.yaml`` of the current folder when there is one
@@ -95,6 +96,13 @@ def cmd_bench_env(args) -> int:
     return 0
 
 
+def cmd_bench_qlearn(args) -> int:
+    from .bench import bench_qlearn, print_qlearn
+
+    print_qlearn(bench_qlearn(episodes=args.episodes, repeats=args.repeats, seed=args.seed, preset=args.preset))
+    return 0
+
+
 def compose_params(config_dir: str | Path = "conf", overrides: list[str] | None = None) -> str:
     """The YAML that DVC's Hydra composition writes to params.yaml (compose, resolve, dump)."""
     from hydra import compose, initialize_config_dir
@@ -157,6 +165,12 @@ def build_parser() -> argparse.ArgumentParser:
     be.add_argument("--repeats", type=int, default=3)
     be.add_argument("--seed", type=int, default=0)
     be.set_defaults(func=cmd_bench_env)
+    bq = bench.add_parser("qlearn", help="Q-learning steps/s against the env's raw step rate")
+    bq.add_argument("--episodes", type=int, default=300)
+    bq.add_argument("--repeats", type=int, default=3)
+    bq.add_argument("--seed", type=int, default=0)
+    bq.add_argument("--preset", choices=["paper", "signed"], default="paper")
+    bq.set_defaults(func=cmd_bench_qlearn)
 
     pa = sub.add_parser("params", help="compose params.yaml from conf/ (what DVC does on `dvc exp run`)")
     pa.add_argument("overrides", nargs="*", help="Hydra overrides, e.g. env.max_steps=300")

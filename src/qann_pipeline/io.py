@@ -70,3 +70,23 @@ def atomic_write_dir(path: str | Path, fill: Callable[[Path], None]) -> None:
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+
+
+def atomic_save_npz(path: str | Path, **arrays) -> None:
+    """``numpy.savez_compressed`` with fixed zip timestamps, so the same arrays give the same
+    bytes (numpy stamps each member with the current time), written atomically. Plain arrays
+    only: it loads with ``numpy.load(allow_pickle=False)``."""
+    import zipfile
+
+    import numpy as np
+
+    with atomic_path(path) as tmp:
+        with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+            for name, value in arrays.items():
+                arr = np.asanyarray(value)
+                if arr.dtype.hasobject:
+                    raise TypeError(f"{name}: object arrays would need pickle")
+                info = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
+                info.compress_type = zipfile.ZIP_DEFLATED
+                with zf.open(info, "w", force_zip64=True) as fh:
+                    np.lib.format.write_array(fh, arr, allow_pickle=False)

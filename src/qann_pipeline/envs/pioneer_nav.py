@@ -79,7 +79,7 @@ class PioneerNavEnv(gym.Env):
     R_t = -sum_i w_i d_roi + w_8 d_rg + w_9 |theta_rg| on the noise-free ranges, plus
     ``reward.collision`` on a collision and ``reward.goal`` on success. ``info`` carries the
     named parts: ``reward_obstacle``, ``reward_goal_distance``, ``reward_goal_bearing``,
-    ``reward_terminal``.
+    ``reward_terminal``, ``reward_time`` (``-reward.time_cost`` per second of the action).
 
     ## Starting State
 
@@ -257,7 +257,7 @@ class PioneerNavEnv(gym.Env):
         before = self._terms
         obs, self._terms = self._observe()
         success = (not collided) and self.goal_distance < self.cfg.goal_radius  # the stop rule (m_s)
-        reward, terms = step_reward(self.reward_cfg, before, self._terms, collided, success)
+        reward, terms = step_reward(self.reward_cfg, before, self._terms, collided, success, duration)
         terminated = success or collided
         truncated = (not terminated) and self.steps >= self.cfg.max_steps
         self._done = terminated or truncated

@@ -14,7 +14,9 @@ from ..config import from_mapping
 class PathsConfig:
     train_worlds: str = "data/worlds/train"  # generated training worlds (qann-world/1 files)
     unseen_worlds: str = "data/worlds/unseen"  # generated evaluation worlds
+    qtable: str = "data/qtable"  # Q-table (npz) and its parquet export
     metrics: str = "reports/metrics"  # small JSON metrics, committed
+    plots: str = "reports/plots"  # small CSV curves, committed
 
 
 class Paths:
@@ -31,6 +33,24 @@ class Paths:
 
     def metrics_file(self, stage: str) -> Path:
         return self.metrics / f"{stage}.json"
+
+
+def load_split(folder: Path, robot_radius: float) -> list:
+    """The worlds of a generated split, in file order; a clear error when there are none."""
+    from ..worlds import load_world, world_files
+
+    files = world_files([folder])
+    if not files:
+        raise FileNotFoundError(f"{folder}: no world files (run `dvc repro generate_worlds`)")
+    return [load_world(f, robot_radius=robot_radius) for f in files]
+
+
+def write_csv(path: Path, rows: list[dict]) -> None:
+    import pandas as pd
+
+    from ..io import atomic_write_text
+
+    atomic_write_text(path, pd.DataFrame(rows).to_csv(index=False, float_format="%.6g"))
 
 
 class Timer:

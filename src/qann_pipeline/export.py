@@ -1,0 +1,97 @@
+"""The Q-table as the paper's four lookup tables, and the ANN's training set.
+
+``tables_frame``: one row per state (its id, its 10 levels, Q for the four motion actions, the
+visit count, the greedy action of eq. (3)). ``gather_samples``: continuous observations from the
+training worlds, each labelled with its state's greedy action, or ``stop`` where the stop rule
+holds (d_rg < goal radius), so that the ANN learns all five actions of the paper (section III).
+The observations come from greedy rollouts of the kept table and from the last training episodes
+(a greedy policy that loops would otherwise fill the set with one loop; each rollout adds a state
+at most ``max_state_repeats`` times).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pandas as pd
+
+from .envs.config import ACTION_NAMES, STOP, EnvConfig
+from .qlearning import MOTION_NAMES, ExportConfig, QTable
+from .quantize import VARIABLES, Quantizer
+
+OBS_COLUMNS = list(VARIABLES)  # sonar0..sonar7, goal_distance, goal_bearing
+
+
+def quantizer_for(table: QTable, env_cfg: EnvConfig, worlds) -> Quantizer:
+    import math
+
+    max_d = max(math.hypot(*w.size) for w in worlds)
+    return Quantizer(table.quantization, (env_cfg.sonar.min_range, env_cfg.sonar.max_range), max_d)
+
+
+def greedy_actions(q: np.ndarray) -> np.ndarray:
+    """Eq. (3) for every state; ties go to the lowest index (as ``qlearning.greedy_action``)."""
+    return np.argmax(q, axis=1)
+
+
+def tables_frame(table: QTable, quantizer: Quantizer) -> pd.DataFrame:
+    levels = quantizer.all_levels()
+    df = pd.DataFrame({"state_id": np.arange(quantizer.n_states, dtype=np.int64)})
+    for k, name in enumerate(VARIABLES):
+        df[f"l_{name}"] = levels[:, k].astype(np.int8)
+    for k, name in enumerate(MOTION_NAMES):
+        df[f"q_{name}"] = table.q[:, k]
+    df["visits"] = table.visits.sum(axis=1).astype(np.int64)
+    df["greedy_action"] = pd.Categorical.from_codes(greedy_actions(table.q), categories=list(ACTION_NAMES))
+    return df
+
+
+def gather_samples(table: QTable, worlds, env_cfg: EnvConfig, cfg: ExportConfig, quantizer: Quantizer) -> pd.DataFrame:
+    from .envs import PioneerNavEnv
+    from .qlearning import greedy_rollout
+
+    greedy = greedy_actions(table.q)
+    visits = table.visits.sum(axis=1)
+    rows_obs: list[np.ndarray] = []
+    rows_meta: list[tuple[int, int, int]] = []  # world, task, source (0 greedy, 1 training)
+    rollout_env_cfg = replace(env_cfg, max_steps=cfg.greedy_max_steps)
+    for w, world in enumerate(worlds):
+        env = PioneerNavEnv(world=world, config=rollout_env_cfg)
+        env.reset(seed=w)
+        for t in range(len(world.tasks)):
+            seen: dict[int, int] = {}
+
+            def record(obs, s, w=w, t=t, seen=seen):
+                if seen.get(s, 0) < cfg.max_state_repeats:
+                    seen[s] = seen.get(s, 0) + 1
+                    rows_obs.append(obs)
+                    rows_meta.append((w, t, 0))
+
+            greedy_rollout(env, table.q, table.visits, quantizer, t, cfg.greedy_max_steps, record=record)
+    greedy_obs = np.array(rows_obs, dtype=np.float32).reshape(-1, 10)
+    obs = np.concatenate([greedy_obs, table.recent_obs.astype(np.float32)])
+    meta = np.concatenate([np.array(rows_meta, dtype=np.int64).reshape(-1, 3),
+                           np.column_stack([table.recent_meta[:, :2], np.ones(len(table.recent_meta), np.int64)])])
+    ids = quantizer.state_ids(obs)
+    label = greedy[ids].copy()
+    label[obs[:, 8] < env_cfg.goal_radius] = STOP  # the stop rule
+    df = pd.DataFrame(obs, columns=OBS_COLUMNS)
+    df["state_id"] = ids
+    df["visits"] = visits[ids].astype(np.int64)
+    df["label"] = label.astype(np.int8)
+    df["label_name"] = pd.Categorical.from_codes(label, categories=list(ACTION_NAMES))
+    df["source"] = pd.Categorical.from_codes(meta[:, 2], categories=["greedy", "training"])
+    df["world"] = meta[:, 0].astype(np.int16)
+    df["task"] = meta[:, 1].astype(np.int16)
+    return df.drop_duplicates(subset=OBS_COLUMNS).reset_index(drop=True)
+
+
+def samples_summary(df: pd.DataFrame) -> dict:
+    return {
+        "rows": int(len(df)),
+        "rows_by_source": {k: int(v) for k, v in df["source"].value_counts().sort_index().items()},
+        "label_counts": {name: int((df["label"] == k).sum()) for k, name in enumerate(ACTION_NAMES)},
+        "states_covered": int(df["state_id"].nunique()),
+        "rows_in_unvisited_states": int((df["visits"] == 0).sum()),
+    }
