@@ -92,3 +92,66 @@ stages:
     metrics:
       - ${paths.metrics}/export_qtable.json:
           cache: false
+
+  train_ann:
+    cmd: python -m qann_pipeline.stages.train_ann
+    deps:
+      - src/qann_pipeline/stages/train_ann.py
+      - src/qann_pipeline/stages/common.py
+      - src/qann_pipeline/ann.py
+      - ${paths.qtable}/samples.parquet
+      - ${paths.train_worlds}
+    params:
+      - ann
+      - env.sonar
+      - env.robot.radius
+      - paths.train_worlds
+      - paths.qtable
+      - paths.models
+      - paths.metrics
+      - paths.plots
+    outs:
+      - ${paths.models}/qann.pt
+    metrics:
+      - ${paths.metrics}/train_ann.json:
+          cache: false
+    plots:
+      - ${paths.plots}/train_ann_curve.csv:
+          cache: false
+          x: epoch
+          y: val_accuracy
+
+  retrain_ann:
+    cmd: python -m qann_pipeline.stages.retrain_ann
+    deps:
+      - src/qann_pipeline/stages/retrain_ann.py
+      - src/qann_pipeline/stages/common.py
+      - src/qann_pipeline/retrain.py
+      - src/qann_pipeline/controllers.py
+      - src/qann_pipeline/ann.py
+      - src/qann_pipeline/reward.py
+      - src/qann_pipeline/envs
+      - ${paths.models}/qann.pt
+      - ${paths.train_worlds}
+    params:
+      - env
+      - reward
+      - retrain
+      - paths.train_worlds
+      - paths.models
+      - paths.metrics
+      - paths.plots
+    outs:
+      - ${paths.models}/qann_retrained.pt
+    metrics:
+      - ${paths.metrics}/retrain_ann.json:
+          cache: false
+    plots:
+      - ${paths.plots}/retrain_ann_curve.csv:
+          cache: false
+          x: episode
+          y: return
+      - ${paths.plots}/retrain_ann_evals.csv:
+          cache: false
+          x: episode
+          y: success_rate

@@ -2,6 +2,7 @@ paths:
   train_worlds: data/worlds/train
   unseen_worlds: data/worlds/unseen
   qtable: data/qtable
+  models: data/models
   metrics: reports/metrics
   plots: reports/plots
 env:
@@ -137,3 +138,22 @@ qlearning:
   export:
     greedy_max_steps: 500
     max_state_repeats: 3
+ann:
+  a: 4.0
+  trainer: paper
+  lr_hidden: 1.0
+  lr_kohonen: 0.01
+  score_scale: 5.0
+  epochs: 150
+  batch_size: 32
+  patience: 30
+  val_share: 0.2
+  min_visits: 1
+  seed: 0
+retrain:
+  episodes: 500
+  lr: 0.001
+  hidden: frozen
+  lr_hidden: 0.001
+  max_steps: 500
+  eval_every: 100

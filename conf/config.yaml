@@ -8,5 +8,7 @@ defaults:
   - worlds: default
   - quantization: paper
   - qlearning: default
+  - ann: default
+  - retrain: default
   - experiment: null   # e.g. experiment=debug: tiny budgets for tests
   - _self_

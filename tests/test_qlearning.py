@@ -8,13 +8,13 @@ import yaml
 
 from qann_pipeline.cli import compose_params
 from qann_pipeline.config import ConfigError
+from qann_pipeline.controllers import greedy_action
 from qann_pipeline.envs.config import EnvConfig
 from qann_pipeline.qlearning import (
     QLearningConfig,
     QTableError,
     _schedule,
     bellman_update,
-    greedy_action,
     load_qtable,
     qlearning_config,
     summary,

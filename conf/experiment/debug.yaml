@@ -10,3 +10,10 @@ qlearning:
   eval_max_steps: 100
   record_last: 20
   export: {greedy_max_steps: 100}
+ann:
+  epochs: 5
+  patience: 5
+retrain:
+  episodes: 6
+  max_steps: 100
+  eval_every: 3

@@ -3,5 +3,6 @@
 train_worlds: data/worlds/train
 unseen_worlds: data/worlds/unseen
 qtable: data/qtable
+models: data/models
 metrics: reports/metrics
 plots: reports/plots

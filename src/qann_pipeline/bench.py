@@ -124,3 +124,54 @@ def print_qlearn(res: dict) -> None:
     print(f"learning (eq. 2 updates)  : {res['learning_steps_per_s']:10,.0f} steps/s")
     print(f"env alone (random actions): {res['env_steps_per_s']:10,.0f} steps/s")
     print(f"ratio learning / env      : {res['ratio']:.2f}  (target >= 0.8)")
+
+
+def bench_ann(steps: int = 20_000, repeats: int = 3, seed: int = 0) -> dict:
+    """ANN inference per step [us]: the controller's numpy path and a torch forward of one
+    observation, against one env step, on observations from a default world."""
+    import torch
+
+    from .ann import QANN, input_bounds
+    from .controllers import ANNController
+    from .envs import PioneerNavEnv
+    from .worlds import GeneratorConfig, generate_world
+
+    torch.set_num_threads(1)
+    world = generate_world(np.random.default_rng(seed), GeneratorConfig(), 0.25, 5, 1)
+    env = PioneerNavEnv(world=world)
+    rng = np.random.default_rng(seed)
+    env_rate, _ = _env_steps(env, steps, rng)
+    env.reset(seed=seed)
+    obs_list = []
+    for a in rng.integers(0, 4, steps).tolist():
+        obs, _, term, trunc, _ = env.step(a)
+        obs_list.append(obs.tolist())
+        if term or trunc:
+            env.reset()
+    torch.manual_seed(seed)
+    low, high = input_bounds((0.1, 5.0), math.hypot(*world.size))
+    model = QANN(8, low, high)
+    ctl = ANNController(model, 0.3)
+    numpy_us, torch_us = [], []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for o in obs_list:
+            ctl.motion_action(o)
+        numpy_us.append((time.perf_counter() - t0) / steps * 1e6)
+        t0 = time.perf_counter()
+        with torch.no_grad():
+            for o in obs_list:
+                model.distances(model.hidden_activations(torch.tensor([o]))).argmin()
+        torch_us.append((time.perf_counter() - t0) / steps * 1e6)
+    out = {"steps": steps, "repeats": repeats, "env_step_us": 1e6 / env_rate,
+           "ann_numpy_us": statistics.median(numpy_us), "ann_torch_us": statistics.median(torch_us)}
+    out["numpy_share_of_env_step"] = out["ann_numpy_us"] / out["env_step_us"]
+    return out
+
+
+def print_ann(res: dict) -> None:
+    print(f"Q-ANN 10-8-5 inference, {res['steps']} observations x {res['repeats']} repeats (medians), one thread")
+    print(f"controller (numpy)  : {res['ann_numpy_us']:7.2f} us/step")
+    print(f"torch forward       : {res['ann_torch_us']:7.2f} us/step")
+    print(f"env step            : {res['env_step_us']:7.2f} us/step")
+    print(f"controller / env    : {res['numpy_share_of_env_step']:.2f}")

@@ -5,6 +5,7 @@
     qann world render FILE --out PNG            the world, its tasks and optimal paths
     qann bench env                              env steps/s against raw pymunk
     qann bench qlearn                           Q-learning steps/s against the env alone
+    qann bench ann                              ANN inference per step against the env step
     qann params                                 compose params.yaml from conf/ (as DVC does)
 
 Commands that need config read the ``params.yaml`` of the current folder when there is one
@@ -103,6 +104,13 @@ def cmd_bench_qlearn(args) -> int:
     return 0
 
 
+def cmd_bench_ann(args) -> int:
+    from .bench import bench_ann, print_ann
+
+    print_ann(bench_ann(steps=args.steps, repeats=args.repeats, seed=args.seed))
+    return 0
+
+
 def compose_params(config_dir: str | Path = "conf", overrides: list[str] | None = None) -> str:
     """The YAML that DVC's Hydra composition writes to params.yaml (compose, resolve, dump)."""
     from hydra import compose, initialize_config_dir
@@ -171,6 +179,11 @@ def build_parser() -> argparse.ArgumentParser:
     bq.add_argument("--seed", type=int, default=0)
     bq.add_argument("--preset", choices=["paper", "signed"], default="paper")
     bq.set_defaults(func=cmd_bench_qlearn)
+    ba = bench.add_parser("ann", help="ANN inference per step against the env step")
+    ba.add_argument("--steps", type=int, default=20_000)
+    ba.add_argument("--repeats", type=int, default=3)
+    ba.add_argument("--seed", type=int, default=0)
+    ba.set_defaults(func=cmd_bench_ann)
 
     pa = sub.add_parser("params", help="compose params.yaml from conf/ (what DVC does on `dvc exp run`)")
     pa.add_argument("overrides", nargs="*", help="Hydra overrides, e.g. env.max_steps=300")

@@ -62,13 +62,14 @@ def gather_samples(table: QTable, worlds, env_cfg: EnvConfig, cfg: ExportConfig,
         for t in range(len(world.tasks)):
             seen: dict[int, int] = {}
 
-            def record(obs, s, w=w, t=t, seen=seen):
+            def record(obs, obs_l, w=w, t=t, seen=seen):
+                s = quantizer.state_id(obs_l)
                 if seen.get(s, 0) < cfg.max_state_repeats:
                     seen[s] = seen.get(s, 0) + 1
                     rows_obs.append(obs)
                     rows_meta.append((w, t, 0))
 
-            greedy_rollout(env, table.q, table.visits, quantizer, t, cfg.greedy_max_steps, record=record)
+            greedy_rollout(env, table.q, table.visits, quantizer, t, record=record)
     greedy_obs = np.array(rows_obs, dtype=np.float32).reshape(-1, 10)
     obs = np.concatenate([greedy_obs, table.recent_obs.astype(np.float32)])
     meta = np.concatenate([np.array(rows_meta, dtype=np.int64).reshape(-1, 3),

@@ -19,13 +19,14 @@ from __future__ import annotations
 import math
 import random
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
 import numpy as np
 
 from .config import from_mapping, require, to_dict
+from .controllers import EpisodeResult, QTableController, greedy_action, run_episode
 from .envs.config import N_MOTION_ACTIONS, EnvConfig
 from .io import atomic_save_npz
 from .quantize import QuantizationConfig, Quantizer, quantization_config
@@ -126,47 +127,11 @@ def bellman_update(q: list[float], q_next: list[float] | None, action: int, rewa
     return dq
 
 
-def greedy_action(row) -> int:
-    """Eq. (3): argmax_m Q(s, m); ties go to the lowest index (forward first)."""
-    best, arg = row[0], 0
-    for k in range(1, len(row)):
-        if row[k] > best:
-            best, arg = row[k], k
-    return arg
-
-
-@dataclass
-class EpisodeResult:
-    success: bool
-    collision: bool
-    timeout: bool
-    steps: int
-    path_length: float
-    unvisited_steps: int = 0
-    trajectory: list[tuple[float, float]] = field(default_factory=list)
-
-
-def greedy_rollout(env, q, visits, quantizer: Quantizer, task: int, max_steps: int,
-                   record=None, keep_trajectory: bool = False) -> EpisodeResult:
-    """Run the greedy table policy on ``task``; ``record(obs)`` sees every observation."""
-    obs, info = env.reset(options={"task": task})
-    traj = [(info["x"], info["y"])] if keep_trajectory else []
-    unvisited = 0
-    for step in range(1, max_steps + 1):
-        s = quantizer.state_id(obs.tolist())
-        if record is not None:
-            record(obs, s)
-        if sum(visits[s]) == 0:
-            unvisited += 1
-        obs, _, term, trunc, info = env.step(greedy_action(q[s]))
-        if keep_trajectory:
-            traj.append((info["x"], info["y"]))
-        if term or trunc:
-            break
-    if record is not None and info["is_success"]:
-        record(obs, quantizer.state_id(obs.tolist()))
-    return EpisodeResult(info["is_success"], info["collision"], not (info["is_success"] or info["collision"]),
-                         step, info["path_length"], unvisited, traj)
+def greedy_rollout(env, q, visits, quantizer: Quantizer, task: int, record=None,
+                   keep_trajectory: bool = False) -> EpisodeResult:
+    """The greedy table policy (eq. 3) on ``task`` for the env's ``max_steps`` at most."""
+    controller = QTableController(q, visits, quantizer, env.cfg.goal_radius)
+    return run_episode(env, controller, task, record=record, keep_trajectory=keep_trajectory)
 
 
 @dataclass
@@ -301,7 +266,7 @@ def train(worlds: list, env_cfg: EnvConfig, reward_cfg: RewardConfig, q_cfg: QLe
 
     def evaluate(episode: int) -> None:
         t0 = time.perf_counter()
-        res = [greedy_rollout(eval_envs[w], q, visits, quantizer, t, q_cfg.eval_max_steps)
+        res = [greedy_rollout(eval_envs[w], q, visits, quantizer, t)
                for w, world in enumerate(worlds) for t in range(len(world.tasks))]
         n = len(res)
         greedy_curve.append({

@@ -15,6 +15,7 @@ class PathsConfig:
     train_worlds: str = "data/worlds/train"  # generated training worlds (qann-world/1 files)
     unseen_worlds: str = "data/worlds/unseen"  # generated evaluation worlds
     qtable: str = "data/qtable"  # Q-table (npz) and its parquet export
+    models: str = "data/models"  # torch state_dicts (weights_only) and the DQN
     metrics: str = "reports/metrics"  # small JSON metrics, committed
     plots: str = "reports/plots"  # small CSV curves, committed
 

@@ -1,0 +1,196 @@
+import math
+import pickle
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+import yaml
+
+from qann_pipeline.ann import (
+    QANN,
+    ModelFileError,
+    ann_config,
+    batch_lvq_step,
+    hidden_size,
+    input_bounds,
+    kohonen_step,
+    load_model,
+    save_model,
+    train_ann,
+)
+from qann_pipeline.cli import compose_params
+from qann_pipeline.config import ConfigError
+from qann_pipeline.controllers import ANNController
+from qann_pipeline.retrain import RetrainConfig, RetrainingController
+from qann_pipeline.stages import export_qtable, generate_worlds, qlearn, retrain_ann, train_ann as train_ann_stage
+from qann_pipeline.stages.common import Paths
+
+ROOT = Path(__file__).resolve().parents[1]
+LOW, HIGH = input_bounds((0.1, 5.0), 14.0)
+
+
+def test_eq1_hidden_size():
+    # n = round(sqrt(10 + 5) + a), sqrt(15) = 3.873
+    assert [hidden_size(a) for a in range(1, 11)] == [5, 6, 7, 8, 9, 10, 11, 12, 13, 14]
+    assert hidden_size(4) == 8  # the paper's choice
+    assert hidden_size(ann_config().a) == 8
+
+
+@pytest.mark.parametrize("a", [0.5, 11, -1])
+def test_a_outside_range_is_config_error(a):
+    with pytest.raises(ConfigError, match=r"ann\.a: must be in \[1, 10\]"):
+        ann_config({"a": a})
+
+
+def test_one_kohonen_step_moves_only_the_winner():
+    rows = torch.tensor([[0.1, 0.2, 0.3], [0.5, 0.5, 0.5], [0.9, 0.1, 0.4]])
+    before = rows.clone()
+    p = torch.tensor([0.3, 0.7, 0.2])
+    kohonen_step(rows, p, winner=1, lr=0.25)
+    assert torch.equal(rows[0], before[0]) and torch.equal(rows[2], before[2])
+    assert torch.allclose(rows[1], before[1] + 0.25 * (p - before[1]), atol=0, rtol=0)
+    # The batch rule on a batch of one is the same step; a wrong winner moves away.
+    again = before.clone()
+    batch_lvq_step(again, p[None], torch.tensor([1]), torch.tensor([1.0]), 0.25)
+    assert torch.allclose(again, rows)
+    away = before.clone()
+    batch_lvq_step(away, p[None], torch.tensor([2]), torch.tensor([-1.0]), 0.25)
+    assert torch.allclose(away[2], before[2] - 0.25 * (p - before[2]))
+    assert torch.equal(away[:2], before[:2])
+
+
+def toy_set(n=1200, seed=0):
+    rng = np.random.default_rng(seed)
+    x = np.column_stack([rng.uniform(0.1, 5, (n, 8)), rng.uniform(0, 14, n), rng.uniform(-3.1, 3.1, n)]).astype(np.float32)
+    y = (x[:, 0] > 2.55).astype(int) + 2 * (x[:, 9] > 0).astype(int)  # 4 classes, linearly separable
+    keep = (np.abs(x[:, 0] - 2.55) > 0.4) & (np.abs(x[:, 9]) > 0.4)
+    return x[keep], y[keep]
+
+
+def test_paper_trainer_learns_a_separable_toy_set():
+    x, y = toy_set()
+    res = train_ann(x, y, np.arange(len(y)), ann_config({"epochs": 60}), LOW, HIGH)
+    assert res.train_accuracy >= 0.95 and res.val_accuracy >= 0.95
+    assert res.model.n_hidden == 8
+
+
+def test_modern_trainer_is_an_ablation():
+    x, y = toy_set()
+    res = train_ann(x, y, np.arange(len(y)), ann_config({"epochs": 30, "trainer": "modern", "lr_hidden": 0.01}), LOW, HIGH)
+    assert res.val_accuracy >= 0.95
+
+
+def test_training_is_seeded():
+    x, y = toy_set()
+    cfg = ann_config({"epochs": 5})
+    a = train_ann(x, y, np.arange(len(y)), cfg, LOW, HIGH).model.state_dict()
+    b = train_ann(x, y, np.arange(len(y)), cfg, LOW, HIGH).model.state_dict()
+    assert all(torch.equal(a[k], b[k]) for k in a)
+
+
+def test_validation_holds_out_whole_states():
+    from qann_pipeline.ann import split_by_state
+
+    ids = np.repeat(np.arange(50), 7)
+    val = split_by_state(ids, 0.2, 0)
+    assert set(ids[val]).isdisjoint(set(ids[~val]))
+    assert len(set(ids[val])) == 10
+
+
+def score(model, obs, a):
+    with torch.no_grad():
+        return float(model(torch.tensor([obs]))[0, a])
+
+
+def test_positive_rewards_raise_the_chosen_actions_score():
+    torch.manual_seed(0)
+    model = QANN(8, LOW, HIGH)
+    with torch.no_grad():
+        model.prototypes.copy_(torch.rand(5, 8))
+    obs = [1.0, 2.0, 3.0, 4.0, 4.5, 3.5, 2.5, 1.5, 6.0, 0.4]
+    ctl = RetrainingController(model, 0.3, RetrainConfig(lr=0.05))
+    a = ctl.act(obs)
+    score_before = score(model, obs, a)
+    for _ in range(5):
+        ctl.act(obs)
+        ctl.observe(obs, a, 1.0, None, False)
+    ctl.to_model(model)
+    assert score(model, obs, a) > score_before
+    # Negative rewards lower it.
+    ctl2 = RetrainingController(model, 0.3, RetrainConfig(lr=0.05, hidden="reward_gradient"))
+    s0 = score(model, obs, a)
+    ctl2.act(obs)
+    ctl2.observe(obs, a, -1.0, None, False)
+    ctl2.to_model(model)
+    assert score(model, obs, a) < s0
+
+
+def test_controller_matches_torch_prediction():
+    x, y = toy_set()
+    model = train_ann(x, y, np.arange(len(y)), ann_config({"epochs": 5}), LOW, HIGH).model
+    ctl = ANNController(model, 0.3)
+    pred = model.predict(x)
+    for obs, p in zip(x[:200].tolist(), pred[:200]):
+        if p < 4:
+            assert ctl.motion_action(obs) == p
+
+
+def test_model_file_round_trip(tmp_path):
+    x, y = toy_set()
+    model = train_ann(x, y, np.arange(len(y)), ann_config({"epochs": 3}), LOW, HIGH).model
+    path = tmp_path / "m.pt"
+    save_model(model, path, extra={"note": "x"})
+    payload = torch.load(path, weights_only=True)  # plain data only
+    assert payload["arch"]["n_hidden"] == 8
+    loaded, meta = load_model(path)
+    assert meta == {"note": "x"}
+    assert np.array_equal(loaded.predict(x), model.predict(x))
+
+
+def test_bad_model_files(tmp_path):
+    x, y = toy_set()
+    model = train_ann(x, y, np.arange(len(y)), ann_config({"epochs": 1}), LOW, HIGH).model
+    good = tmp_path / "good.pt"
+    save_model(model, good)
+    data = good.read_bytes()
+    (tmp_path / "trunc.pt").write_bytes(data[: len(data) // 3])
+    with pytest.raises(ModelFileError, match=r"trunc\.pt: unreadable model file"):
+        load_model(tmp_path / "trunc.pt")
+    with pytest.raises(ModelFileError, match="no such model file"):
+        load_model(tmp_path / "none.pt")
+    (tmp_path / "evil.pt").write_bytes(pickle.dumps(object()))
+    with pytest.raises(ModelFileError, match=r"evil\.pt: unreadable"):
+        load_model(tmp_path / "evil.pt")
+    torch.save({"format": "qann-ann/1", "arch": {"n_inputs": 10, "n_hidden": 8, "n_outputs": 5},
+                "state_dict": {"hidden.weight": torch.zeros(3, 3)}}, tmp_path / "shape.pt")
+    with pytest.raises(ModelFileError, match=r"shape\.pt: inconsistent model file"):
+        load_model(tmp_path / "shape.pt")
+    torch.save({"weights": torch.zeros(2)}, tmp_path / "other.pt")
+    with pytest.raises(ModelFileError, match=r"other\.pt: not a qann-ann/1 model file"):
+        load_model(tmp_path / "other.pt")
+    sd = {k: v.clone() for k, v in model.state_dict().items()}
+    sd["prototypes"][0, 0] = float("nan")
+    torch.save({"format": "qann-ann/1", "arch": {"n_inputs": 10, "n_hidden": 8, "n_outputs": 5}, "state_dict": sd},
+               tmp_path / "nan.pt")
+    with pytest.raises(ModelFileError, match="non-finite"):
+        load_model(tmp_path / "nan.pt")
+
+
+def test_train_and_retrain_stages(tmp_path):
+    cfg = yaml.safe_load(compose_params(ROOT / "conf", ["experiment=debug", "ann.a=1"]))
+    paths = Paths(cfg, tmp_path)
+    generate_worlds.run(cfg, paths, progress=False)
+    qlearn.run(cfg, paths, progress=False)
+    export_qtable.run(cfg, paths, progress=False)
+    m = train_ann_stage.run(cfg, paths, progress=False)
+    assert m["hidden_size"] == 5 and 0 <= m["train_accuracy"] <= 1
+    assert set(m["val_per_action_recall"]) == {"forward", "left", "right", "rotate", "stop"}
+    assert torch.load(paths.models / "qann.pt", weights_only=True)["arch"]["n_hidden"] == 5
+    r = retrain_ann.run(cfg, paths, progress=False)
+    assert r["episodes"] == 6 and r["updates"] > 0
+    for key in ("success_rate", "mean_path_length", "collision_rate"):
+        assert key in r["before"] and key in r["after"]
+    model, meta = load_model(paths.models / "qann_retrained.pt")
+    assert model.n_hidden == 5 and meta["retrain"]["episodes"] == 6
+    assert (paths.plots / "train_ann_curve.csv").is_file() and (paths.plots / "retrain_ann_curve.csv").is_file()
