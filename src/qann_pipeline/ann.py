@@ -243,7 +243,7 @@ def train_ann(x: np.ndarray, y: np.ndarray, state_ids: np.ndarray, cfg: ANNConfi
         curve.append({"epoch": epoch + 1, "loss": total_loss / len(yt), "train_accuracy": tr_acc,
                       "val_accuracy": va_acc if len(yv) else None})
         if bar is not None:
-            bar.set_postfix(train=f"{tr_acc:.3f}", val=f"{va_acc:.3f}")
+            bar.set_postfix(train=f"{tr_acc:.3f}", val=f"{va_acc:.3f}", refresh=False)
         if va_acc > best[0]:
             best = (va_acc, epoch + 1, {k: v.clone() for k, v in model.state_dict().items()})
         elif epoch + 1 - best[1] >= cfg.patience:

@@ -334,7 +334,7 @@ def train(worlds: list, env_cfg: EnvConfig, reward_cfg: RewardConfig, q_cfg: QLe
             if episode % 50 == 0:
                 recent = curve[-200:]
                 bar.set_postfix(success=f"{sum(c['success'] for c in recent) / len(recent):.2f}", eps=f"{eps:.2f}",
-                                states=sum(1 for v in visits if v[0] or v[1] or v[2] or v[3]))
+                                states=sum(1 for v in visits if v[0] or v[1] or v[2] or v[3]), refresh=False)
         if (episode + 1) % q_cfg.eval_every == 0:
             evaluate(episode + 1)
         if len(window_dq) == q_cfg.convergence.window and max(window_dq) < q_cfg.convergence.tol:
