@@ -155,3 +155,67 @@ stages:
           cache: false
           x: episode
           y: success_rate
+
+  train_dqn:
+    cmd: python -m qann_pipeline.stages.train_dqn
+    deps:
+      - src/qann_pipeline/stages/train_dqn.py
+      - src/qann_pipeline/stages/common.py
+      - src/qann_pipeline/dqn.py
+      - src/qann_pipeline/reward.py
+      - src/qann_pipeline/envs
+      - ${paths.train_worlds}
+    params:
+      - env
+      - reward
+      - dqn
+      - paths.train_worlds
+      - paths.models
+      - paths.metrics
+      - paths.plots
+    outs:
+      - ${paths.models}/dqn.zip
+    metrics:
+      - ${paths.metrics}/train_dqn.json:
+          cache: false
+    plots:
+      - ${paths.plots}/train_dqn_curve.csv:
+          cache: false
+          x: timestep
+          y: success_rate
+
+  evaluate:
+    cmd: python -m qann_pipeline.stages.evaluate
+    deps:
+      - src/qann_pipeline/stages/evaluate.py
+      - src/qann_pipeline/stages/common.py
+      - src/qann_pipeline/evaluation.py
+      - src/qann_pipeline/metrics.py
+      - src/qann_pipeline/controllers.py
+      - src/qann_pipeline/dqn.py
+      - src/qann_pipeline/ann.py
+      - src/qann_pipeline/qlearning.py
+      - src/qann_pipeline/planners.py
+      - src/qann_pipeline/envs
+      - ${paths.unseen_worlds}
+      - ${paths.qtable}/qtable.npz
+      - ${paths.models}/qann.pt
+      - ${paths.models}/qann_retrained.pt
+      - ${paths.models}/dqn.zip
+    params:
+      - env
+      - reward
+      - evaluate
+      - paths.unseen_worlds
+      - paths.qtable
+      - paths.models
+      - paths.eval
+      - paths.metrics
+    outs:
+      - ${paths.eval}/episodes.csv:
+          cache: false
+      - ${paths.eval}/trajectories.csv:
+          cache: false
+    metrics:
+      - ${paths.metrics}/evaluate.json:
+          cache: false

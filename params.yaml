@@ -5,6 +5,7 @@ paths:
   models: data/models
   metrics: reports/metrics
   plots: reports/plots
+  eval: reports/eval
 env:
   robot:
     radius: 0.25
@@ -157,3 +158,41 @@ retrain:
   lr_hidden: 0.001
   max_steps: 500
   eval_every: 100
+dqn:
+  total_timesteps: 200000
+  seed: 0
+  max_steps: 500
+  eval_freq: 10000
+  eval_tasks: 10
+  hyperparams:
+    learning_rate: 0.00063
+    buffer_size: 50000
+    learning_starts: 1000
+    batch_size: 128
+    gamma: 0.99
+    train_freq: 4
+    gradient_steps: 1
+    target_update_interval: 250
+    exploration_fraction: 0.12
+    exploration_initial_eps: 1.0
+    exploration_final_eps: 0.05
+    policy_kwargs:
+      net_arch:
+      - 256
+      - 256
+evaluate:
+  methods:
+  - q_only
+  - q_ann
+  - q_ann_retrained
+  - dqn
+  - straight_to_goal
+  - random
+  max_steps: 500
+  bootstrap_samples: 2000
+  seed: 0
+  trajectory_worlds: 3
+  on_invalid_world: skip
+  straight_to_goal:
+    near: 0.5
+    bearing_tolerance: 0.3

@@ -10,5 +10,7 @@ defaults:
   - qlearning: default
   - ann: default
   - retrain: default
+  - dqn: default
+  - evaluate: default
   - experiment: null   # e.g. experiment=debug: tiny budgets for tests
   - _self_

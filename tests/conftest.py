@@ -18,3 +18,31 @@ def cluttered_world() -> World:
         (Rect((5.0, 5.0), (1.0, 3.0), 0.3), Circle((2.5, 7.0), 0.6), Rect((7.5, 2.5), (2.0, 0.4), -0.5)),
         (Task((1.0, 1.0), 0.0, (9.0, 9.0)), Task((1.0, 9.0), -math.pi / 2, (9.0, 1.0))),
     )
+
+
+@pytest.fixture(scope="session")
+def debug_pipeline(tmp_path_factory):
+    """Every stage once on the `debug` experiment (tiny budgets) in a temporary folder."""
+    from pathlib import Path
+
+    import yaml
+
+    from qann_pipeline.cli import compose_params
+    from qann_pipeline.stages import (
+        evaluate,
+        export_qtable,
+        generate_worlds,
+        qlearn,
+        retrain_ann,
+        train_ann,
+        train_dqn,
+    )
+    from qann_pipeline.stages.common import Paths
+
+    root = tmp_path_factory.mktemp("debug_pipeline")
+    cfg = yaml.safe_load(compose_params(Path(__file__).resolve().parents[1] / "conf", ["experiment=debug"]))
+    paths = Paths(cfg, root)
+    metrics = {}
+    for stage in (generate_worlds, qlearn, export_qtable, train_ann, retrain_ann, train_dqn, evaluate):
+        metrics[stage.__name__.rsplit(".", 1)[-1]] = stage.run(cfg, paths, progress=False)
+    return cfg, paths, metrics

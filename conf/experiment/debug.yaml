@@ -17,3 +17,16 @@ retrain:
   episodes: 6
   max_steps: 100
   eval_every: 3
+dqn:
+  total_timesteps: 600
+  eval_freq: 300
+  eval_tasks: 2
+  hyperparams:
+    learning_starts: 100
+    buffer_size: 1000
+    batch_size: 32
+    policy_kwargs: {net_arch: [16, 16]}
+evaluate:
+  bootstrap_samples: 200
+  trajectory_worlds: 1
+  max_steps: 100

@@ -6,3 +6,4 @@ qtable: data/qtable
 models: data/models
 metrics: reports/metrics
 plots: reports/plots
+eval: reports/eval

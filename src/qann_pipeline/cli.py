@@ -6,6 +6,7 @@
     qann bench env                              env steps/s against raw pymunk
     qann bench qlearn                           Q-learning steps/s against the env alone
     qann bench ann                              ANN inference per step against the env step
+    qann evaluate --worlds PATH... --out DIR    every method on any world files
     qann params                                 compose params.yaml from conf/ (as DVC does)
 
 Commands that need config read the ``params.yaml`` of the current folder when there is one
@@ -111,6 +112,55 @@ def cmd_bench_ann(args) -> int:
     return 0
 
 
+def cmd_evaluate(args) -> int:
+    from .envs.config import env_config
+    from .evaluation import (
+        METHODS,
+        EvaluationError,
+        ModelFiles,
+        evaluate_config,
+        evaluate_worlds,
+        load_controllers,
+        load_worlds_for_eval,
+        summarize,
+        write_results,
+    )
+    from .reward import reward_config
+    from .stages.common import Paths
+
+    params = _params(args.params)
+    env_cfg = env_config(params.get("env"))
+    e_data = dict(params.get("evaluate") or {})
+    if args.methods:
+        e_data["methods"] = [m.strip() for m in args.methods.split(",") if m.strip()]
+    if args.on_invalid:
+        e_data["on_invalid_world"] = args.on_invalid
+    e_cfg = evaluate_config(e_data)
+    paths = Paths(params)
+    files = ModelFiles.in_dir(Path(args.models)) if args.models else ModelFiles.in_dir(paths.models, paths.qtable)
+    try:
+        worlds, bad = load_worlds_for_eval(args.worlds, env_cfg.robot.radius, e_cfg.on_invalid_world)
+        for line in bad:
+            print(f"skipped: {line}", file=sys.stderr)
+        controllers = load_controllers(e_cfg.methods, files, env_cfg, e_cfg)
+    except EvaluationError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    episodes, traj = evaluate_worlds(worlds, controllers, env_cfg, reward_config(params.get("reward")), e_cfg,
+                                     progress=not args.quiet)
+    summary = summarize(episodes, e_cfg)
+    summary["worlds"] = len(worlds)
+    summary["skipped_worlds"] = bad
+    write_results(Path(args.out), episodes, traj, summary)
+    for m, v in summary["methods"].items():
+        pr = v["path_ratio"]["value"]
+        print(f"{m:18s} success {v['success_rate']['value']:.2f}  collisions {v['collision_rate']['value']:.2f}  "
+              f"SPL {v['spl']['value']:.2f}  path ratio {'n/a' if pr is None else f'{pr:.3f}'}  (n = {v['n_episodes']})")
+    print(f"wrote {args.out}/episodes.csv, trajectories.csv, evaluate.json ({len(worlds)} worlds, "
+          f"{len(bad)} skipped; methods known: {', '.join(METHODS)})")
+    return 0
+
+
 def compose_params(config_dir: str | Path = "conf", overrides: list[str] | None = None) -> str:
     """The YAML that DVC's Hydra composition writes to params.yaml (compose, resolve, dump)."""
     from hydra import compose, initialize_config_dir
@@ -184,6 +234,18 @@ def build_parser() -> argparse.ArgumentParser:
     ba.add_argument("--repeats", type=int, default=3)
     ba.add_argument("--seed", type=int, default=0)
     ba.set_defaults(func=cmd_bench_ann)
+
+    ev = sub.add_parser("evaluate", help="evaluate the methods on any world files")
+    ev.add_argument("--worlds", nargs="+", required=True, help="world files or folders of *.json")
+    ev.add_argument("--methods", help="comma-separated subset (default: evaluate.methods)")
+    ev.add_argument("--models", help="folder with qtable.npz, qann.pt, qann_retrained.pt, dqn.zip "
+                                     "(default: the pipeline's data/qtable and data/models)")
+    ev.add_argument("--out", required=True, help="folder for episodes.csv, trajectories.csv, evaluate.json")
+    ev.add_argument("--on-invalid", choices=["skip", "refuse"], help="invalid world files: skip them (default) "
+                                                                      "or refuse to run")
+    ev.add_argument("--params")
+    ev.add_argument("--quiet", "-q", action="store_true")
+    ev.set_defaults(func=cmd_evaluate)
 
     pa = sub.add_parser("params", help="compose params.yaml from conf/ (what DVC does on `dvc exp run`)")
     pa.add_argument("overrides", nargs="*", help="Hydra overrides, e.g. env.max_steps=300")

@@ -32,6 +32,8 @@ def _is_number(value: Any) -> bool:
 
 
 def _convert(value: Any, hint: Any, key: str) -> Any:
+    if hint is Any:  # passed through as plain data (e.g. a library's keyword arguments)
+        return value
     origin = typing.get_origin(hint)
     args = typing.get_args(hint)
     if origin in (typing.Union, types.UnionType):

@@ -169,3 +169,25 @@ class ANNController(Controller):
             model.hidden.weight.copy_(torch.as_tensor(self.w, dtype=torch.float32))
             model.hidden.bias.copy_(torch.as_tensor(self.b, dtype=torch.float32))
             model.prototypes.copy_(torch.as_tensor(self.rows, dtype=torch.float32))
+
+
+class StraightToGoalController(Controller):
+    """A reactive reference: turn towards the goal, go forward, and turn away (to the side with
+    more room) when a front sonar (#2..#5, within 30 deg of the heading) reads nearer than
+    ``near`` [m]. No learning, no memory: it can loop, and that is part of what it shows."""
+
+    name = "straight_to_goal"
+
+    def __init__(self, goal_radius: float, near: float = 0.5, bearing_tolerance: float = 0.3):
+        super().__init__(goal_radius)
+        self.near = near
+        self.tol = bearing_tolerance
+
+    def motion_action(self, obs) -> int:
+        if min(obs[2:6]) < self.near:
+            return 1 if obs[0] + obs[1] > obs[6] + obs[7] else 2  # left if the left has more room
+        if obs[9] > self.tol:
+            return 1
+        if obs[9] < -self.tol:
+            return 2
+        return 0

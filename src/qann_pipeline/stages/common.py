@@ -18,6 +18,7 @@ class PathsConfig:
     models: str = "data/models"  # torch state_dicts (weights_only) and the DQN
     metrics: str = "reports/metrics"  # small JSON metrics, committed
     plots: str = "reports/plots"  # small CSV curves, committed
+    eval: str = "reports/eval"  # per-episode results and trajectories, committed
 
 
 class Paths:

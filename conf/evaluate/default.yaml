@@ -1,0 +1,10 @@
+# Evaluation on the unseen worlds (DESIGN.md section 5).
+methods: [q_only, q_ann, q_ann_retrained, dqn, straight_to_goal, random]
+max_steps: 500            # per episode, as in training; then a time-out
+bootstrap_samples: 2000   # resamples of worlds for the 95 % intervals
+seed: 0                   # seeds the bootstrap and the random method
+trajectory_worlds: 3      # the first 3 unseen worlds keep every method's path for the figures
+on_invalid_world: skip    # qann evaluate on a user's files: skip (report) or refuse invalid ones
+straight_to_goal:
+  near: 0.5               # [m] a front sonar (within 30 deg) nearer than this: turn away
+  bearing_tolerance: 0.3  # [rad] turn towards the goal beyond this (the paper preset's bearing edge)

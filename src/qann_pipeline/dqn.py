@@ -1,0 +1,218 @@
+"""The DQN baseline: stable-baselines3's ``DQN("MlpPolicy")`` on the same environment.
+
+Same worlds, same tasks, same 4 motion actions, same stop rule (the env ends the episode at the
+goal), same reward (eq. 4-5 with the configured terms); the observation is the continuous 10-d
+one, scaled to [0, 1] as the Q-ANN sees it. Hyperparameters live in ``conf/dqn/default.yaml``
+under SB3's own names, as rl-baselines3-zoo keeps them.
+
+The model is saved as SB3's zip. For evaluation we never unpickle it: :func:`load_policy` reads
+only the zip's ``policy.pth`` (a torch state_dict, ``weights_only=True``) into a Q-network built
+from the config.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import tempfile
+import time
+import zipfile
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from .ann import input_bounds
+from .config import from_mapping, require
+from .controllers import Controller
+from .envs.config import N_MOTION_ACTIONS
+
+
+@dataclass(frozen=True)
+class DQNConfig:
+    total_timesteps: int = 200_000  # env steps of training (see conf/dqn/default.yaml)
+    seed: int = 0
+    max_steps: int = 500  # per training episode (time-outs bootstrap: SB3 handles truncation)
+    eval_freq: int = 10_000  # env steps between EvalCallback evaluations
+    eval_tasks: int = 10  # training tasks the EvalCallback runs (first of each world, cycling)
+    hyperparams: dict[str, Any] = field(default_factory=dict)  # SB3's DQN(...) keyword arguments
+
+    def check(self, prefix: str) -> None:
+        require(self.total_timesteps >= 1, f"{prefix}.total_timesteps", "must be >= 1")
+        require(self.max_steps >= 1, f"{prefix}.max_steps", "must be >= 1")
+        require(self.eval_freq >= 1, f"{prefix}.eval_freq", "must be >= 1")
+        require(self.eval_tasks >= 1, f"{prefix}.eval_tasks", "must be >= 1")
+        allowed = {"learning_rate", "buffer_size", "learning_starts", "batch_size", "tau", "gamma", "train_freq",
+                   "gradient_steps", "target_update_interval", "exploration_fraction", "exploration_initial_eps",
+                   "exploration_final_eps", "max_grad_norm", "policy_kwargs"}
+        for k in self.hyperparams:
+            require(k in allowed, f"{prefix}.hyperparams.{k}", f"not a DQN hyperparameter we pass (allowed: {sorted(allowed)})")
+        pk = self.hyperparams.get("policy_kwargs", {}) or {}
+        require(set(pk) <= {"net_arch"}, f"{prefix}.hyperparams.policy_kwargs", "only net_arch is supported")
+
+
+def dqn_config(data=None, prefix: str = "dqn") -> DQNConfig:
+    if isinstance(data, DQNConfig):
+        return data
+    return from_mapping(DQNConfig, data, prefix)
+
+
+def net_arch(cfg: DQNConfig) -> list[int]:
+    return list((cfg.hyperparams.get("policy_kwargs") or {}).get("net_arch", [64, 64]))
+
+
+class TrainingTasksEnv(gym.Env):
+    """The training worlds' tasks as one env for SB3: each reset runs the next task in a
+    round-robin over worlds and tasks; 4 motion actions; observations scaled to [0, 1]."""
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, worlds, env_cfg, reward_cfg, tasks: list[tuple[int, int]] | None = None):
+        from .envs import PioneerNavEnv
+
+        self.envs = [PioneerNavEnv(world=w, config=env_cfg, reward=reward_cfg) for w in worlds]
+        if tasks is None:
+            per_world = [[(w, t) for t in range(len(world.tasks))] for w, world in enumerate(worlds)]
+            tasks = [lst[k % len(lst)] for k in range(max(map(len, per_world))) for lst in per_world]
+        self.tasks = tasks
+        self._next = 0
+        max_d = max(math.hypot(*w.size) for w in worlds)
+        low, high = input_bounds((env_cfg.sonar.min_range, env_cfg.sonar.max_range), max_d)
+        self.low = np.array(low, dtype=np.float32)
+        self.span = np.array(high, dtype=np.float32) - self.low
+        self.observation_space = spaces.Box(0.0, 1.0, shape=(10,), dtype=np.float32)
+        self.action_space = spaces.Discrete(N_MOTION_ACTIONS)
+        self._env = self.envs[0]
+
+    def _scale(self, obs):
+        return np.clip((obs - self.low) / self.span, 0.0, 1.0).astype(np.float32)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        if seed is not None:
+            for k, env in enumerate(self.envs):
+                env.reset(seed=seed + k)
+        w, t = self.tasks[self._next % len(self.tasks)]
+        self._next += 1
+        self._env = self.envs[w]
+        obs, info = self._env.reset(options={"task": t})
+        return self._scale(obs), info
+
+    def step(self, action):
+        obs, r, term, trunc, info = self._env.step(int(action))
+        return self._scale(obs), r, term, trunc, info
+
+
+def train_dqn(worlds, env_cfg, reward_cfg, cfg: DQNConfig, progress: bool = False):
+    """Train SB3's DQN; returns the model, the EvalCallback's curve and the wall time."""
+    import torch
+    from stable_baselines3 import DQN
+    from stable_baselines3.common.callbacks import EvalCallback
+    from stable_baselines3.common.monitor import Monitor
+
+    torch.set_num_threads(1)
+    ecfg = replace(env_cfg, max_steps=cfg.max_steps)
+    env = Monitor(TrainingTasksEnv(worlds, ecfg, reward_cfg))
+    per_world = [[(w, t) for t in range(len(world.tasks))] for w, world in enumerate(worlds)]
+    flat = [lst[k % len(lst)] for k in range(max(map(len, per_world))) for lst in per_world]
+    eval_tasks = flat[: cfg.eval_tasks]
+    eval_env = Monitor(TrainingTasksEnv(worlds, ecfg, reward_cfg, tasks=eval_tasks))
+    hp = dict(cfg.hyperparams)
+    hp["policy_kwargs"] = {"net_arch": net_arch(cfg)}
+    model = DQN("MlpPolicy", env, device="cpu", seed=cfg.seed, verbose=0, **hp)
+    with tempfile.TemporaryDirectory() as log_dir:  # EvalCallback keeps its history only with a log path
+        callback = EvalCallback(eval_env, n_eval_episodes=len(eval_tasks), eval_freq=cfg.eval_freq,
+                                deterministic=True, log_path=log_dir, best_model_save_path=None, verbose=0)
+        start = time.perf_counter()
+        model.learn(total_timesteps=cfg.total_timesteps, callback=callback, progress_bar=progress)
+        wall = time.perf_counter() - start
+    curve = []
+    for k, ts in enumerate(callback.evaluations_timesteps):
+        succ = callback.evaluations_successes[k] if k < len(callback.evaluations_successes) else []
+        curve.append({"timestep": int(ts), "mean_reward": float(np.mean(callback.evaluations_results[k])),
+                      "mean_length": float(np.mean(callback.evaluations_length[k])),
+                      "success_rate": float(np.mean(succ)) if len(succ) else None})
+    return model, curve, wall
+
+
+META_NAME = "qann_meta.json"
+
+
+def save_dqn(model, path: str | Path, input_low, input_high, arch: list[int]) -> None:
+    """SB3's zip, plus ``qann_meta.json`` inside it: the input scaling and the network shape, so
+    that :func:`load_policy` rebuilds the Q-network without unpickling anything."""
+    import json
+
+    from .io import atomic_path
+
+    with atomic_path(path) as tmp:
+        model.save(tmp)
+        with zipfile.ZipFile(tmp, "a") as zf:
+            zf.writestr(META_NAME, json.dumps({"format": "qann-dqn/1", "input_low": list(map(float, input_low)),
+                                               "input_high": list(map(float, input_high)), "net_arch": list(arch)}))
+
+
+class DQNFileError(ValueError):
+    """A DQN zip is missing, truncated or does not match the configured network."""
+
+
+def load_policy(path: str | Path):
+    """The trained Q-network and its input bounds from the zip, reading only ``policy.pth``
+    (a torch state_dict, ``weights_only=True``) and ``qann_meta.json``; SB3's ``DQN.load`` would
+    unpickle the zip's ``data``."""
+    import json
+
+    import torch
+    from stable_baselines3.dqn.policies import DQNPolicy
+
+    path = Path(path)
+    if not path.is_file():
+        raise DQNFileError(f"{path}: no such DQN model file")
+    try:
+        with zipfile.ZipFile(path) as zf:
+            blob = zf.read("policy.pth")
+            meta = json.loads(zf.read(META_NAME))
+        state = torch.load(io.BytesIO(blob), map_location="cpu", weights_only=True)
+        arch = [int(n) for n in meta["net_arch"]]
+        low, high = meta["input_low"], meta["input_high"]
+        if len(low) != 10 or len(high) != 10:
+            raise ValueError("input bounds must have 10 values")
+    except Exception as exc:
+        raise DQNFileError(f"{path}: unreadable DQN model file ({type(exc).__name__}: {exc})") from None
+    policy = DQNPolicy(spaces.Box(0.0, 1.0, shape=(10,), dtype=np.float32), spaces.Discrete(N_MOTION_ACTIONS),
+                       lr_schedule=lambda _: 0.0, net_arch=arch)
+    try:
+        policy.load_state_dict(state)
+    except Exception as exc:
+        raise DQNFileError(f"{path}: policy.pth does not match net_arch {arch} ({type(exc).__name__})") from None
+    policy.set_training_mode(False)
+    return policy, low, high
+
+
+class DQNController(Controller):
+    """Greedy on the DQN's Q-network (numpy forward pass), observations scaled as in training."""
+
+    name = "dqn"
+
+    def __init__(self, policy, goal_radius: float, input_low, input_high):
+        """``policy``, ``input_low``, ``input_high`` as :func:`load_policy` returns them."""
+        super().__init__(goal_radius)
+        layers = [m for m in policy.q_net.q_net if hasattr(m, "weight")]
+        self.weights = [(m.weight.detach().numpy().astype(np.float64), m.bias.detach().numpy().astype(np.float64))
+                        for m in layers]
+        self.low = np.asarray(input_low, dtype=np.float64)
+        self.span = np.asarray(input_high, dtype=np.float64) - self.low
+
+    def q_values(self, obs) -> np.ndarray:
+        x = np.clip((np.asarray(obs, dtype=np.float64) - self.low) / self.span, 0.0, 1.0)
+        for k, (w, b) in enumerate(self.weights):
+            x = w @ x + b
+            if k < len(self.weights) - 1:
+                x = np.maximum(x, 0.0)  # SB3's default activation: ReLU
+        return x
+
+    def motion_action(self, obs) -> int:
+        return int(np.argmax(self.q_values(obs)))

@@ -1,0 +1,206 @@
+"""Evaluation on unseen worlds (DESIGN.md section 5): every method runs the same tasks.
+
+Methods: ``q_only`` (greedy on the table; the share of its steps in states the table never
+visited is reported), ``q_ann`` (supervised), ``q_ann_retrained``, ``dqn`` (SB3), and the
+references ``straight_to_goal`` (reactive) and ``random``; every task also gets its optimal length
+from the planner (robot radius inflated).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .config import from_mapping, require
+from .controllers import QTableController, RandomController, StraightToGoalController, run_episode
+
+METHODS = ("q_only", "q_ann", "q_ann_retrained", "dqn", "straight_to_goal", "random")
+LEARNED = {"q_only": "qtable", "q_ann": "qann", "q_ann_retrained": "qann_retrained", "dqn": "dqn"}
+
+
+@dataclass(frozen=True)
+class StraightToGoalConfig:
+    near: float = 0.5  # [m] a front sonar nearer than this makes it turn away
+    bearing_tolerance: float = 0.3  # [rad] it turns towards the goal beyond this bearing
+
+    def check(self, prefix: str) -> None:
+        require(self.near > 0, f"{prefix}.near", "must be > 0")
+        require(0 < self.bearing_tolerance < math.pi, f"{prefix}.bearing_tolerance", "must be in (0, pi)")
+
+
+@dataclass(frozen=True)
+class EvaluateConfig:
+    methods: tuple[str, ...] = METHODS  # which methods run
+    max_steps: int = 500  # per episode; then a time-out
+    bootstrap_samples: int = 2000  # resamples of worlds for the 95 % intervals
+    seed: int = 0  # seeds the bootstrap and the random method
+    trajectory_worlds: int = 3  # the first k unseen worlds keep every method's (x, y) per step
+    on_invalid_world: str = "skip"  # skip: report and go on; refuse: stop before running anything
+    straight_to_goal: StraightToGoalConfig = StraightToGoalConfig()
+
+    def check(self, prefix: str) -> None:
+        require(len(self.methods) >= 1, f"{prefix}.methods", "needs at least one method")
+        for m in self.methods:
+            require(m in METHODS, f"{prefix}.methods", f"unknown method {m!r} (known: {', '.join(METHODS)})")
+        require(len(set(self.methods)) == len(self.methods), f"{prefix}.methods", "repeats a method")
+        require(self.max_steps >= 1, f"{prefix}.max_steps", "must be >= 1")
+        require(self.bootstrap_samples >= 100, f"{prefix}.bootstrap_samples", "must be >= 100")
+        require(self.trajectory_worlds >= 0, f"{prefix}.trajectory_worlds", "must be >= 0")
+        require(self.on_invalid_world in ("skip", "refuse"), f"{prefix}.on_invalid_world", "must be skip or refuse")
+
+
+def evaluate_config(data=None, prefix: str = "evaluate") -> EvaluateConfig:
+    if isinstance(data, EvaluateConfig):
+        return data
+    return from_mapping(EvaluateConfig, data, prefix)
+
+
+@dataclass(frozen=True)
+class ModelFiles:
+    qtable: Path
+    qann: Path
+    qann_retrained: Path
+    dqn: Path
+
+    @classmethod
+    def in_dir(cls, models_dir: Path, qtable_dir: Path | None = None) -> "ModelFiles":
+        q = qtable_dir if qtable_dir is not None else models_dir
+        return cls(q / "qtable.npz", models_dir / "qann.pt", models_dir / "qann_retrained.pt", models_dir / "dqn.zip")
+
+
+class EvaluationError(ValueError):
+    """A model file a requested method needs is missing or broken, or no world is usable."""
+
+
+def load_controllers(methods, files: ModelFiles, env_cfg, cfg: EvaluateConfig) -> dict:
+    """Every requested controller, or an :class:`EvaluationError` before any episode runs."""
+    from .ann import ModelFileError, load_model
+    from .controllers import ANNController
+    from .dqn import DQNController, DQNFileError, load_policy
+    from .qlearning import QTableError, load_qtable
+    from .quantize import Quantizer
+
+    out = {}
+    missing = [str(getattr(files, LEARNED[m])) for m in methods if m in LEARNED and not getattr(files, LEARNED[m]).is_file()]
+    if missing:
+        raise EvaluationError("model files not found: " + ", ".join(missing) + " (run `dvc repro`, or pass --models DIR "
+                              "holding qtable.npz, qann.pt, qann_retrained.pt, dqn.zip, or leave those methods out)")
+    gr = env_cfg.goal_radius
+    try:
+        for m in methods:
+            if m == "q_only":
+                t = load_qtable(files.qtable)
+                q = Quantizer(t.quantization, (env_cfg.sonar.min_range, env_cfg.sonar.max_range))
+                out[m] = QTableController(t.q.tolist(), t.visits, q, gr)
+            elif m in ("q_ann", "q_ann_retrained"):
+                model, _ = load_model(getattr(files, LEARNED[m]))
+                out[m] = ANNController(model, gr)
+            elif m == "dqn":
+                policy, low, high = load_policy(files.dqn)
+                out[m] = DQNController(policy, gr, low, high)
+            elif m == "straight_to_goal":
+                s = cfg.straight_to_goal
+                out[m] = StraightToGoalController(gr, s.near, s.bearing_tolerance)
+            elif m == "random":
+                out[m] = RandomController(gr, seed=cfg.seed)
+    except (QTableError, ModelFileError, DQNFileError) as exc:
+        raise EvaluationError(str(exc)) from None
+    return out
+
+
+def evaluate_worlds(worlds: list[tuple[str, object]], controllers: dict, env_cfg, reward_cfg, cfg: EvaluateConfig,
+                    progress: bool = False) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Run every controller on every task of ``worlds`` (name, World); returns the episodes
+    and the trajectories of the first ``cfg.trajectory_worlds`` worlds (the optimal path as
+    method ``optimal``)."""
+    from .envs import PioneerNavEnv
+    from .planners import VisibilityGraphPlanner
+
+    ecfg = replace(env_cfg, max_steps=cfg.max_steps)
+    rows, traj = [], []
+    it = enumerate(worlds)
+    if progress:
+        from tqdm import tqdm
+
+        it = tqdm(list(it), desc="evaluate", unit="world", mininterval=1.0)
+    for k, (name, world) in it:
+        planner = VisibilityGraphPlanner(world, env_cfg.robot.radius)
+        env = PioneerNavEnv(world=world, config=ecfg, reward=reward_cfg)
+        env.reset(seed=cfg.seed + k)
+        keep = k < cfg.trajectory_worlds
+        for t, task in enumerate(world.tasks):
+            plan = planner.plan(task.start, task.goal)
+            if keep:
+                traj.extend({"world": name, "task": t, "method": "optimal", "step": i, "x": x, "y": y}
+                            for i, (x, y) in enumerate(plan.waypoints))
+            for m, ctl in controllers.items():
+                r = run_episode(env, ctl, t, keep_trajectory=keep)
+                rows.append({
+                    "world": name, "task": t, "method": m, "success": int(r.success), "collision": int(r.collision),
+                    "timeout": int(r.timeout), "steps": r.steps, "path_length": r.path_length,
+                    "optimal_length": plan.length,
+                    "unvisited_share": (r.unvisited_steps / r.steps) if r.unvisited_steps is not None else None,
+                })
+                if keep:
+                    traj.extend({"world": name, "task": t, "method": m, "step": i, "x": x, "y": y}
+                                for i, (x, y) in enumerate(r.trajectory))
+    episodes = pd.DataFrame(rows)
+    return episodes, pd.DataFrame(traj, columns=["world", "task", "method", "step", "x", "y"])
+
+
+def summarize(episodes: pd.DataFrame, cfg: EvaluateConfig) -> dict:
+    from .metrics import method_metrics, paired
+
+    out = {"methods": {}, "paired": {}}
+    for m in [m for m in METHODS if m in set(episodes["method"])]:
+        d = episodes[episodes["method"] == m]
+        out["methods"][m] = method_metrics(d, cfg.bootstrap_samples, cfg.seed)
+        if m == "q_only":
+            share = d["unvisited_share"].astype(float)
+            out["methods"][m]["unvisited_share"] = float(share.mean())
+    for a in ("q_ann", "q_ann_retrained", "dqn"):
+        p = paired(episodes, a, "q_only", cfg.bootstrap_samples, cfg.seed)
+        if p is not None:
+            out["paired"][f"{a}_vs_q_only"] = p
+    return out
+
+
+def write_results(out_dir: Path, episodes: pd.DataFrame, trajectories: pd.DataFrame, summary: dict,
+                  json_path: Path | None = None) -> None:
+    """episodes.csv and trajectories.csv into ``out_dir``; the summary to ``json_path``
+    (default ``out_dir``/evaluate.json). Each file is written whole or not at all."""
+    from .io import atomic_write_json, atomic_write_text
+
+    out_dir = Path(out_dir)
+    atomic_write_text(out_dir / "episodes.csv", episodes.to_csv(index=False, float_format="%.6g"))
+    atomic_write_text(out_dir / "trajectories.csv", trajectories.to_csv(index=False, float_format="%.4f"))
+    atomic_write_json(json_path or out_dir / "evaluate.json", summary)
+
+
+def load_worlds_for_eval(paths, robot_radius: float, on_invalid: str = "skip"):
+    """World files or folders -> [(name, World)], and the problems of the invalid ones. With
+    ``refuse`` any invalid file stops it; with ``skip`` they are reported and left out."""
+    from .worlds import WorldError, load_world, world_files
+
+    files = world_files(paths)
+    good, bad = [], []
+    unique_stems = len(files) == len({x.stem for x in files})
+    for f in files:
+        try:
+            w = load_world(f, robot_radius)
+        except WorldError as exc:
+            bad.append(str(exc))
+            continue
+        if not w.tasks:
+            bad.append(f"{f}: tasks: the world has no tasks to evaluate")
+            continue
+        good.append((f.stem if unique_stems else str(f), w))
+    if bad and on_invalid == "refuse":
+        raise EvaluationError("invalid world files (nothing was run):\n" + "\n".join(bad))
+    if not good:
+        raise EvaluationError("no valid world files" + (":\n" + "\n".join(bad) if bad else f" in {list(map(str, paths))}"))
+    return good, bad
