@@ -219,3 +219,40 @@ stages:
     metrics:
       - ${paths.metrics}/evaluate.json:
           cache: false
+
+  report:
+    cmd: python -m qann_pipeline.stages.report
+    deps:
+      - src/qann_pipeline/stages/report.py
+      - src/qann_pipeline/report.py
+      - src/qann_pipeline/render.py
+      - ${paths.metrics}/generate_worlds.json
+      - ${paths.metrics}/qlearn.json
+      - ${paths.metrics}/train_ann.json
+      - ${paths.metrics}/retrain_ann.json
+      - ${paths.metrics}/train_dqn.json
+      - ${paths.metrics}/evaluate.json
+      - ${paths.plots}
+      - ${paths.eval}/trajectories.csv
+      - ${paths.unseen_worlds}
+    params:
+      - quantization.name
+      - reward
+      - qlearning.gamma
+      - qlearning.episodes
+      - qlearning.max_steps
+      - ann.a
+      - ann.trainer
+      - ann.lr_hidden
+      - ann.lr_kohonen
+      - retrain.episodes
+      - retrain.lr
+      - retrain.hidden
+      - dqn.total_timesteps
+      - evaluate.max_steps
+      - paths
+    outs:
+      - ${paths.reports}/report.md:
+          cache: false
+      - ${paths.reports}/figures:
+          cache: false

@@ -3,6 +3,7 @@ paths:
   unseen_worlds: data/worlds/unseen
   qtable: data/qtable
   models: data/models
+  reports: reports
   metrics: reports/metrics
   plots: reports/plots
   eval: reports/eval

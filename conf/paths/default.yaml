@@ -4,6 +4,7 @@ train_worlds: data/worlds/train
 unseen_worlds: data/worlds/unseen
 qtable: data/qtable
 models: data/models
+reports: reports
 metrics: reports/metrics
 plots: reports/plots
 eval: reports/eval

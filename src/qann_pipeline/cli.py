@@ -7,6 +7,8 @@
     qann bench qlearn                           Q-learning steps/s against the env alone
     qann bench ann                              ANN inference per step against the env step
     qann evaluate --worlds PATH... --out DIR    every method on any world files
+    qann sweep -m key=v1,v2 ...                 Hydra multirun of the whole pipeline (joblib launcher)
+    qann sweep-report DIR                       a multirun's jobs as one table and figures
     qann params                                 compose params.yaml from conf/ (as DVC does)
 
 Commands that need config read the ``params.yaml`` of the current folder when there is one
@@ -161,6 +163,21 @@ def cmd_evaluate(args) -> int:
     return 0
 
 
+def cmd_sweep_report(args) -> int:
+    from .sweep import sweep_report
+
+    try:
+        res = sweep_report(args.dir, args.out)
+    except FileNotFoundError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    out = args.out or args.dir
+    print(f"{res['jobs']} jobs, swept {', '.join(res['keys']) or 'nothing'}: wrote {out}/sweep.csv, "
+          f"sweep_summary.csv, sweep.md and {len(res['figures'])} figures")
+    print(res["markdown"])
+    return 0
+
+
 def compose_params(config_dir: str | Path = "conf", overrides: list[str] | None = None) -> str:
     """The YAML that DVC's Hydra composition writes to params.yaml (compose, resolve, dump)."""
     from hydra import compose, initialize_config_dir
@@ -247,6 +264,15 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--quiet", "-q", action="store_true")
     ev.set_defaults(func=cmd_evaluate)
 
+    sw = sub.add_parser("sweep", help="Hydra multirun of the whole pipeline (qann sweep -m key=v1,v2 ...)",
+                        add_help=False)
+    sw.add_argument("hydra_args", nargs=argparse.REMAINDER, help="Hydra's arguments: -m and overrides")
+    sw.set_defaults(func=None)
+    sr = sub.add_parser("sweep-report", help="gather a multirun folder into a table and figures")
+    sr.add_argument("dir", help="the multirun folder (multirun/<date>/<time>)")
+    sr.add_argument("--out", help="where to write (default: the folder itself)")
+    sr.set_defaults(func=cmd_sweep_report)
+
     pa = sub.add_parser("params", help="compose params.yaml from conf/ (what DVC does on `dvc exp run`)")
     pa.add_argument("overrides", nargs="*", help="Hydra overrides, e.g. env.max_steps=300")
     pa.add_argument("--config-dir", default="conf")
@@ -257,6 +283,15 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ["sweep"]:  # everything after `sweep` belongs to Hydra
+        from .sweep import hydra_sweep
+
+        rest = argv[1:]
+        config_dir = "conf"
+        if rest[:1] == ["--config-dir"] and len(rest) > 1:
+            config_dir, rest = rest[1], rest[2:]
+        return hydra_sweep(rest, config_dir)
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args) or 0)

@@ -16,6 +16,7 @@ class PathsConfig:
     unseen_worlds: str = "data/worlds/unseen"  # generated evaluation worlds
     qtable: str = "data/qtable"  # Q-table (npz) and its parquet export
     models: str = "data/models"  # torch state_dicts (weights_only) and the DQN
+    reports: str = "reports"  # report.md and figures/, committed
     metrics: str = "reports/metrics"  # small JSON metrics, committed
     plots: str = "reports/plots"  # small CSV curves, committed
     eval: str = "reports/eval"  # per-episode results and trajectories, committed

@@ -15,10 +15,11 @@ from ..envs.config import env_config
 from ..export import gather_samples, quantizer_for, samples_summary, tables_frame
 from ..io import atomic_path, atomic_write_json
 from ..qlearning import QTableError, load_qtable, qlearning_config
-from .common import Paths, load_split
+from .common import Paths, Timer, load_split
 
 
 def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, Any]:
+    timer = Timer().__enter__()
     env_cfg = env_config(cfg.get("env"))
     export_cfg = qlearning_config(cfg.get("qlearning")).export
     table = load_qtable(paths.qtable / "qtable.npz")
@@ -38,6 +39,8 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
         },
         "samples": samples_summary(samples),
     }
+    timer.__exit__(None, None, None)
+    metrics["wall_time_s"] = round(timer.seconds, 3)
     atomic_write_json(paths.metrics_file("export_qtable"), metrics)
     return metrics
 

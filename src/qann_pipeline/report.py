@@ -1,0 +1,316 @@
+"""The comparison report: ``reports/report.md`` and ``reports/figures/*.png``, generated from the
+pipeline's metrics, curves and trajectories. Nothing in it is written by hand: the verdict on the
+paper's claim ("Q-ANN finds shorter paths than Q-learning alone", section VI) is computed from the
+paired comparison by :func:`verdict`.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+METHOD_LABELS = {
+    "q_only": "Q-learning only",
+    "q_ann": "Q-ANN (supervised)",
+    "q_ann_retrained": "Q-ANN (retrained)",
+    "dqn": "DQN (SB3)",
+    "straight_to_goal": "straight-to-goal",
+    "random": "random",
+    "optimal": "optimal (planner)",
+}
+METHOD_COLORS = {
+    "q_only": "#d62728", "q_ann": "#9467bd", "q_ann_retrained": "#1f77b4", "dqn": "#ff7f0e",
+    "straight_to_goal": "#8c564b", "random": "#7f7f7f", "optimal": "#2ca02c",
+}
+PACKAGES = ("numpy", "pymunk", "gymnasium", "torch", "stable-baselines3", "hydra-core", "dvc", "pandas", "matplotlib")
+STAGES = ("generate_worlds", "qlearn", "export_qtable", "train_ann", "retrain_ann", "train_dqn", "evaluate")
+
+
+def verdict(pair: dict | None, name: str = "Q-ANN") -> tuple[str, str]:
+    """``holds`` / ``does not hold`` / ``not shown`` for "``name`` finds shorter paths than
+    Q-learning alone", from the paired path-length difference (``name`` - Q-only) on the tasks
+    both solved: its 95 % interval wholly below 0, wholly above 0, or containing 0."""
+    if not pair or pair.get("both_solved", 0) == 0 or pair["path_length_diff_m"]["value"] is None:
+        return "not shown", (f"The claim that {name} finds shorter paths than Q-learning alone is **not shown**: "
+                             "no unseen task was solved by both methods.")
+    d = pair["path_length_diff_m"]
+    lo, hi = d["ci95"]
+    n = pair["both_solved"]
+    ratio = pair["path_length_ratio"]["value"]
+    figures = (f"on the {n} unseen tasks both solved, {name}'s path is {d['value']:+.2f} m "
+               f"(95 % CI {lo:+.2f} to {hi:+.2f} m; ratio {ratio:.3f}) against Q-learning alone")
+    if lo is None or hi is None:
+        return "not shown", f"The claim that {name} finds shorter paths than Q-learning alone is **not shown**: {figures}."
+    if hi < 0:
+        return "holds", f"The claim that {name} finds shorter paths than Q-learning alone **holds** here: {figures}."
+    if lo > 0:
+        return "does not hold", (f"The claim that {name} finds shorter paths than Q-learning alone **does not hold** "
+                                 f"here: {figures}.")
+    return "not shown", (f"The claim that {name} finds shorter paths than Q-learning alone is **not shown**: "
+                         f"{figures}; the interval contains 0.")
+
+
+def _fmt(m: dict | None, pct: bool = False, digits: int = 3) -> str:
+    if not m or m.get("value") is None:
+        return "n/a"
+    v, (lo, hi) = m["value"], m["ci95"]
+    if pct:
+        return f"{100 * v:.1f} % [{100 * lo:.1f}, {100 * hi:.1f}]" if lo is not None else f"{100 * v:.1f} %"
+    return f"{v:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]" if lo is not None else f"{v:.{digits}f}"
+
+
+def summary_table(ev: dict) -> str:
+    lines = ["| method | success | collision | time-out | SPL | path ratio (successes) | episodes |",
+             "|---|---|---|---|---|---|---|"]
+    for m, v in ev["methods"].items():
+        lines.append(f"| {METHOD_LABELS.get(m, m)} | {_fmt(v['success_rate'], True)} | {_fmt(v['collision_rate'], True)} | "
+                     f"{_fmt(v['timeout_rate'], True)} | {_fmt(v['spl'])} | {_fmt(v['path_ratio'])} "
+                     f"(n = {v['path_ratio'].get('n', 0)}) | {v['n_episodes']} |")
+    return "\n".join(lines)
+
+
+def paired_table(ev: dict) -> str:
+    lines = ["| comparison | tasks both solved | path difference [m] | path ratio | shorter on | success difference |",
+             "|---|---|---|---|---|---|"]
+    for key, p in ev.get("paired", {}).items():
+        a = key.replace("_vs_q_only", "")
+        lines.append(f"| {METHOD_LABELS.get(a, a)} vs Q-learning only | {p['both_solved']} of {p['tasks']} | "
+                     f"{_fmt(p['path_length_diff_m'], digits=2)} | {_fmt(p['path_length_ratio'])} | "
+                     f"{_fmt(p['a_shorter_share'], True)} | {_fmt(p['success_rate_diff'], True)} |")
+    return "\n".join(lines)
+
+
+def _versions() -> dict[str, str]:
+    out = {}
+    for p in PACKAGES:
+        try:
+            out[p] = metadata.version(p)
+        except metadata.PackageNotFoundError:
+            out[p] = "not installed"
+    return out
+
+
+def _save(fig, path: Path) -> None:
+    from .io import atomic_path
+
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=110)
+
+
+def trajectory_figure(world, traj: pd.DataFrame, task: int, title: str, path: Path) -> None:
+    """The manner of the paper's Fig. 4 and 5: one world, every method's path, the optimal path,
+    start and goal."""
+    from matplotlib.figure import Figure
+
+    from .render import draw_world
+
+    fig = Figure(figsize=(6.4, 6.0))
+    ax = fig.add_axes([0.08, 0.08, 0.62, 0.84])
+    draw_world(ax, world, show_tasks=False)
+    t = world.tasks[task]
+    for m in ["optimal"] + [m for m in METHOD_LABELS if m != "optimal"]:
+        d = traj[(traj["method"] == m) & (traj["task"] == task)].sort_values("step")
+        if d.empty:
+            continue
+        ax.plot(d["x"], d["y"], "--" if m == "optimal" else "-", color=METHOD_COLORS[m], lw=2.2 if m == "optimal" else 1.4,
+                label=METHOD_LABELS[m], alpha=0.9)
+        if m != "optimal":
+            ax.plot(d["x"].iloc[-1], d["y"].iloc[-1], "x", color=METHOD_COLORS[m], ms=6)
+    ax.plot(*t.start, "o", color="black", ms=7, label="start")
+    ax.plot(*t.goal, "*", color="#2ca02c", ms=15, label="goal")
+    ax.set_title(title, fontsize=9)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
+    _save(fig, path)
+
+
+def curves_figure(plots: Path, path: Path) -> None:
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(11, 7.5))
+    axes = fig.subplots(2, 2)
+    ax = axes[0, 0]
+    f = plots / "qlearn_curve.csv"
+    if f.is_file():
+        c = pd.read_csv(f)
+        w = max(1, len(c) // 50)
+        ax.plot(c["episode"], c["success"].rolling(w, min_periods=1).mean(), label=f"training episodes (mean of {w})",
+                color="#999999")
+    f = plots / "qlearn_greedy.csv"
+    if f.is_file():
+        g = pd.read_csv(f)
+        ax.plot(g["episode"], g["success_rate"], "o-", label="greedy table, success", color="#d62728")
+        ax.plot(g["episode"], g["timeout_rate"], "s--", label="greedy table, time-outs", color="#d62728", alpha=0.5)
+    ax.set(title="Q-learning (training tasks)", xlabel="episode", ylabel="rate", ylim=(0, 1))
+    ax.legend(fontsize=7)
+    ax = axes[0, 1]
+    f = plots / "train_ann_curve.csv"
+    if f.is_file():
+        c = pd.read_csv(f)
+        ax.plot(c["epoch"], c["train_accuracy"], label="train")
+        if c["val_accuracy"].notna().any():
+            ax.plot(c["epoch"], c["val_accuracy"], label="held-out states")
+    ax.set(title="Q-ANN supervised training", xlabel="epoch", ylabel="accuracy")
+    ax.legend(fontsize=7)
+    ax = axes[1, 0]
+    f = plots / "retrain_ann_evals.csv"
+    if f.is_file():
+        c = pd.read_csv(f)
+        ax.plot(c["episode"], c["success_rate"], "o-", label="success")
+        ax.plot(c["episode"], c["collision_rate"], "s--", label="collisions")
+        ax.plot(c["episode"], c["timeout_rate"], "^:", label="time-outs")
+    ax.set(title="Q-ANN retraining (training tasks)", xlabel="retraining episode", ylabel="rate", ylim=(0, 1))
+    ax.legend(fontsize=7)
+    ax = axes[1, 1]
+    f = plots / "train_dqn_curve.csv"
+    if f.is_file():
+        c = pd.read_csv(f)
+        if c["success_rate"].notna().any():
+            ax.plot(c["timestep"], c["success_rate"], "o-", color="#ff7f0e", label="EvalCallback success")
+    ax.set(title="DQN (EvalCallback on training tasks)", xlabel="env step", ylabel="success rate", ylim=(0, 1))
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def summary_figure(ev: dict, path: Path) -> None:
+    from matplotlib.figure import Figure
+
+    methods = list(ev["methods"])
+    fig = Figure(figsize=(10, 3.6))
+    axes = fig.subplots(1, 3)
+    for ax, key, title in zip(axes, ("success_rate", "spl", "path_ratio"), ("success rate", "SPL", "path ratio (successes)")):
+        vals, los, his = [], [], []
+        for m in methods:
+            v = ev["methods"][m][key]
+            val = v["value"] if v["value"] is not None else np.nan
+            lo, hi = (v["ci95"] if v["ci95"][0] is not None else (val, val))
+            vals.append(val)
+            los.append(val - lo)
+            his.append(hi - val)
+        ax.bar(range(len(methods)), vals, yerr=[los, his], color=[METHOD_COLORS[m] for m in methods], capsize=3)
+        ax.set_xticks(range(len(methods)), [METHOD_LABELS[m] for m in methods], rotation=40, ha="right", fontsize=7)
+        ax.set_title(title + " (95 % CI over worlds)", fontsize=9)
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def _read(path: Path) -> dict:
+    return json.loads(path.read_text()) if path.is_file() else {}
+
+
+def build_report(cfg: dict[str, Any], paths, n_trajectory_figures: int = 3) -> dict:
+    """Write report.md and the figures; returns the verdicts."""
+    from .io import atomic_write_text
+    from .worlds import load_world
+
+    metrics = {s: _read(paths.metrics_file(s)) for s in STAGES}
+    ev = metrics["evaluate"]
+    if not ev:
+        raise FileNotFoundError(f"{paths.metrics_file('evaluate')}: no evaluation (run `dvc repro evaluate`)")
+    figures = paths.reports / "figures"
+    summary_figure(ev, figures / "summary.png")
+    curves_figure(paths.plots, figures / "learning_curves.png")
+    traj = pd.read_csv(paths.eval / "trajectories.csv")
+    traj_figs = []
+    for name in list(dict.fromkeys(traj["world"]))[:n_trajectory_figures]:
+        wpath = paths.unseen_worlds / f"{name}.json"
+        if not wpath.is_file():
+            continue
+        world = load_world(wpath, check_reachable=False)
+        d = traj[traj["world"] == name]
+        # the task with the longest optimal path shows the most
+        opt = d[d["method"] == "optimal"].groupby("task").apply(
+            lambda g: float(np.hypot(np.diff(g["x"]), np.diff(g["y"])).sum()), include_groups=False)
+        task = int(opt.idxmax()) if len(opt) else 0
+        f = figures / f"trajectories_{name}.png"
+        trajectory_figure(world, d, task, f"unseen {name}, task {task}", f)
+        traj_figs.append(f)
+    main_label, main_sentence = verdict(ev.get("paired", {}).get("q_ann_retrained_vs_q_only"), "the retrained Q-ANN")
+    sup_label, sup_sentence = verdict(ev.get("paired", {}).get("q_ann_vs_q_only"), "the supervised Q-ANN")
+    q, a, r, dq, gw = metrics["qlearn"], metrics["train_ann"], metrics["retrain_ann"], metrics["train_dqn"], metrics["generate_worlds"]
+    lines = [
+        "# Q-ANN reproduction: report",
+        "",
+        "Generated by `dvc repro` (stage `report`) from the metrics in `reports/metrics/`; do not edit by hand.",
+        "Paper: Xiao, Liao, Zhou, \"Mobile Robot Path Planning Based on Q-ANN\".",
+        "",
+        "## Verdict",
+        "",
+        main_sentence,
+        "",
+        sup_sentence,
+        "",
+        "Path lengths are compared on the tasks both methods solved; the success columns below say how many "
+        "that is. Intervals are 95 % percentile bootstraps over unseen worlds "
+        f"({ev['methods'][next(iter(ev['methods']))]['n_worlds']} worlds, one training seed).",
+        "",
+        "## Unseen worlds: every method",
+        "",
+        summary_table(ev),
+        "",
+        "SPL: success weighted by optimal / actual path length (Anderson et al. 2018). Path ratio: path length over "
+        "the optimal (planner, robot radius inflated) on successful episodes.",
+    ]
+    if "q_only" in ev["methods"] and "unvisited_share" in ev["methods"]["q_only"]:
+        lines += ["", f"Q-learning only spent {100 * ev['methods']['q_only']['unvisited_share']:.1f} % of its steps "
+                      "in states its table never visited (their greedy action is a tie-break)."]
+    lines += ["", "![summary](figures/summary.png)", "", "## Paired against Q-learning only", "", paired_table(ev), ""]
+    lines += ["## Trajectories", "", "In the manner of the paper's Fig. 4 and 5: one unseen world, each method's path "
+              "(a cross marks where it ended), the optimal path, start and goal.", ""]
+    lines += [f"![{f.stem}](figures/{f.name})" for f in traj_figs]
+    lines += ["", "## Learning", "", "![learning curves](figures/learning_curves.png)", ""]
+    if q:
+        lines += [f"- Q-learning [{q.get('quantization')}, {q.get('n_states')} states]: {q.get('episodes_run')} episodes, "
+                  f"{q.get('steps')} steps; converged: {q.get('converged_at') or 'no (budget ran out)'}; "
+                  f"{q.get('states_visited')} states visited ({100 * q.get('states_visited_share', 0):.1f} %). Kept table "
+                  f"(episode {q.get('kept_episode')}): greedy success {100 * q.get('greedy_success_rate', 0):.0f} % on the "
+                  f"{q.get('training_tasks')} training tasks (collisions {100 * q.get('greedy_collision_rate', 0):.0f} %, "
+                  f"time-outs {100 * q.get('greedy_timeout_rate', 0):.0f} %); last table "
+                  f"{100 * q.get('last_greedy_success_rate', 0):.0f} %."]
+    if a:
+        va = a.get("val_accuracy")
+        lines += [f"- Q-ANN [{a.get('trainer')}, n = {a.get('hidden_size')} hidden]: accuracy {a.get('train_accuracy', 0):.3f} "
+                  f"on training samples, {'n/a' if va is None else f'{va:.3f}'} on held-out states, best epoch "
+                  f"{a.get('best_epoch')} of {a.get('epochs_run')}."]
+    if r:
+        b, af = r["before"], r["after"]
+        lines += [f"- Retraining ({r.get('episodes')} episodes): greedy success on the training tasks "
+                  f"{100 * b['success_rate']:.0f} % -> {100 * af['success_rate']:.0f} %, collisions "
+                  f"{100 * b['collision_rate']:.0f} % -> {100 * af['collision_rate']:.0f} %."]
+    if dq:
+        fs = dq.get("final_eval_success_rate")
+        lines += [f"- DQN: {dq.get('total_timesteps')} steps; last EvalCallback success on training tasks "
+                  f"{'n/a' if fs is None else f'{100 * fs:.0f} %'}."]
+    lines += ["", "## Set-up", ""]
+    if gw:
+        lines += [f"- Worlds: {gw['train']['worlds']} training worlds ({gw['train']['tasks']} tasks), "
+                  f"{gw['unseen']['worlds']} unseen worlds ({gw['unseen']['tasks']} tasks), seed {gw.get('seed')}; "
+                  f"{100 * gw['unseen'].get('blocked_share', 0):.0f} % of unseen tasks have no straight path."]
+    key = {
+        "quantization": cfg.get("quantization", {}).get("name"),
+        "reward.w": cfg.get("reward", {}).get("w"),
+        "reward.collision / goal / time_cost": [cfg.get("reward", {}).get(k) for k in ("collision", "goal", "time_cost")],
+        "qlearning (gamma, episodes per world, max steps)": [cfg.get("qlearning", {}).get(k) for k in ("gamma", "episodes", "max_steps")],
+        "ann (a, trainer, lr_hidden, lr_kohonen)": [cfg.get("ann", {}).get(k) for k in ("a", "trainer", "lr_hidden", "lr_kohonen")],
+        "retrain (episodes, lr, hidden)": [cfg.get("retrain", {}).get(k) for k in ("episodes", "lr", "hidden")],
+        "dqn.total_timesteps": cfg.get("dqn", {}).get("total_timesteps"),
+        "evaluate.max_steps": cfg.get("evaluate", {}).get("max_steps"),
+    }
+    lines += [f"- `{k}`: {v}" for k, v in key.items()]
+    lines += ["", "Stage wall times (seconds, from each stage's metrics):", "", "| stage | wall time [s] |", "|---|---|"]
+    total = 0.0
+    for s in STAGES:
+        w = metrics[s].get("wall_time_s")
+        if w is not None:
+            total += float(w)
+        lines.append(f"| {s} | {'n/a' if w is None else f'{float(w):.1f}'} |")
+    lines.append(f"| total (stages' own timers) | {total:.1f} |")
+    lines += ["", "Package versions: " + ", ".join(f"{k} {v}" for k, v in _versions().items()), ""]
+    atomic_write_text(paths.reports / "report.md", "\n".join(lines))
+    return {"verdict": main_label, "verdict_supervised": sup_label, "figures": [str(f) for f in traj_figs]}

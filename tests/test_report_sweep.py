@@ -1,0 +1,126 @@
+"""The report's verdict, the tiny end-to-end `dvc repro`, and a 2-job joblib sweep."""
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from qann_pipeline.report import build_report, verdict
+from qann_pipeline.stages import report as report_stage
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def pair(diff, lo, hi, n=40):
+    return {"both_solved": n, "tasks": 100,
+            "path_length_diff_m": {"value": diff, "ci95": [lo, hi]},
+            "path_length_ratio": {"value": 1 + diff / 10,
+                                  "ci95": [None if lo is None else 1 + lo / 10, None if hi is None else 1 + hi / 10]},
+            "a_shorter_share": {"value": 0.5, "ci95": [0.4, 0.6]},
+            "success_rate_diff": {"value": 0.0, "ci95": [-0.1, 0.1]}}
+
+
+def test_verdict_follows_the_data():
+    label, sentence = verdict(pair(-1.2, -1.8, -0.6))
+    assert label == "holds" and "**holds**" in sentence and "-1.20 m" in sentence
+    label, sentence = verdict(pair(0.9, 0.3, 1.5))
+    assert label == "does not hold" and "**does not hold**" in sentence
+    label, sentence = verdict(pair(-0.2, -0.7, 0.3))
+    assert label == "not shown" and "contains 0" in sentence
+    assert verdict(pair(0.0, None, None, n=0))[0] == "not shown"
+    assert verdict(None)[0] == "not shown"
+
+
+def test_report_from_the_debug_pipeline(debug_pipeline):
+    cfg, paths, _ = debug_pipeline
+    out = report_stage.run(cfg, paths)
+    text = (paths.reports / "report.md").read_text()
+    for label in ("Q-learning only", "Q-ANN (supervised)", "Q-ANN (retrained)", "DQN (SB3)", "straight-to-goal", "random"):
+        assert f"| {label} |" in text
+    assert out["verdict"] in ("holds", "does not hold", "not shown")
+    assert f"**{out['verdict']}**" in text
+    for f in ("summary.png", "learning_curves.png"):
+        assert (paths.reports / "figures" / f).read_bytes()[:4] == b"\x89PNG"
+    assert out["figures"] and all(Path(f).is_file() for f in out["figures"])
+    assert "| train_dqn |" in text and "Package versions:" in text
+
+
+def test_report_changes_with_the_metrics(debug_pipeline, tmp_path):
+    """The verdict is computed: rewrite the paired figures, the sentence follows."""
+    cfg, paths, _ = debug_pipeline
+    from qann_pipeline.stages.common import Paths
+
+    copy = tmp_path / "copy"
+    shutil.copytree(paths.root, copy)
+    p = Paths(cfg, copy)
+    ev = json.loads(p.metrics_file("evaluate").read_text())
+    ev["paired"]["q_ann_retrained_vs_q_only"] = pair(-2.0, -3.0, -1.0)
+    p.metrics_file("evaluate").write_text(json.dumps(ev))
+    assert build_report(cfg, p)["verdict"] == "holds"
+    ev["paired"]["q_ann_retrained_vs_q_only"] = pair(2.0, 1.0, 3.0)
+    p.metrics_file("evaluate").write_text(json.dumps(ev))
+    assert build_report(cfg, p)["verdict"] == "does not hold"
+    assert "**does not hold**" in (p.reports / "report.md").read_text()
+
+
+def _copy_repo(dst: Path) -> None:
+    files = subprocess.run(["git", "ls-files", "--cached", "--others", "--exclude-standard"], cwd=ROOT,
+                           capture_output=True, text=True, check=True).stdout.split()
+    for f in files:
+        src = ROOT / f
+        if src.is_file():
+            (dst / f).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, dst / f)
+
+
+def _run(cmd, cwd, timeout=600):
+    env = dict(os.environ, GIT_AUTHOR_NAME="t", GIT_AUTHOR_EMAIL="t@t", GIT_COMMITTER_NAME="t",
+               GIT_COMMITTER_EMAIL="t@t", DVC_NO_ANALYTICS="1")
+    bindir = str(Path(sys.executable).parent)
+    env["PATH"] = bindir + os.pathsep + env.get("PATH", "")
+    return subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.mark.slow
+def test_tiny_dvc_repro_end_to_end(tmp_path):
+    repo = tmp_path / "repo"
+    _copy_repo(repo)
+    for d in ("data", "reports"):
+        shutil.rmtree(repo / d, ignore_errors=True)
+    (repo / "dvc.lock").unlink(missing_ok=True)
+    assert _run(["git", "init", "-q"], repo).returncode == 0
+    r = _run([sys.executable, "-m", "qann_pipeline.cli", "params", "experiment=debug"], repo)
+    assert r.returncode == 0, r.stderr
+    assert _run(["git", "add", "-A"], repo).returncode == 0
+    assert _run(["git", "commit", "-qm", "tiny"], repo).returncode == 0
+    r = _run(["dvc", "repro"], repo)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    report = (repo / "reports" / "report.md").read_text()
+    assert "| Q-ANN (retrained) |" in report and "| DQN (SB3) |" in report
+    ep = pd.read_csv(repo / "reports" / "eval" / "episodes.csv")
+    assert ep["method"].nunique() == 6
+    r = _run(["dvc", "status"], repo)
+    assert r.returncode == 0 and "up to date" in r.stdout, r.stdout
+
+
+@pytest.mark.slow
+def test_two_job_joblib_sweep_and_sweep_report(tmp_path):
+    sweep_dir = tmp_path / "multirun"
+    r = _run([sys.executable, "-m", "qann_pipeline.cli", "sweep", "-m", "experiment=debug", "ann.a=1,4",
+              f"hydra.sweep.dir={sweep_dir}"], ROOT)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    assert "Launching 2 jobs locally" in r.stdout + r.stderr or "Joblib" in r.stdout + r.stderr
+    metrics = sorted(sweep_dir.glob("*/reports/metrics/evaluate.json"))
+    assert len(metrics) == 2
+    hidden = sorted(json.loads(p.read_text())["hidden_size"] for p in sweep_dir.glob("*/reports/metrics/train_ann.json"))
+    assert hidden == [5, 8]
+    r = _run([sys.executable, "-m", "qann_pipeline.cli", "sweep-report", str(sweep_dir)], ROOT)
+    assert r.returncode == 0, r.stderr
+    table = pd.read_csv(sweep_dir / "sweep.csv")
+    assert sorted(table["ann.a"]) == [1, 4] and "q_ann_retrained.success_rate" in table
+    assert (sweep_dir / "sweep.md").is_file() and (sweep_dir / "figures" / "sweep_ann.a.png").is_file()
