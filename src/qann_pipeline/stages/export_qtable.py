@@ -19,14 +19,14 @@ from .common import Paths, Timer, load_split
 
 
 def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, Any]:
-    timer = Timer().__enter__()
     env_cfg = env_config(cfg.get("env"))
     export_cfg = qlearning_config(cfg.get("qlearning")).export
-    table = load_qtable(paths.qtable / "qtable.npz")
-    worlds = load_split(paths.train_worlds, env_cfg.robot.radius)
-    quantizer = quantizer_for(table, env_cfg, worlds)
-    tables = tables_frame(table, quantizer)
-    samples = gather_samples(table, worlds, env_cfg, export_cfg, quantizer)
+    with Timer() as timer:
+        table = load_qtable(paths.qtable / "qtable.npz")
+        worlds = load_split(paths.train_worlds, env_cfg.robot.radius)
+        quantizer = quantizer_for(table, env_cfg, worlds)
+        tables = tables_frame(table, quantizer)
+        samples = gather_samples(table, worlds, env_cfg, export_cfg, quantizer)
     for name, df in (("tables", tables), ("samples", samples)):
         with atomic_path(paths.qtable / f"{name}.parquet") as tmp:
             df.to_parquet(tmp, index=False)
@@ -39,7 +39,6 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
         },
         "samples": samples_summary(samples),
     }
-    timer.__exit__(None, None, None)
     metrics["wall_time_s"] = round(timer.seconds, 3)
     atomic_write_json(paths.metrics_file("export_qtable"), metrics)
     return metrics
