@@ -1,4 +1,3 @@
-import math
 import pickle
 from pathlib import Path
 
@@ -23,7 +22,8 @@ from qann_pipeline.cli import compose_params
 from qann_pipeline.config import ConfigError
 from qann_pipeline.controllers import ANNController
 from qann_pipeline.retrain import RetrainConfig, RetrainingController
-from qann_pipeline.stages import export_qtable, generate_worlds, qlearn, retrain_ann, train_ann as train_ann_stage
+from qann_pipeline.stages import export_qtable, generate_worlds, qlearn, retrain_ann
+from qann_pipeline.stages import train_ann as train_ann_stage
 from qann_pipeline.stages.common import Paths
 
 ROOT = Path(__file__).resolve().parents[1]

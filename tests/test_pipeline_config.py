@@ -5,7 +5,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from qann_pipeline.cli import compose_params, main as qann
+from qann_pipeline.cli import compose_params
+from qann_pipeline.cli import main as qann
 from qann_pipeline.config import ConfigError, load_params
 from qann_pipeline.envs.config import EnvConfig, env_config
 from qann_pipeline.qlearning import QLearningConfig, qlearning_config

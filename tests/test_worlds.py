@@ -9,7 +9,6 @@ from qann_pipeline.cli import main as qann
 from qann_pipeline.worlds import (
     GenerationError,
     GeneratorConfig,
-    World,
     WorldError,
     generate_world,
     load_world,

@@ -117,15 +117,11 @@ def cmd_bench_ann(args) -> int:
 def cmd_evaluate(args) -> int:
     from .envs.config import env_config
     from .evaluation import (
-        METHODS,
         EvaluationError,
         ModelFiles,
         evaluate_config,
-        evaluate_worlds,
-        load_controllers,
         load_worlds_for_eval,
-        summarize,
-        write_results,
+        run_evaluation,
     )
     from .reward import reward_config
     from .stages.common import Paths
@@ -144,22 +140,16 @@ def cmd_evaluate(args) -> int:
         worlds, bad = load_worlds_for_eval(args.worlds, env_cfg.robot.radius, e_cfg.on_invalid_world)
         for line in bad:
             print(f"skipped: {line}", file=sys.stderr)
-        controllers = load_controllers(e_cfg.methods, files, env_cfg, e_cfg)
+        summary = run_evaluation(worlds, files, env_cfg, reward_config(params.get("reward")), e_cfg, Path(args.out),
+                                 progress=not args.quiet, extra={"skipped_worlds": bad})
     except EvaluationError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
-    episodes, traj = evaluate_worlds(worlds, controllers, env_cfg, reward_config(params.get("reward")), e_cfg,
-                                     progress=not args.quiet)
-    summary = summarize(episodes, e_cfg)
-    summary["worlds"] = len(worlds)
-    summary["skipped_worlds"] = bad
-    write_results(Path(args.out), episodes, traj, summary)
     for m, v in summary["methods"].items():
         pr = v["path_ratio"]["value"]
         print(f"{m:18s} success {v['success_rate']['value']:.2f}  collisions {v['collision_rate']['value']:.2f}  "
               f"SPL {v['spl']['value']:.2f}  path ratio {'n/a' if pr is None else f'{pr:.3f}'}  (n = {v['n_episodes']})")
-    print(f"wrote {args.out}/episodes.csv, trajectories.csv, evaluate.json ({len(worlds)} worlds, "
-          f"{len(bad)} skipped; methods known: {', '.join(METHODS)})")
+    print(f"wrote {args.out}/episodes.csv, trajectories.csv, evaluate.json ({len(worlds)} worlds, {len(bad)} skipped)")
     return 0
 
 

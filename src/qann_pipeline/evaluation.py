@@ -12,11 +12,15 @@ import math
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 from .config import from_mapping, require
-from .controllers import QTableController, RandomController, StraightToGoalController, run_episode
+from .controllers import (
+    QTableController,
+    RandomController,
+    StraightToGoalController,
+    run_episode,
+)
 
 METHODS = ("q_only", "q_ann", "q_ann_retrained", "dqn", "straight_to_goal", "random")
 LEARNED = {"q_only": "qtable", "q_ann": "qann", "q_ann_retrained": "qann_retrained", "dqn": "dqn"}
@@ -150,6 +154,23 @@ def evaluate_worlds(worlds: list[tuple[str, object]], controllers: dict, env_cfg
                                 for i, (x, y) in enumerate(r.trajectory))
     episodes = pd.DataFrame(rows)
     return episodes, pd.DataFrame(traj, columns=["world", "task", "method", "step", "x", "y"])
+
+
+def run_evaluation(worlds, files: ModelFiles, env_cfg, reward_cfg, cfg: EvaluateConfig, out_dir: Path,
+                   json_path: Path | None = None, progress: bool = False, extra: dict | None = None) -> dict:
+    """Controllers from ``files``, every task of ``worlds``, the summary (plus ``extra``); the
+    files written only once everything has run."""
+    import time
+
+    controllers = load_controllers(cfg.methods, files, env_cfg, cfg)
+    t0 = time.perf_counter()
+    episodes, traj = evaluate_worlds(worlds, controllers, env_cfg, reward_cfg, cfg, progress=progress)
+    summary = summarize(episodes, cfg)
+    summary["worlds"] = len(worlds)
+    summary["wall_time_s"] = round(time.perf_counter() - t0, 3)
+    summary.update(extra or {})
+    write_results(out_dir, episodes, traj, summary, json_path=json_path)
+    return summary
 
 
 def summarize(episodes: pd.DataFrame, cfg: EvaluateConfig) -> dict:

@@ -7,7 +7,6 @@ paired comparison by :func:`verdict`.
 from __future__ import annotations
 
 import json
-import math
 from importlib import metadata
 from pathlib import Path
 from typing import Any

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -54,6 +56,40 @@ def write_csv(path: Path, rows: list[dict]) -> None:
     from ..io import atomic_write_text
 
     atomic_write_text(path, pd.DataFrame(rows).to_csv(index=False, float_format="%.6g"))
+
+
+def _stage_errors() -> tuple[type[BaseException], ...]:
+    """The errors a stage reports in one line (bad input, missing upstream output); anything
+    else is a bug and keeps its traceback."""
+    from ..ann import ModelFileError
+    from ..config import ConfigError
+    from ..dqn import DQNFileError
+    from ..evaluation import EvaluationError
+    from ..qlearning import QTableError
+    from ..worlds import GenerationError, WorldError
+
+    return (ConfigError, FileNotFoundError, WorldError, GenerationError, QTableError, ModelFileError, DQNFileError,
+            EvaluationError)
+
+
+def stage_main(run: Callable[..., dict], describe: Callable[[dict], str]) -> Callable[[], int]:
+    """The DVC entry of a stage: read params.yaml, ``run`` it, print ``describe(metrics)``;
+    exit 2 with a one-line error on bad input."""
+
+    def main() -> int:
+        from ..config import load_params
+
+        errors = _stage_errors()
+        try:
+            cfg = load_params()
+            metrics = run(cfg, Paths(cfg))
+        except errors as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        print(describe(metrics))
+        return 0
+
+    return main
 
 
 class Timer:

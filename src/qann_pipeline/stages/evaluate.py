@@ -10,48 +10,34 @@ from __future__ import annotations
 import sys
 from typing import Any
 
-from ..config import ConfigError, load_params
 from ..envs.config import env_config
 from ..evaluation import (
-    EvaluationError,
     ModelFiles,
     evaluate_config,
-    evaluate_worlds,
-    load_controllers,
     load_worlds_for_eval,
-    summarize,
-    write_results,
+    run_evaluation,
 )
 from ..reward import reward_config
-from .common import Paths, Timer
+from .common import Paths, stage_main
 
 
 def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, Any]:
     env_cfg = env_config(cfg.get("env"))
-    reward_cfg = reward_config(cfg.get("reward"))
     e_cfg = evaluate_config(cfg.get("evaluate"))
-    worlds, bad = load_worlds_for_eval([paths.unseen_worlds], env_cfg.robot.radius, "refuse")
-    controllers = load_controllers(e_cfg.methods, ModelFiles.in_dir(paths.models, paths.qtable), env_cfg, e_cfg)
-    with Timer() as t:
-        episodes, traj = evaluate_worlds(worlds, controllers, env_cfg, reward_cfg, e_cfg, progress=progress)
-    summary = summarize(episodes, e_cfg)
-    summary["worlds"] = len(worlds)
-    summary["wall_time_s"] = round(t.seconds, 3)
-    write_results(paths.eval, episodes, traj, summary, json_path=paths.metrics_file("evaluate"))
-    return summary
+    worlds, _ = load_worlds_for_eval([paths.unseen_worlds], env_cfg.robot.radius, "refuse")
+    return run_evaluation(worlds, ModelFiles.in_dir(paths.models, paths.qtable), env_cfg, reward_config(cfg.get("reward")),
+                          e_cfg, paths.eval, json_path=paths.metrics_file("evaluate"), progress=progress)
 
 
-def main() -> int:
-    try:
-        cfg = load_params()
-        s = run(cfg, Paths(cfg))
-    except (ConfigError, FileNotFoundError, EvaluationError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    for m, v in s["methods"].items():
-        print(f"{m:18s} success {v['success_rate']['value']:.2f}  SPL {v['spl']['value']:.2f}  "
-              f"path ratio {v['path_ratio']['value'] if v['path_ratio']['value'] is None else round(v['path_ratio']['value'], 3)}")
-    return 0
+def describe(m: dict) -> str:
+    lines = []
+    for name, v in m["methods"].items():
+        pr = v["path_ratio"]["value"]
+        lines.append(f"{name:18s} success {v['success_rate']['value']:.2f}  SPL {v['spl']['value']:.2f}  "
+                     f"path ratio {'n/a' if pr is None else f'{pr:.3f}'}")
+    return "\n".join(lines)
+
+main = stage_main(run, describe)
 
 
 if __name__ == "__main__":

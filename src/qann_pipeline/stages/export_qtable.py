@@ -10,12 +10,11 @@ from __future__ import annotations
 import sys
 from typing import Any
 
-from ..config import ConfigError, load_params
 from ..envs.config import env_config
 from ..export import gather_samples, quantizer_for, samples_summary, tables_frame
 from ..io import atomic_path, atomic_write_json
-from ..qlearning import QTableError, load_qtable, qlearning_config
-from .common import Paths, Timer, load_split
+from ..qlearning import load_qtable, qlearning_config
+from .common import Paths, Timer, load_split, stage_main
 
 
 def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, Any]:
@@ -44,17 +43,12 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
     return metrics
 
 
-def main() -> int:
-    try:
-        cfg = load_params()
-        m = run(cfg, Paths(cfg))
-    except (ConfigError, FileNotFoundError, QTableError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+def describe(m: dict) -> str:
     s = m["samples"]
-    print(f"export_qtable [{m['quantization']}]: {m['states']} states ({m['states_visited']} visited); "
-          f"{s['rows']} samples over {s['states_covered']} states; labels {s['label_counts']}")
-    return 0
+    return (f"export_qtable [{m['quantization']}]: {m['states']} states ({m['states_visited']} visited); "
+            f"{s['rows']} samples over {s['states_covered']} states; labels {s['label_counts']}")
+
+main = stage_main(run, describe)
 
 
 if __name__ == "__main__":

@@ -13,12 +13,11 @@ from typing import Any
 
 import numpy as np
 
-from ..config import ConfigError, load_params
 from ..envs.config import env_config
 from ..io import atomic_write_dir, atomic_write_json
 from ..planners import VisibilityGraphPlanner
 from ..worlds import SPLITS, World, generate_split, save_world, worlds_config
-from .common import Paths, Timer
+from .common import Paths, Timer, stage_main
 
 
 def _write(worlds: list[World]):
@@ -59,17 +58,11 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
     return metrics
 
 
-def main() -> int:
-    try:
-        cfg = load_params()
-        metrics = run(cfg, Paths(cfg))
-    except ConfigError as exc:
-        print(f"config error: {exc}", file=sys.stderr)
-        return 2
-    for split in SPLITS:
-        m = metrics[split]
-        print(f"{split}: {m['worlds']} worlds, {m['tasks']} tasks, optimal path {m['optimal_length_mean']:.2f} m mean")
-    return 0
+def describe(m: dict) -> str:
+    return "\n".join(f"{split}: {m[split]['worlds']} worlds, {m[split]['tasks']} tasks, optimal path "
+                     f"{m[split]['optimal_length_mean']:.2f} m mean" for split in SPLITS)
+
+main = stage_main(run, describe)
 
 
 if __name__ == "__main__":

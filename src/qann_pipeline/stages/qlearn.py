@@ -10,13 +10,12 @@ from __future__ import annotations
 import sys
 from typing import Any
 
-from ..config import ConfigError, load_params
 from ..envs.config import env_config
 from ..io import atomic_write_json
 from ..qlearning import qlearning_config, summary, train
 from ..quantize import quantization_config
 from ..reward import reward_config
-from .common import Paths, load_split, write_csv
+from .common import Paths, load_split, stage_main, write_csv
 
 
 def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, Any]:
@@ -35,19 +34,14 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
     return metrics
 
 
-def main() -> int:
-    try:
-        cfg = load_params()
-        m = run(cfg, Paths(cfg))
-    except (ConfigError, FileNotFoundError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    print(f"qlearn [{m['quantization']}, {m['n_states']} states]: {m['episodes_run']} episodes, "
-          f"{m['steps']} steps in {m['wall_time_s']:.1f} s; converged at {m['converged_at']}; "
-          f"{m['states_visited']} states visited ({m['states_visited_share']:.1%}); greedy on the training "
-          f"tasks (table of episode {m['kept_episode']}): success {m['greedy_success_rate']:.0%}, collision "
-          f"{m['greedy_collision_rate']:.0%}, time-out {m['greedy_timeout_rate']:.0%}")
-    return 0
+def describe(m: dict) -> str:
+    return (f"qlearn [{m['quantization']}, {m['n_states']} states]: {m['episodes_run']} episodes, "
+            f"{m['steps']} steps in {m['wall_time_s']:.1f} s; converged at {m['converged_at']}; "
+            f"{m['states_visited']} states visited ({m['states_visited_share']:.1%}); greedy on the training "
+            f"tasks (table of episode {m['kept_episode']}): success {m['greedy_success_rate']:.0%}, collision "
+            f"{m['greedy_collision_rate']:.0%}, time-out {m['greedy_timeout_rate']:.0%}")
+
+main = stage_main(run, describe)
 
 
 if __name__ == "__main__":

@@ -10,13 +10,13 @@ from __future__ import annotations
 import sys
 from typing import Any
 
-from ..ann import ModelFileError, load_model, save_model
-from ..config import ConfigError, load_params, to_dict
+from ..ann import load_model, save_model
+from ..config import to_dict
 from ..envs.config import env_config
 from ..io import atomic_write_json
 from ..retrain import retrain, retrain_config
 from ..reward import reward_config
-from .common import Paths, load_split, write_csv
+from .common import Paths, load_split, stage_main, write_csv
 
 
 def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, Any]:
@@ -35,22 +35,17 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
     return metrics
 
 
-def main() -> int:
-    try:
-        cfg = load_params()
-        m = run(cfg, Paths(cfg))
-    except (ConfigError, FileNotFoundError, ModelFileError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+def describe(m: dict) -> str:
     b, a = m["before"], m["after"]
 
     def length(x):
         return "n/a" if x["mean_path_length"] is None else f"{x['mean_path_length']:.2f} m"
 
-    print(f"retrain_ann: {m['episodes']} episodes, {m['updates']} updates; on the training tasks success "
-          f"{b['success_rate']:.0%} -> {a['success_rate']:.0%}, collisions {b['collision_rate']:.0%} -> "
-          f"{a['collision_rate']:.0%}, mean successful path {length(b)} -> {length(a)}")
-    return 0
+    return (f"retrain_ann: {m['episodes']} episodes, {m['updates']} updates; on the training tasks success "
+            f"{b['success_rate']:.0%} -> {a['success_rate']:.0%}, collisions {b['collision_rate']:.0%} -> "
+            f"{a['collision_rate']:.0%}, mean successful path {length(b)} -> {length(a)}")
+
+main = stage_main(run, describe)
 
 
 if __name__ == "__main__":

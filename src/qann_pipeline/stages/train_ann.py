@@ -14,11 +14,11 @@ from typing import Any
 import pandas as pd
 
 from ..ann import ann_config, hidden_size, input_bounds, save_model, train_ann
-from ..config import ConfigError, load_params, to_dict
+from ..config import ConfigError, to_dict
 from ..envs.config import ACTION_NAMES, env_config
 from ..export import OBS_COLUMNS
 from ..io import atomic_write_json
-from .common import Paths, Timer, load_split, write_csv
+from .common import Paths, Timer, load_split, stage_main, write_csv
 
 
 def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, Any]:
@@ -30,7 +30,7 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
     df = pd.read_parquet(samples_path)
     df = df[df["visits"] >= a_cfg.min_visits]
     if df.empty:
-        raise ValueError(f"{samples_path}: no samples with visits >= ann.min_visits = {a_cfg.min_visits}")
+        raise ConfigError(f"ann.min_visits: {a_cfg.min_visits} leaves no samples in {samples_path}")
     worlds = load_split(paths.train_worlds, env_cfg.robot.radius)
     max_d = max(math.hypot(*w.size) for w in worlds)
     low, high = input_bounds((env_cfg.sonar.min_range, env_cfg.sonar.max_range), max_d)
@@ -56,17 +56,12 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
     return metrics
 
 
-def main() -> int:
-    try:
-        cfg = load_params()
-        m = run(cfg, Paths(cfg))
-    except (ConfigError, FileNotFoundError, ValueError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    print(f"train_ann [{m['trainer']}, n = {m['hidden_size']}]: {m['epochs_run']} epochs (best {m['best_epoch']}); "
-          f"accuracy train {m['train_accuracy']:.3f}, held-out states "
-          f"{'n/a' if m['val_accuracy'] is None else format(m['val_accuracy'], '.3f')}")
-    return 0
+def describe(m: dict) -> str:
+    va = "n/a" if m["val_accuracy"] is None else f"{m['val_accuracy']:.3f}"
+    return (f"train_ann [{m['trainer']}, n = {m['hidden_size']}]: {m['epochs_run']} epochs (best {m['best_epoch']}); "
+            f"accuracy train {m['train_accuracy']:.3f}, held-out states {va}")
+
+main = stage_main(run, describe)
 
 
 if __name__ == "__main__":

@@ -11,12 +11,11 @@ import sys
 from typing import Any
 
 from ..ann import input_bounds
-from ..config import ConfigError, load_params
 from ..dqn import dqn_config, net_arch, save_dqn, train_dqn
 from ..envs.config import env_config
 from ..io import atomic_write_json
 from ..reward import reward_config
-from .common import Paths, load_split, write_csv
+from .common import Paths, load_split, stage_main, write_csv
 
 
 def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, Any]:
@@ -44,16 +43,11 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
     return metrics
 
 
-def main() -> int:
-    try:
-        cfg = load_params()
-        m = run(cfg, Paths(cfg))
-    except (ConfigError, FileNotFoundError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    print(f"train_dqn: {m['total_timesteps']} steps in {m['wall_time_s']:.0f} s ({m['steps_per_s']:.0f}/s); "
-          f"final EvalCallback success {m['final_eval_success_rate']}")
-    return 0
+def describe(m: dict) -> str:
+    return (f"train_dqn: {m['total_timesteps']} steps in {m['wall_time_s']:.0f} s ({m['steps_per_s']:.0f}/s); "
+            f"final EvalCallback success {m['final_eval_success_rate']}")
+
+main = stage_main(run, describe)
 
 
 if __name__ == "__main__":
