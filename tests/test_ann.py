@@ -148,6 +148,7 @@ def test_model_file_round_trip(tmp_path):
     assert np.array_equal(loaded.predict(x), model.predict(x))
 
 
+@pytest.mark.filterwarnings("ignore:Detected pickle protocol")
 def test_bad_model_files(tmp_path):
     x, y = toy_set()
     model = train_ann(x, y, np.arange(len(y)), ann_config({"epochs": 1}), LOW, HIGH).model

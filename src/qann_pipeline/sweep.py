@@ -23,6 +23,7 @@ from typing import Any
 import pandas as pd
 
 from .io import atomic_write_json, atomic_write_text
+from .report import METHOD_COLORS, METHOD_LABELS
 
 STAGE_ORDER = ("generate_worlds", "qlearn", "export_qtable", "train_ann", "retrain_ann", "train_dqn", "evaluate",
                "report")
@@ -226,15 +227,17 @@ def sweep_report(sweep_dir: str | Path, out_dir: str | Path | None = None) -> di
         fig = Figure(figsize=(10, 3.8))
         axes = fig.subplots(1, 2)
         for ax, metric in zip(axes, ("success_rate", "path_ratio")):
-            for lbl, g in (agg.groupby(others) if others else [((), agg)]):
+            # one colour per method, one line style per combination of the other swept keys
+            for style, (lbl, g) in zip(("-", "--", ":", "-."), agg.groupby(others) if others else [((), agg)]):
                 g = g.sort_values(key)
+                lbl = ", ".join(map(str, lbl if isinstance(lbl, tuple) else (lbl,)))
                 for m in methods:
                     c = f"{m}.{metric}"
                     if c not in g:
                         continue
                     x = g[key].astype(str) if not pd.api.types.is_numeric_dtype(g[key]) else g[key]
-                    ax.errorbar(x, g[c], yerr=g.get(f"{c}_ci95"), marker="o", capsize=3,
-                                label=f"{m}" + (f" | {lbl}" if others else ""))
+                    ax.errorbar(x, g[c], yerr=g.get(f"{c}_ci95"), marker="o", capsize=3, linestyle=style,
+                                color=METHOD_COLORS[m], label=METHOD_LABELS[m] + (f" ({lbl})" if others else ""))
             ax.set(xlabel=key, ylabel=metric, title=f"{metric} vs {key}")
         axes[0].legend(fontsize=6)
         fig.tight_layout()
