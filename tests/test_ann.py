@@ -185,7 +185,7 @@ def test_train_and_retrain_stages(tmp_path):
     qlearn.run(cfg, paths, progress=False)
     export_qtable.run(cfg, paths, progress=False)
     m = train_ann_stage.run(cfg, paths, progress=False)
-    assert m["hidden_size"] == 5 and 0 <= m["train_accuracy"] <= 1
+    assert m["hidden_size"] == 5 and m["n_train"] > 0 and m["epochs_run"] >= 1
     assert set(m["val_per_action_recall"]) == {"forward", "left", "right", "rotate", "stop"}
     assert torch.load(paths.models / "qann.pt", weights_only=True)["arch"]["n_hidden"] == 5
     r = retrain_ann.run(cfg, paths, progress=False)

@@ -99,6 +99,13 @@ def test_cone_takes_nearest_ray(rays):
     assert abs(env.sonar_ranges[3] - 1.5) < 1e-6
 
 
+def test_two_ray_cone_reads_the_outer_rays():
+    # k = 2: rays at +-15 deg only, so a perpendicular wall reads d / cos(15 deg), not d.
+    env = facing_wall_env(3, 1.5, rays=2)
+    env.reset(options={"task": 0})
+    assert abs(env.sonar_ranges[3] - 1.5 / math.cos(math.radians(15))) < 1e-6
+
+
 def test_cone_sees_obstacle_off_axis():
     # A small post 15 deg off sonar #3's axis: a single ray misses it, a 3-ray cone sees it.
     heading = -math.radians(10)

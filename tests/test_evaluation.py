@@ -71,12 +71,23 @@ def test_evaluate_stage_writes_every_method(debug_pipeline):
     assert ep.loc[ep["method"] == "q_only", "unvisited_share"].notna().all()
     assert ep.loc[ep["method"] != "q_only", "unvisited_share"].isna().all()
     assert (ep["optimal_length"] > 0).all()
+    # The optimal reference ends at the goal disk: the planner's length minus the goal radius.
+    from qann_pipeline.planners import VisibilityGraphPlanner
+    from qann_pipeline.worlds import load_world
+
+    w = load_world(paths.unseen_worlds / "world_000.json")
+    plan = VisibilityGraphPlanner(w, 0.25).plan(w.tasks[0].start, w.tasks[0].goal)
+    row = ep[(ep["world"] == "world_000") & (ep["task"] == 0)].iloc[0]
+    assert row["optimal_length"] == pytest.approx(plan.length - cfg["env"]["goal_radius"], rel=1e-5)
     summary = json.loads((paths.metrics / "evaluate.json").read_text())
     for m in METHODS:
         for key in ("success_rate", "collision_rate", "timeout_rate", "spl", "path_ratio"):
             assert set(summary["methods"][m][key]) >= {"value", "ci95"}
         assert summary["methods"][m]["n_episodes"] == n_tasks
     assert "q_ann_vs_q_only" in summary["paired"]
+    q = ep[ep["method"] == "q_only"]
+    assert summary["methods"]["q_only"]["unvisited_share"] == pytest.approx(
+        (q["unvisited_share"] * q["steps"]).sum() / q["steps"].sum(), rel=1e-4)
     traj = pd.read_csv(paths.eval / "trajectories.csv")
     assert set(traj["method"]) == set(METHODS) | {"optimal"}
     assert traj["world"].nunique() == cfg["evaluate"]["trajectory_worlds"]

@@ -90,6 +90,32 @@ def test_generate_worlds_stage(tmp_path, params):
         assert p.read_bytes() == (again / p.relative_to(tmp_path)).read_bytes()
 
 
+def test_generate_worlds_writes_nothing_when_a_split_fails(tmp_path, params, monkeypatch):
+    from qann_pipeline.worlds import GenerationError
+
+    real = generate_worlds.generate_split
+
+    def failing(cfg, split, radius, progress=False):
+        if split == "unseen":
+            raise GenerationError("no valid world (test)")
+        return real(cfg, split, radius, progress)
+
+    monkeypatch.setattr(generate_worlds, "generate_split", failing)
+    cfg = tiny(params)
+    with pytest.raises(GenerationError):
+        generate_worlds.run(cfg, Paths(cfg, tmp_path), progress=False)
+    assert not (tmp_path / "data").exists()
+
+
+def test_pipeline_worlds_need_tasks(tmp_path):
+    from qann_pipeline.stages.common import load_split
+    from qann_pipeline.worlds import World, WorldError, save_world
+
+    save_world(World((10.0, 10.0)), tmp_path / "empty.json")
+    with pytest.raises(WorldError, match=r"empty\.json: tasks: a pipeline world needs at least one task"):
+        load_split(tmp_path, 0.25)
+
+
 def test_stage_rejects_bad_config(tmp_path, params):
     cfg = tiny(params)
     cfg["worlds"]["generator"]["n_obstacles"] = [3, 1]

@@ -10,6 +10,7 @@ from qann_pipeline.config import ConfigError
 from qann_pipeline.controllers import greedy_action
 from qann_pipeline.envs.config import EnvConfig
 from qann_pipeline.qlearning import (
+    ConvergenceConfig,
     QLearningConfig,
     QTableError,
     _schedule,
@@ -82,9 +83,15 @@ def test_learning_in_an_open_world_reaches_90_percent():
     assert m["states_visited"] > 0 and m["n_states"] == 2304
 
 
-def tiny_run(seed):
-    cfg = QLearningConfig(seed=seed, episodes=30, max_steps=200, eval_every=10, eval_max_steps=50, record_last=5)
-    return train([open_world()], EnvConfig(), RewardConfig(), cfg, QuantizationConfig())
+def tiny_run(seed, progress=False):
+    cfg = QLearningConfig(seed=seed, episodes=60, max_steps=200, eval_every=10, eval_max_steps=50, record_last=5)
+    return train([open_world()], EnvConfig(), RewardConfig(), cfg, QuantizationConfig(), progress=progress)
+
+
+def test_progress_bar_changes_nothing():
+    a, b = tiny_run(2), tiny_run(2, progress=True)
+    assert a.q.tobytes() == b.q.tobytes() and np.array_equal(a.recent_obs, b.recent_obs)
+    assert len(a.recent_obs) > 0
 
 
 def test_same_seed_same_table_bytes(tmp_path):
@@ -96,6 +103,16 @@ def test_same_seed_same_table_bytes(tmp_path):
     assert (tmp_path / "a.npz").read_bytes() == (tmp_path / "b.npz").read_bytes()
     t = load_qtable(tmp_path / "a.npz")
     assert np.array_equal(t.q, a.q) and t.quantization == a.quantization
+
+
+def test_recent_observations_survive_early_convergence():
+    # tol = inf converges as soon as the window is full: the ANN still gets the last episodes.
+    cfg = QLearningConfig(episodes=40, max_steps=100, eval_every=10, eval_max_steps=20, record_last=5,
+                          convergence=ConvergenceConfig(window=10, tol=1e9))
+    res = train([open_world()], EnvConfig(), RewardConfig(), cfg, QuantizationConfig())
+    assert res.converged_at == 10 and res.episodes_run == 10
+    assert len(res.recent_obs) > 0
+    assert set(res.recent_meta[:, 1]) <= set(range(5))
 
 
 def test_bad_qtable_files(tmp_path):
@@ -156,7 +173,7 @@ def test_qlearn_and_export_stages(debug_run):
     assert {"q_forward", "q_left", "q_right", "q_rotate", "visits", "greedy_action", "l_sonar0", "l_goal_bearing"} <= set(tables.columns)
     samples = pd.read_parquet(paths.qtable / "samples.parquet")
     assert len(samples) == m_e["samples"]["rows"] > 0
-    assert set(samples["source"].unique()) <= {"greedy", "training"}
+    assert set(samples["source"].astype(str)) == {"greedy", "training"}
     # Labels are the greedy action of the sample's state, or stop where the stop rule holds.
     stop = samples["goal_distance"] < cfg["env"]["goal_radius"]
     assert (samples.loc[stop, "label_name"] == "stop").all()

@@ -33,6 +33,8 @@ def test_verdict_follows_the_data():
     label, sentence = verdict(pair(-0.2, -0.7, 0.3))
     assert label == "not shown" and "contains 0" in sentence
     assert verdict(pair(0.0, None, None, n=0))[0] == "not shown"
+    label, sentence = verdict(pair(-0.5, None, None, n=3))  # solved by both, but no interval
+    assert label == "not shown" and "no interval" in sentence
     assert verdict(None)[0] == "not shown"
 
 

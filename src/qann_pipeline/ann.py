@@ -165,7 +165,7 @@ def split_by_state(state_ids: np.ndarray, val_share: float, seed: int) -> np.nda
     """Boolean mask of validation rows: all samples of a random ``val_share`` of the states."""
     states = np.unique(state_ids)
     rng = np.random.default_rng([seed, 11])
-    n_val = int(round(val_share * len(states)))
+    n_val = min(int(round(val_share * len(states))), len(states) - 1)  # keep one state for training
     val_states = rng.choice(states, size=n_val, replace=False) if n_val else np.array([], dtype=states.dtype)
     return np.isin(state_ids, val_states)
 

@@ -68,6 +68,7 @@ def bench_env(steps: int = 50_000, repeats: int = 3, seed: int = 0) -> dict:
         env_rates.append(rate)
         wrapped_rates.append(_env_steps(env, steps, rng)[0])
     out = {
+        "seed": seed,
         "steps": steps,
         "repeats": repeats,
         "episodes_per_run": episodes,
@@ -82,7 +83,7 @@ def bench_env(steps: int = 50_000, repeats: int = 3, seed: int = 0) -> dict:
 
 
 def print_env(res: dict) -> None:
-    print(f"world: default generator, seed 0, {res['obstacles']} obstacles; {res['steps']} steps x "
+    print(f"world: default generator, seed {res['seed']}, {res['obstacles']} obstacles; {res['steps']} steps x "
           f"{res['repeats']} repeats (medians), random motion actions, {res['episodes_per_run']} episodes per run")
     print(f"env (unwrapped)         : {res['env_steps_per_s']:10,.0f} steps/s")
     print(f"env (gymnasium.make)    : {res['env_wrapped_steps_per_s']:10,.0f} steps/s")

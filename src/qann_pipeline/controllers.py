@@ -100,11 +100,12 @@ class EpisodeResult:
     trajectory: list[tuple[float, float]] = field(default_factory=list)
 
 
-def run_episode(env, controller: Controller, task: int, record=None, keep_trajectory: bool = False) -> EpisodeResult:
+def run_episode(env, controller: Controller, task: int, record=None, keep_trajectory: bool = False,
+                seed: int | None = None) -> EpisodeResult:
     """One episode of ``task`` until success, collision or the env's ``max_steps``.
-    ``record(obs)`` sees every observation the controller acted on, and the final one of a
-    success (where the stop rule holds)."""
-    obs, info = env.reset(options={"task": task})
+    ``record(obs, obs_list)`` sees every observation the controller acted on, and the final one
+    of a success (where the stop rule holds). ``seed`` reseeds the env (its sonar noise)."""
+    obs, info = env.reset(seed=seed, options={"task": task})
     controller.reset()
     traj = [(info["x"], info["y"])] if keep_trajectory else []
     total = 0.0

@@ -5,9 +5,9 @@ goal), same reward (eq. 4-5 with the configured terms); the observation is the c
 one, scaled to [0, 1] as the Q-ANN sees it. Hyperparameters live in ``conf/dqn/default.yaml``
 under SB3's own names, as rl-baselines3-zoo keeps them.
 
-The model is saved as SB3's zip. For evaluation we never unpickle it: :func:`load_policy` reads
-only the zip's ``policy.pth`` (a torch state_dict, ``weights_only=True``) into a Q-network built
-from the config.
+The model is saved as SB3's zip with a ``qann_meta.json`` inside (input scaling, network shape).
+For evaluation we never unpickle it: :func:`load_policy` reads only the zip's ``policy.pth`` (a
+torch state_dict, ``weights_only=True``) into a Q-network built from that JSON.
 """
 
 from __future__ import annotations
@@ -29,6 +29,7 @@ from .ann import input_bounds
 from .config import from_mapping, require
 from .controllers import Controller
 from .envs.config import N_MOTION_ACTIONS
+from .worlds import task_cycle
 
 
 @dataclass(frozen=True)
@@ -74,10 +75,7 @@ class TrainingTasksEnv(gym.Env):
         from .envs import PioneerNavEnv
 
         self.envs = [PioneerNavEnv(world=w, config=env_cfg, reward=reward_cfg) for w in worlds]
-        if tasks is None:
-            per_world = [[(w, t) for t in range(len(world.tasks))] for w, world in enumerate(worlds)]
-            tasks = [lst[k % len(lst)] for k in range(max(map(len, per_world))) for lst in per_world]
-        self.tasks = tasks
+        self.tasks = tasks if tasks is not None else task_cycle(worlds)
         self._next = 0
         max_d = max(math.hypot(*w.size) for w in worlds)
         low, high = input_bounds((env_cfg.sonar.min_range, env_cfg.sonar.max_range), max_d)
@@ -116,10 +114,9 @@ def train_dqn(worlds, env_cfg, reward_cfg, cfg: DQNConfig, progress: bool = Fals
     torch.set_num_threads(1)
     ecfg = replace(env_cfg, max_steps=cfg.max_steps)
     env = Monitor(TrainingTasksEnv(worlds, ecfg, reward_cfg))
-    per_world = [[(w, t) for t in range(len(world.tasks))] for w, world in enumerate(worlds)]
-    flat = [lst[k % len(lst)] for k in range(max(map(len, per_world))) for lst in per_world]
-    eval_tasks = flat[: cfg.eval_tasks]
+    eval_tasks = task_cycle(worlds)[: cfg.eval_tasks]
     eval_env = Monitor(TrainingTasksEnv(worlds, ecfg, reward_cfg, tasks=eval_tasks))
+    eval_env.reset(seed=cfg.seed + 1)  # seeds the eval worlds' generators (sonar noise, if any)
     hp = dict(cfg.hyperparams)
     hp["policy_kwargs"] = {"net_arch": net_arch(cfg)}
     model = DQN("MlpPolicy", env, device="cpu", seed=cfg.seed, verbose=0, **hp)

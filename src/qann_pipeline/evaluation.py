@@ -12,6 +12,7 @@ import math
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from .config import from_mapping, require
@@ -134,19 +135,24 @@ def evaluate_worlds(worlds: list[tuple[str, object]], controllers: dict, env_cfg
     for k, (name, world) in it:
         planner = VisibilityGraphPlanner(world, env_cfg.robot.radius)
         env = PioneerNavEnv(world=world, config=ecfg, reward=reward_cfg)
-        env.reset(seed=cfg.seed + k)
         keep = k < cfg.trajectory_worlds
         for t, task in enumerate(world.tasks):
             plan = planner.plan(task.start, task.goal)
+            # The stop rule fires inside the goal disk: the optimal path ends goal_radius short of
+            # the goal point (its last leg is straight).
+            optimal = max(plan.length - env_cfg.goal_radius, 1e-9)
             if keep:
                 traj.extend({"world": name, "task": t, "method": "optimal", "step": i, "x": x, "y": y}
                             for i, (x, y) in enumerate(plan.waypoints))
+            # Every method starts the task from the same seed (sonar noise, if any), so results
+            # do not depend on which other methods ran before.
+            seed = int(np.random.SeedSequence([cfg.seed, k, t]).generate_state(1)[0])
             for m, ctl in controllers.items():
-                r = run_episode(env, ctl, t, keep_trajectory=keep)
+                r = run_episode(env, ctl, t, keep_trajectory=keep, seed=seed)
                 rows.append({
                     "world": name, "task": t, "method": m, "success": int(r.success), "collision": int(r.collision),
                     "timeout": int(r.timeout), "steps": r.steps, "path_length": r.path_length,
-                    "optimal_length": plan.length,
+                    "optimal_length": optimal,
                     "unvisited_share": (r.unvisited_steps / r.steps) if r.unvisited_steps is not None else None,
                 })
                 if keep:
@@ -180,9 +186,9 @@ def summarize(episodes: pd.DataFrame, cfg: EvaluateConfig) -> dict:
     for m in [m for m in METHODS if m in set(episodes["method"])]:
         d = episodes[episodes["method"] == m]
         out["methods"][m] = method_metrics(d, cfg.bootstrap_samples, cfg.seed)
-        if m == "q_only":
-            share = d["unvisited_share"].astype(float)
-            out["methods"][m]["unvisited_share"] = float(share.mean())
+        if m == "q_only":  # share of all its steps (not a mean of per-episode shares)
+            unvisited = (d["unvisited_share"].astype(float) * d["steps"]).sum()
+            out["methods"][m]["unvisited_share"] = float(unvisited / d["steps"].sum())
     for a in ("q_ann", "q_ann_retrained", "dqn"):
         p = paired(episodes, a, "q_only", cfg.bootstrap_samples, cfg.seed)
         if p is not None:

@@ -54,7 +54,9 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
 
 
 def atomic_write_dir(path: str | Path, fill: Callable[[Path], None]) -> None:
-    """Build a folder with ``fill(tmp_dir)`` and swap it in for ``path`` whole."""
+    """Build a folder with ``fill(tmp_dir)`` beside ``path``, then swap it in by two renames
+    (old folder aside, new one in place): a reader never sees a partly written folder. If the
+    process dies between the renames, the old folder survives as ``.<name>.old.<pid>``."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(dir=path.parent, prefix=f".{path.name}."))

@@ -12,7 +12,7 @@ tan(s/2)/(s/2) for the piece angle s (``max_step``, default pi/8: at most 1.3 % 
 part), and it never admits a path that the exact shape forbids. Gaps narrower than 2r plus at
 most ``2 * max_slack`` may be reported closed: the conservative side for proving reachability.
 
-Used to prove that a world's goals are reachable (``worlds.validate_world``) and as the optimal-
+Used to prove that a world's goals are reachable (``worlds.world_problems``) and as the optimal-
 path reference of the evaluation (DESIGN.md section 5).
 """
 

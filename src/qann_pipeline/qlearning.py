@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 import random
 import time
+from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
@@ -202,6 +203,9 @@ def load_qtable(path: str | Path) -> QTable:
                               f"for quantization {qcfg.name!r}")
     if not np.all(np.isfinite(d["q"])):
         raise QTableError(f"{path}: q holds non-finite values")
+    ro, rm = d["recent_obs"], d["recent_meta"]
+    if ro.ndim != 2 or ro.shape[1] != 10 or rm.shape != (len(ro), 3):
+        raise QTableError(f"{path}: recent_obs {ro.shape} / recent_meta {rm.shape} should be (n, 10) / (n, 3)")
     return QTable(d["q"], d["visits"], qcfg, d["recent_obs"], d["recent_meta"])
 
 
@@ -250,8 +254,8 @@ def train(worlds: list, env_cfg: EnvConfig, reward_cfg: RewardConfig, q_cfg: QLe
     state_id = quantizer.state_id
     curve: list[dict] = []
     greedy_curve: list[dict] = []
-    recent_obs: list[np.ndarray] = []
-    recent_meta: list[tuple[int, int, int]] = []
+    # The last `record_last` episodes' observations, whether the budget runs out or it converges.
+    recent: deque[tuple[list[np.ndarray], list[tuple[int, int, int]]]] = deque(maxlen=max(q_cfg.record_last, 1))
     window_dq: list[float] = []
     converged_at = None
     total_steps = 0
@@ -283,11 +287,12 @@ def train(worlds: list, env_cfg: EnvConfig, reward_cfg: RewardConfig, q_cfg: QLe
         eval_time[0] += time.perf_counter() - t0
 
     kept: dict = {"success": -1.0}
-    recent_from = total - q_cfg.record_last
     for episode, (w, task) in enumerate(schedule):
         env = envs[w]
         eps = q_cfg.epsilon.at(episode, total)
-        record = episode >= recent_from
+        record = q_cfg.record_last > 0
+        ep_obs: list[np.ndarray] = []
+        ep_meta: list[tuple[int, int, int]] = []
         obs, _ = env.reset(options={"task": task})
         obs_l = obs.tolist()
         s = state_id(obs_l)
@@ -297,8 +302,8 @@ def train(worlds: list, env_cfg: EnvConfig, reward_cfg: RewardConfig, q_cfg: QLe
             row = q[s]
             a = rnd.randrange(N_MOTION_ACTIONS) if rnd.random() < eps else greedy_action(row)
             if record:
-                recent_obs.append(obs)
-                recent_meta.append((w, task, 0))
+                ep_obs.append(obs)
+                ep_meta.append((w, task, 0))
             obs, r, term, trunc, info = env.step(a)
             obs_l = obs.tolist()
             s2 = state_id(obs_l)
@@ -319,9 +324,11 @@ def train(worlds: list, env_cfg: EnvConfig, reward_cfg: RewardConfig, q_cfg: QLe
             s = s2
             if term or trunc:
                 break
-        if record and info.get("is_success"):
-            recent_obs.append(obs)
-            recent_meta.append((w, task, 1))
+        if record:
+            if info.get("is_success"):
+                ep_obs.append(obs)
+                ep_meta.append((w, task, 1))
+            recent.append((ep_obs, ep_meta))
         total_steps += steps
         curve.append({"episode": episode, "world": w, "task": task, "return": ret, "steps": steps,
                       "success": int(info["is_success"]), "collision": int(info["collision"]),
@@ -332,8 +339,8 @@ def train(worlds: list, env_cfg: EnvConfig, reward_cfg: RewardConfig, q_cfg: QLe
         if bar is not None:
             bar.update(1)
             if episode % 50 == 0:
-                recent = curve[-200:]
-                bar.set_postfix(success=f"{sum(c['success'] for c in recent) / len(recent):.2f}", eps=f"{eps:.2f}",
+                last = curve[-200:]
+                bar.set_postfix(success=f"{sum(c['success'] for c in last) / len(last):.2f}", eps=f"{eps:.2f}",
                                 states=sum(1 for v in visits if v[0] or v[1] or v[2] or v[3]), refresh=False)
         if (episode + 1) % q_cfg.eval_every == 0:
             evaluate(episode + 1)
@@ -349,8 +356,8 @@ def train(worlds: list, env_cfg: EnvConfig, reward_cfg: RewardConfig, q_cfg: QLe
         q=np.array(kept["q"], dtype=np.float64), visits=np.array(kept["visits"], dtype=np.int64),
         quantization=quant_cfg,
         curve=curve, greedy_curve=greedy_curve,
-        recent_obs=np.array(recent_obs, dtype=np.float32).reshape(-1, 10),
-        recent_meta=np.array(recent_meta, dtype=np.int64).reshape(-1, 3),
+        recent_obs=np.array([o for ep, _ in recent for o in ep], dtype=np.float32).reshape(-1, 10),
+        recent_meta=np.array([m for _, ep in recent for m in ep], dtype=np.int64).reshape(-1, 3),
         episodes_run=episodes_run, converged_at=converged_at, wall_time_s=time.perf_counter() - start_time,
         eval_time_s=eval_time[0],
         steps=total_steps, kept_episode=kept["episode"],

@@ -42,10 +42,12 @@ def verdict(pair: dict | None, name: str = "Q-ANN") -> tuple[str, str]:
     lo, hi = d["ci95"]
     n = pair["both_solved"]
     ratio = pair["path_length_ratio"]["value"]
+    if lo is None or hi is None:
+        return "not shown", (f"The claim that {name} finds shorter paths than Q-learning alone is **not shown**: on "
+                             f"the {n} unseen tasks both solved its path is {d['value']:+.2f} m against Q-learning "
+                             "alone, with no interval.")
     figures = (f"on the {n} unseen tasks both solved, {name}'s path is {d['value']:+.2f} m "
                f"(95 % CI {lo:+.2f} to {hi:+.2f} m; ratio {ratio:.3f}) against Q-learning alone")
-    if lo is None or hi is None:
-        return "not shown", f"The claim that {name} finds shorter paths than Q-learning alone is **not shown**: {figures}."
     if hi < 0:
         return "holds", f"The claim that {name} finds shorter paths than Q-learning alone **holds** here: {figures}."
     if lo > 0:
@@ -199,8 +201,17 @@ def summary_figure(ev: dict, path: Path) -> None:
     _save(fig, path)
 
 
+class ReportError(ValueError):
+    """A metrics file the report needs is unreadable; the message names it."""
+
+
 def _read(path: Path) -> dict:
-    return json.loads(path.read_text()) if path.is_file() else {}
+    if not path.is_file():
+        return {}
+    try:
+        return json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise ReportError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno}); rerun the stage that writes it") from None
 
 
 def build_report(cfg: dict[str, Any], paths, n_trajectory_figures: int = 3) -> dict:

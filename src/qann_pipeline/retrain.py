@@ -25,6 +25,7 @@ import numpy as np
 from .config import from_mapping, require
 from .controllers import ANNController, run_episode
 from .envs.config import N_MOTION_ACTIONS
+from .worlds import task_cycle
 
 
 @dataclass(frozen=True)
@@ -104,14 +105,8 @@ def retrain(model, worlds, env_cfg, reward_cfg, cfg: RetrainConfig, progress: bo
     envs = [PioneerNavEnv(world=w, config=ecfg, reward=reward_cfg) for w in worlds]
     for k, env in enumerate(envs):
         env.reset(seed=k)
-    schedule = []
-    per_world = [[(w, t) for t in range(len(world.tasks))] for w, world in enumerate(worlds)]
-    k = 0
-    while len(schedule) < cfg.episodes:
-        for lst in per_world:
-            if len(schedule) < cfg.episodes:
-                schedule.append(lst[k % len(lst)])
-        k += 1
+    cycle = task_cycle(worlds)
+    schedule = [cycle[i % len(cycle)] for i in range(cfg.episodes)]
     learner = RetrainingController(model, env_cfg.goal_radius, cfg)
     start = time.perf_counter()
     before = evaluate_tasks(envs, ANNController(model, env_cfg.goal_radius))

@@ -329,6 +329,13 @@ def save_world(world: World, path: str | Path) -> None:
     atomic_write_text(path, json.dumps(world.to_json(), indent=1, allow_nan=False) + "\n")
 
 
+def task_cycle(worlds) -> list[tuple[int, int]]:
+    """(world, task) pairs with the worlds interleaved and each world's tasks cycled until the
+    largest world's are all used: one pass over the training tasks that favours no world."""
+    n = max(len(w.tasks) for w in worlds)
+    return [(k, i % len(w.tasks)) for i in range(n) for k, w in enumerate(worlds)]
+
+
 def world_files(paths: Iterable[str | Path]) -> list[Path]:
     """Expand folders into their ``*.json`` files (sorted); keep files as given."""
     out: list[Path] = []

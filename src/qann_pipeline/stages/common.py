@@ -47,7 +47,13 @@ def load_split(folder: Path, robot_radius: float) -> list:
     files = world_files([folder])
     if not files:
         raise FileNotFoundError(f"{folder}: no world files (run `dvc repro generate_worlds`)")
-    return [load_world(f, robot_radius=robot_radius) for f in files]
+    from ..worlds import WorldError
+
+    worlds = [load_world(f, robot_radius=robot_radius) for f in files]
+    for f, w in zip(files, worlds):
+        if not w.tasks:
+            raise WorldError(str(f), [("tasks", "a pipeline world needs at least one task")])
+    return worlds
 
 
 def write_csv(path: Path, rows: list[dict]) -> None:
@@ -66,10 +72,11 @@ def _stage_errors() -> tuple[type[BaseException], ...]:
     from ..dqn import DQNFileError
     from ..evaluation import EvaluationError
     from ..qlearning import QTableError
+    from ..report import ReportError
     from ..worlds import GenerationError, WorldError
 
     return (ConfigError, FileNotFoundError, WorldError, GenerationError, QTableError, ModelFileError, DQNFileError,
-            EvaluationError)
+            EvaluationError, ReportError)
 
 
 def stage_main(run: Callable[..., dict], describe: Callable[[dict], str]) -> Callable[[], int]:

@@ -33,8 +33,8 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
     radius = env_config(cfg.get("env")).robot.radius
     metrics: dict[str, Any] = {"seed": wcfg.seed}
     with Timer() as total:
-        for split in SPLITS:
-            worlds = generate_split(wcfg, split, radius, progress=progress)
+        generated = {split: generate_split(wcfg, split, radius, progress=progress) for split in SPLITS}
+        for split, worlds in generated.items():  # written only once both splits exist
             atomic_write_dir(getattr(paths, f"{split}_worlds"), _write(worlds))
             lengths, detours = [], []
             for w in worlds:
