@@ -255,7 +255,7 @@ def train(worlds: list, env_cfg: EnvConfig, reward_cfg: RewardConfig, q_cfg: QLe
     curve: list[dict] = []
     greedy_curve: list[dict] = []
     # The last `record_last` episodes' observations, whether the budget runs out or it converges.
-    recent: deque[tuple[list[np.ndarray], list[tuple[int, int, int]]]] = deque(maxlen=max(q_cfg.record_last, 1))
+    recent: deque[tuple[list[np.ndarray], int, int, bool]] = deque(maxlen=max(q_cfg.record_last, 1))
     window_dq: list[float] = []
     converged_at = None
     total_steps = 0
@@ -292,7 +292,6 @@ def train(worlds: list, env_cfg: EnvConfig, reward_cfg: RewardConfig, q_cfg: QLe
         eps = q_cfg.epsilon.at(episode, total)
         record = q_cfg.record_last > 0
         ep_obs: list[np.ndarray] = []
-        ep_meta: list[tuple[int, int, int]] = []
         obs, _ = env.reset(options={"task": task})
         obs_l = obs.tolist()
         s = state_id(obs_l)
@@ -303,7 +302,6 @@ def train(worlds: list, env_cfg: EnvConfig, reward_cfg: RewardConfig, q_cfg: QLe
             a = rnd.randrange(N_MOTION_ACTIONS) if rnd.random() < eps else greedy_action(row)
             if record:
                 ep_obs.append(obs)
-                ep_meta.append((w, task, 0))
             obs, r, term, trunc, info = env.step(a)
             obs_l = obs.tolist()
             s2 = state_id(obs_l)
@@ -325,10 +323,10 @@ def train(worlds: list, env_cfg: EnvConfig, reward_cfg: RewardConfig, q_cfg: QLe
             if term or trunc:
                 break
         if record:
-            if info.get("is_success"):
-                ep_obs.append(obs)
-                ep_meta.append((w, task, 1))
-            recent.append((ep_obs, ep_meta))
+            success = bool(info.get("is_success"))
+            if success:
+                ep_obs.append(obs)  # the final observation, where the stop rule holds
+            recent.append((ep_obs, w, task, success))
         total_steps += steps
         curve.append({"episode": episode, "world": w, "task": task, "return": ret, "steps": steps,
                       "success": int(info["is_success"]), "collision": int(info["collision"]),
@@ -356,8 +354,9 @@ def train(worlds: list, env_cfg: EnvConfig, reward_cfg: RewardConfig, q_cfg: QLe
         q=np.array(kept["q"], dtype=np.float64), visits=np.array(kept["visits"], dtype=np.int64),
         quantization=quant_cfg,
         curve=curve, greedy_curve=greedy_curve,
-        recent_obs=np.array([o for ep, _ in recent for o in ep], dtype=np.float32).reshape(-1, 10),
-        recent_meta=np.array([m for _, ep in recent for m in ep], dtype=np.int64).reshape(-1, 3),
+        recent_obs=np.array([o for ep, *_ in recent for o in ep], dtype=np.float32).reshape(-1, 10),
+        recent_meta=np.array([(w, t, int(ok and i == len(ep) - 1)) for ep, w, t, ok in recent for i in range(len(ep))],
+                             dtype=np.int64).reshape(-1, 3),
         episodes_run=episodes_run, converged_at=converged_at, wall_time_s=time.perf_counter() - start_time,
         eval_time_s=eval_time[0],
         steps=total_steps, kept_episode=kept["episode"],
