@@ -270,8 +270,10 @@ def train(worlds: list, env_cfg: EnvConfig, reward_cfg: RewardConfig, q_cfg: QLe
 
     def evaluate(episode: int) -> None:
         t0 = time.perf_counter()
-        res = [greedy_rollout(eval_envs[w], q, visits, quantizer, t)
-               for w, world in enumerate(worlds) for t in range(len(world.tasks))]
+        # One controller for the whole evaluation: it snapshots which states were visited once,
+        # not once per task.
+        controller = QTableController(q, visits, quantizer, env_cfg.goal_radius)
+        res = [run_episode(eval_envs[w], controller, t) for w, world in enumerate(worlds) for t in range(len(world.tasks))]
         n = len(res)
         greedy_curve.append({
             "episode": episode,
