@@ -1,36 +1,62 @@
-# Stages of the Q-ANN pipeline (DESIGN.md section 3). Paths come from params.yaml (`paths`),
-# itself composed from conf/. Each stage lists its own module and only the params it reads.
+# Stages of the Q-ANN pipeline (DESIGN.md section 3), in the order of qann_pipeline.paths.STAGES.
+# Every path comes from params.yaml (`paths`, composed from conf/paths/default.yaml): no file name
+# is typed here. Each stage lists the project modules its entry imports, transitively (a test,
+# tests/test_dvc_deps.py, derives them from the code and fails on a missing one), and only the
+# params it reads. Wall times go to ${paths.timings}/<stage>.json, apart from the results, so
+# that two runs of one config give the same bytes everywhere else.
 stages:
   generate_worlds:
     cmd: python -m qann_pipeline.stages.generate_worlds
     deps:
       - src/qann_pipeline/stages/generate_worlds.py
-      - src/qann_pipeline/stages/common.py
-      - src/qann_pipeline/worlds.py
-      - src/qann_pipeline/planners.py
+      - src/qann_pipeline/__init__.py
+      - src/qann_pipeline/config.py
+      - src/qann_pipeline/envs
+      - src/qann_pipeline/errors.py
       - src/qann_pipeline/geometry.py
+      - src/qann_pipeline/io.py
+      - src/qann_pipeline/paths.py
+      - src/qann_pipeline/planners.py
+      - src/qann_pipeline/render.py
+      - src/qann_pipeline/reward.py
+      - src/qann_pipeline/stages/__init__.py
+      - src/qann_pipeline/stages/common.py
+      - src/qann_pipeline/worlds
     params:
       - worlds
       - env.robot.radius
-      - paths.train_worlds
-      - paths.unseen_worlds
-      - paths.metrics
+      - paths
     outs:
       - ${paths.train_worlds}
       - ${paths.unseen_worlds}
-    metrics:
       - ${paths.metrics}/generate_worlds.json:
+          cache: false
+      - ${paths.timings}/generate_worlds.json:
           cache: false
 
   qlearn:
     cmd: python -m qann_pipeline.stages.qlearn
     deps:
       - src/qann_pipeline/stages/qlearn.py
-      - src/qann_pipeline/stages/common.py
-      - src/qann_pipeline/qlearning.py
-      - src/qann_pipeline/quantize.py
-      - src/qann_pipeline/reward.py
+      - src/qann_pipeline/__init__.py
+      - src/qann_pipeline/config.py
+      - src/qann_pipeline/controllers.py
       - src/qann_pipeline/envs
+      - src/qann_pipeline/errors.py
+      - src/qann_pipeline/geometry.py
+      - src/qann_pipeline/io.py
+      - src/qann_pipeline/observation.py
+      - src/qann_pipeline/paths.py
+      - src/qann_pipeline/planners.py
+      - src/qann_pipeline/progress.py
+      - src/qann_pipeline/qlearning.py
+      - src/qann_pipeline/qtable.py
+      - src/qann_pipeline/quantize.py
+      - src/qann_pipeline/render.py
+      - src/qann_pipeline/reward.py
+      - src/qann_pipeline/stages/__init__.py
+      - src/qann_pipeline/stages/common.py
+      - src/qann_pipeline/worlds
       - ${paths.train_worlds}
     params:
       - env
@@ -50,21 +76,19 @@ stages:
       - qlearning.record_last
       - qlearning.init_q
       - qlearning.keep
-      - paths.train_worlds
-      - paths.qtable
-      - paths.metrics
-      - paths.plots
+      - paths
     outs:
-      - ${paths.qtable}/qtable.npz
-    metrics:
+      - ${paths.qtable}
       - ${paths.metrics}/qlearn.json:
           cache: false
+      - ${paths.timings}/qlearn.json:
+          cache: false
     plots:
-      - ${paths.plots}/qlearn_curve.csv:
+      - ${paths.qlearn_curve}:
           cache: false
           x: episode
           y: return
-      - ${paths.plots}/qlearn_greedy.csv:
+      - ${paths.qlearn_greedy}:
           cache: false
           x: episode
           y: success_rate
@@ -73,50 +97,80 @@ stages:
     cmd: python -m qann_pipeline.stages.export_qtable
     deps:
       - src/qann_pipeline/stages/export_qtable.py
-      - src/qann_pipeline/stages/common.py
-      - src/qann_pipeline/export.py
-      - src/qann_pipeline/qlearning.py
-      - src/qann_pipeline/quantize.py
+      - src/qann_pipeline/__init__.py
+      - src/qann_pipeline/config.py
+      - src/qann_pipeline/controllers.py
       - src/qann_pipeline/envs
-      - ${paths.qtable}/qtable.npz
+      - src/qann_pipeline/errors.py
+      - src/qann_pipeline/export.py
+      - src/qann_pipeline/geometry.py
+      - src/qann_pipeline/io.py
+      - src/qann_pipeline/observation.py
+      - src/qann_pipeline/paths.py
+      - src/qann_pipeline/planners.py
+      - src/qann_pipeline/progress.py
+      - src/qann_pipeline/qlearning.py
+      - src/qann_pipeline/qtable.py
+      - src/qann_pipeline/quantize.py
+      - src/qann_pipeline/render.py
+      - src/qann_pipeline/reward.py
+      - src/qann_pipeline/stages/__init__.py
+      - src/qann_pipeline/stages/common.py
+      - src/qann_pipeline/worlds
+      - ${paths.qtable}
       - ${paths.train_worlds}
     params:
       - env
       - qlearning.export
-      - paths.train_worlds
-      - paths.qtable
-      - paths.metrics
+      - paths
     outs:
-      - ${paths.qtable}/tables.parquet
-      - ${paths.qtable}/samples.parquet
-    metrics:
+      - ${paths.tables}
+      - ${paths.samples}
       - ${paths.metrics}/export_qtable.json:
+          cache: false
+      - ${paths.timings}/export_qtable.json:
           cache: false
 
   train_ann:
     cmd: python -m qann_pipeline.stages.train_ann
     deps:
       - src/qann_pipeline/stages/train_ann.py
-      - src/qann_pipeline/stages/common.py
+      - src/qann_pipeline/__init__.py
       - src/qann_pipeline/ann.py
-      - ${paths.qtable}/samples.parquet
+      - src/qann_pipeline/config.py
+      - src/qann_pipeline/controllers.py
+      - src/qann_pipeline/envs
+      - src/qann_pipeline/errors.py
+      - src/qann_pipeline/export.py
+      - src/qann_pipeline/geometry.py
+      - src/qann_pipeline/io.py
+      - src/qann_pipeline/observation.py
+      - src/qann_pipeline/paths.py
+      - src/qann_pipeline/planners.py
+      - src/qann_pipeline/progress.py
+      - src/qann_pipeline/qlearning.py
+      - src/qann_pipeline/qtable.py
+      - src/qann_pipeline/quantize.py
+      - src/qann_pipeline/render.py
+      - src/qann_pipeline/reproducible.py
+      - src/qann_pipeline/reward.py
+      - src/qann_pipeline/stages/__init__.py
+      - src/qann_pipeline/stages/common.py
+      - src/qann_pipeline/worlds
+      - ${paths.samples}
       - ${paths.train_worlds}
     params:
       - ann
-      - env.sonar
-      - env.robot.radius
-      - paths.train_worlds
-      - paths.qtable
-      - paths.models
-      - paths.metrics
-      - paths.plots
+      - env
+      - paths
     outs:
-      - ${paths.models}/qann.pt
-    metrics:
+      - ${paths.qann}
       - ${paths.metrics}/train_ann.json:
           cache: false
+      - ${paths.timings}/train_ann.json:
+          cache: false
     plots:
-      - ${paths.plots}/train_ann_curve.csv:
+      - ${paths.train_ann_curve}:
           cache: false
           x: epoch
           y: val_accuracy
@@ -125,33 +179,43 @@ stages:
     cmd: python -m qann_pipeline.stages.retrain_ann
     deps:
       - src/qann_pipeline/stages/retrain_ann.py
-      - src/qann_pipeline/stages/common.py
-      - src/qann_pipeline/retrain.py
-      - src/qann_pipeline/controllers.py
+      - src/qann_pipeline/__init__.py
       - src/qann_pipeline/ann.py
-      - src/qann_pipeline/reward.py
+      - src/qann_pipeline/config.py
+      - src/qann_pipeline/controllers.py
       - src/qann_pipeline/envs
-      - ${paths.models}/qann.pt
+      - src/qann_pipeline/errors.py
+      - src/qann_pipeline/geometry.py
+      - src/qann_pipeline/io.py
+      - src/qann_pipeline/observation.py
+      - src/qann_pipeline/paths.py
+      - src/qann_pipeline/planners.py
+      - src/qann_pipeline/render.py
+      - src/qann_pipeline/reproducible.py
+      - src/qann_pipeline/retrain.py
+      - src/qann_pipeline/reward.py
+      - src/qann_pipeline/stages/__init__.py
+      - src/qann_pipeline/stages/common.py
+      - src/qann_pipeline/worlds
+      - ${paths.qann}
       - ${paths.train_worlds}
     params:
       - env
       - reward
       - retrain
-      - paths.train_worlds
-      - paths.models
-      - paths.metrics
-      - paths.plots
+      - paths
     outs:
-      - ${paths.models}/qann_retrained.pt
-    metrics:
+      - ${paths.qann_retrained}
       - ${paths.metrics}/retrain_ann.json:
           cache: false
+      - ${paths.timings}/retrain_ann.json:
+          cache: false
     plots:
-      - ${paths.plots}/retrain_ann_curve.csv:
+      - ${paths.retrain_ann_curve}:
           cache: false
           x: episode
           y: return
-      - ${paths.plots}/retrain_ann_evals.csv:
+      - ${paths.retrain_ann_evals}:
           cache: false
           x: episode
           y: success_rate
@@ -160,26 +224,37 @@ stages:
     cmd: python -m qann_pipeline.stages.train_dqn
     deps:
       - src/qann_pipeline/stages/train_dqn.py
-      - src/qann_pipeline/stages/common.py
+      - src/qann_pipeline/__init__.py
+      - src/qann_pipeline/config.py
+      - src/qann_pipeline/controllers.py
       - src/qann_pipeline/dqn.py
-      - src/qann_pipeline/reward.py
       - src/qann_pipeline/envs
+      - src/qann_pipeline/errors.py
+      - src/qann_pipeline/geometry.py
+      - src/qann_pipeline/io.py
+      - src/qann_pipeline/observation.py
+      - src/qann_pipeline/paths.py
+      - src/qann_pipeline/planners.py
+      - src/qann_pipeline/render.py
+      - src/qann_pipeline/reproducible.py
+      - src/qann_pipeline/reward.py
+      - src/qann_pipeline/stages/__init__.py
+      - src/qann_pipeline/stages/common.py
+      - src/qann_pipeline/worlds
       - ${paths.train_worlds}
     params:
       - env
       - reward
       - dqn
-      - paths.train_worlds
-      - paths.models
-      - paths.metrics
-      - paths.plots
+      - paths
     outs:
-      - ${paths.models}/dqn.zip
-    metrics:
+      - ${paths.dqn}
       - ${paths.metrics}/train_dqn.json:
           cache: false
+      - ${paths.timings}/train_dqn.json:
+          cache: false
     plots:
-      - ${paths.plots}/train_dqn_curve.csv:
+      - ${paths.train_dqn_curve}:
           cache: false
           x: timestep
           y: success_rate
@@ -188,55 +263,97 @@ stages:
     cmd: python -m qann_pipeline.stages.evaluate
     deps:
       - src/qann_pipeline/stages/evaluate.py
-      - src/qann_pipeline/stages/common.py
-      - src/qann_pipeline/evaluation.py
-      - src/qann_pipeline/metrics.py
+      - src/qann_pipeline/__init__.py
+      - src/qann_pipeline/ann.py
+      - src/qann_pipeline/config.py
       - src/qann_pipeline/controllers.py
       - src/qann_pipeline/dqn.py
-      - src/qann_pipeline/ann.py
-      - src/qann_pipeline/qlearning.py
-      - src/qann_pipeline/planners.py
       - src/qann_pipeline/envs
+      - src/qann_pipeline/errors.py
+      - src/qann_pipeline/evaluation.py
+      - src/qann_pipeline/geometry.py
+      - src/qann_pipeline/io.py
+      - src/qann_pipeline/methods.py
+      - src/qann_pipeline/metrics.py
+      - src/qann_pipeline/observation.py
+      - src/qann_pipeline/paths.py
+      - src/qann_pipeline/planners.py
+      - src/qann_pipeline/qtable.py
+      - src/qann_pipeline/quantize.py
+      - src/qann_pipeline/render.py
+      - src/qann_pipeline/reproducible.py
+      - src/qann_pipeline/reward.py
+      - src/qann_pipeline/stages/__init__.py
+      - src/qann_pipeline/stages/common.py
+      - src/qann_pipeline/worlds
       - ${paths.unseen_worlds}
-      - ${paths.qtable}/qtable.npz
-      - ${paths.models}/qann.pt
-      - ${paths.models}/qann_retrained.pt
-      - ${paths.models}/dqn.zip
+      - ${paths.qtable}
+      - ${paths.qann}
+      - ${paths.qann_retrained}
+      - ${paths.dqn}
     params:
       - env
       - reward
       - evaluate
-      - paths.unseen_worlds
-      - paths.qtable
-      - paths.models
-      - paths.eval
-      - paths.metrics
+      - paths
     outs:
-      - ${paths.eval}/episodes.csv:
+      - ${paths.episodes}:
           cache: false
-      - ${paths.eval}/trajectories.csv:
+      - ${paths.trajectories}:
           cache: false
-    metrics:
       - ${paths.metrics}/evaluate.json:
+          cache: false
+      - ${paths.timings}/evaluate.json:
           cache: false
 
   report:
     cmd: python -m qann_pipeline.stages.report
     deps:
       - src/qann_pipeline/stages/report.py
-      - src/qann_pipeline/report.py
+      - src/qann_pipeline/__init__.py
+      - src/qann_pipeline/ann.py
+      - src/qann_pipeline/config.py
+      - src/qann_pipeline/controllers.py
+      - src/qann_pipeline/dqn.py
+      - src/qann_pipeline/envs
+      - src/qann_pipeline/errors.py
+      - src/qann_pipeline/evaluation.py
+      - src/qann_pipeline/geometry.py
+      - src/qann_pipeline/io.py
+      - src/qann_pipeline/methods.py
+      - src/qann_pipeline/metrics.py
+      - src/qann_pipeline/observation.py
+      - src/qann_pipeline/paths.py
+      - src/qann_pipeline/planners.py
+      - src/qann_pipeline/progress.py
+      - src/qann_pipeline/qlearning.py
+      - src/qann_pipeline/qtable.py
+      - src/qann_pipeline/quantize.py
       - src/qann_pipeline/render.py
+      - src/qann_pipeline/report.py
+      - src/qann_pipeline/reproducible.py
+      - src/qann_pipeline/retrain.py
+      - src/qann_pipeline/reward.py
+      - src/qann_pipeline/settings.py
+      - src/qann_pipeline/stages/__init__.py
+      - src/qann_pipeline/stages/common.py
+      - src/qann_pipeline/worlds
       - ${paths.metrics}/generate_worlds.json
       - ${paths.metrics}/qlearn.json
       - ${paths.metrics}/train_ann.json
       - ${paths.metrics}/retrain_ann.json
       - ${paths.metrics}/train_dqn.json
       - ${paths.metrics}/evaluate.json
-      - ${paths.plots}
-      - ${paths.eval}/trajectories.csv
+      - ${paths.qlearn_curve}
+      - ${paths.qlearn_greedy}
+      - ${paths.train_ann_curve}
+      - ${paths.retrain_ann_evals}
+      - ${paths.train_dqn_curve}
+      - ${paths.trajectories}
       - ${paths.unseen_worlds}
     params:
       - quantization.name
+      - env.sonar
       - reward
       - qlearning.gamma
       - qlearning.episodes
@@ -252,7 +369,12 @@ stages:
       - evaluate.max_steps
       - paths
     outs:
-      - ${paths.reports}/report.md:
+      - ${paths.report}:
           cache: false
-      - ${paths.reports}/figures:
+      - ${paths.figures}:
+          cache: false
+      - ${paths.timings}/report.json:
+          cache: false
+    metrics:
+      - ${paths.headline}:
           cache: false

@@ -1,12 +1,30 @@
 paths:
   train_worlds: data/worlds/train
   unseen_worlds: data/worlds/unseen
-  qtable: data/qtable
+  qtable_dir: data/qtable
   models: data/models
   reports: reports
   metrics: reports/metrics
+  headline: reports/headline
+  timings: reports/timings
   plots: reports/plots
   eval: reports/eval
+  figures: reports/figures
+  qtable: data/qtable/qtable.npz
+  tables: data/qtable/tables.parquet
+  samples: data/qtable/samples.parquet
+  qann: data/models/qann.pt
+  qann_retrained: data/models/qann_retrained.pt
+  dqn: data/models/dqn.zip
+  episodes: reports/eval/episodes.csv
+  trajectories: reports/eval/trajectories.csv
+  report: reports/report.md
+  qlearn_curve: reports/plots/qlearn_curve.csv
+  qlearn_greedy: reports/plots/qlearn_greedy.csv
+  train_ann_curve: reports/plots/train_ann_curve.csv
+  retrain_ann_curve: reports/plots/retrain_ann_curve.csv
+  retrain_ann_evals: reports/plots/retrain_ann_evals.csv
+  train_dqn_curve: reports/plots/train_dqn_curve.csv
 env:
   robot:
     radius: 0.25
@@ -25,6 +43,7 @@ env:
     min_range: 0.1
     max_range: 5.0
     cone_deg: 30.0
+    model: cone
     rays_per_cone: 1
     noise_std: 0.0
   actions:

@@ -9,22 +9,24 @@ import yaml
 from qann_pipeline.ann import (
     QANN,
     ModelFileError,
-    ann_config,
     batch_lvq_step,
     hidden_size,
-    input_bounds,
     kohonen_step,
     load_model,
     save_model,
     train_ann,
 )
 from qann_pipeline.cli import compose_params
+from qann_pipeline.config import parse
+from qann_pipeline.ann import ANNConfig
 from qann_pipeline.config import ConfigError
+from qann_pipeline.errors import MissingInputError
 from qann_pipeline.controllers import ANNController
 from qann_pipeline.retrain import RetrainConfig, RetrainingController
 from qann_pipeline.stages import export_qtable, generate_worlds, qlearn, retrain_ann
 from qann_pipeline.stages import train_ann as train_ann_stage
-from qann_pipeline.stages.common import Paths
+from qann_pipeline.observation import input_bounds
+from qann_pipeline.paths import Paths
 
 ROOT = Path(__file__).resolve().parents[1]
 LOW, HIGH = input_bounds((0.1, 5.0), 14.0)
@@ -34,13 +36,13 @@ def test_eq1_hidden_size():
     # n = round(sqrt(10 + 5) + a), sqrt(15) = 3.873
     assert [hidden_size(a) for a in range(1, 11)] == [5, 6, 7, 8, 9, 10, 11, 12, 13, 14]
     assert hidden_size(4) == 8  # the paper's choice
-    assert hidden_size(ann_config().a) == 8
+    assert hidden_size(ANNConfig().a) == 8
 
 
 @pytest.mark.parametrize("a", [0.5, 11, -1])
 def test_a_outside_range_is_config_error(a):
     with pytest.raises(ConfigError, match=r"ann\.a: must be in \[1, 10\]"):
-        ann_config({"a": a})
+        parse(ANNConfig, {"a": a}, "ann")
 
 
 def test_one_kohonen_step_moves_only_the_winner():
@@ -70,20 +72,20 @@ def toy_set(n=1200, seed=0):
 
 def test_paper_trainer_learns_a_separable_toy_set():
     x, y = toy_set()
-    res = train_ann(x, y, np.arange(len(y)), ann_config({"epochs": 60}), LOW, HIGH)
+    res = train_ann(x, y, np.arange(len(y)), parse(ANNConfig, {"epochs": 60}, "ann"), LOW, HIGH)
     assert res.train_accuracy >= 0.95 and res.val_accuracy >= 0.95
     assert res.model.n_hidden == 8
 
 
 def test_modern_trainer_is_an_ablation():
     x, y = toy_set()
-    res = train_ann(x, y, np.arange(len(y)), ann_config({"epochs": 30, "trainer": "modern", "lr_hidden": 0.01}), LOW, HIGH)
+    res = train_ann(x, y, np.arange(len(y)), parse(ANNConfig, {"epochs": 30, "trainer": "modern", "lr_hidden": 0.01}, "ann"), LOW, HIGH)
     assert res.val_accuracy >= 0.95
 
 
 def test_training_is_seeded():
     x, y = toy_set()
-    cfg = ann_config({"epochs": 5})
+    cfg = parse(ANNConfig, {"epochs": 5}, "ann")
     a = train_ann(x, y, np.arange(len(y)), cfg, LOW, HIGH).model.state_dict()
     b = train_ann(x, y, np.arange(len(y)), cfg, LOW, HIGH).model.state_dict()
     assert all(torch.equal(a[k], b[k]) for k in a)
@@ -128,7 +130,7 @@ def test_positive_rewards_raise_the_chosen_actions_score():
 
 def test_controller_matches_torch_prediction():
     x, y = toy_set()
-    model = train_ann(x, y, np.arange(len(y)), ann_config({"epochs": 5}), LOW, HIGH).model
+    model = train_ann(x, y, np.arange(len(y)), parse(ANNConfig, {"epochs": 5}, "ann"), LOW, HIGH).model
     ctl = ANNController(model, 0.3)
     pred = model.predict(x)
     for obs, p in zip(x[:200].tolist(), pred[:200]):
@@ -138,7 +140,7 @@ def test_controller_matches_torch_prediction():
 
 def test_model_file_round_trip(tmp_path):
     x, y = toy_set()
-    model = train_ann(x, y, np.arange(len(y)), ann_config({"epochs": 3}), LOW, HIGH).model
+    model = train_ann(x, y, np.arange(len(y)), parse(ANNConfig, {"epochs": 3}, "ann"), LOW, HIGH).model
     path = tmp_path / "m.pt"
     save_model(model, path, extra={"note": "x"})
     payload = torch.load(path, weights_only=True)  # plain data only
@@ -151,17 +153,17 @@ def test_model_file_round_trip(tmp_path):
 @pytest.mark.filterwarnings("ignore:Detected pickle protocol")
 def test_bad_model_files(tmp_path):
     x, y = toy_set()
-    model = train_ann(x, y, np.arange(len(y)), ann_config({"epochs": 1}), LOW, HIGH).model
+    model = train_ann(x, y, np.arange(len(y)), parse(ANNConfig, {"epochs": 1}, "ann"), LOW, HIGH).model
     good = tmp_path / "good.pt"
     save_model(model, good)
     data = good.read_bytes()
     (tmp_path / "trunc.pt").write_bytes(data[: len(data) // 3])
     with pytest.raises(ModelFileError, match=r"trunc\.pt: unreadable model file"):
         load_model(tmp_path / "trunc.pt")
-    with pytest.raises(ModelFileError, match="no such model file"):
+    with pytest.raises(MissingInputError, match="none.pt: no such model file"):
         load_model(tmp_path / "none.pt")
     (tmp_path / "evil.pt").write_bytes(pickle.dumps(object()))
-    with pytest.raises(ModelFileError, match=r"evil\.pt: unreadable"):
+    with pytest.raises(ModelFileError, match=r"evil\.pt: not a model saved by this project"):
         load_model(tmp_path / "evil.pt")
     torch.save({"format": "qann-ann/1", "arch": {"n_inputs": 10, "n_hidden": 8, "n_outputs": 5},
                 "state_dict": {"hidden.weight": torch.zeros(3, 3)}}, tmp_path / "shape.pt")
@@ -187,11 +189,11 @@ def test_train_and_retrain_stages(tmp_path):
     m = train_ann_stage.run(cfg, paths, progress=False)
     assert m["hidden_size"] == 5 and m["n_train"] > 0 and m["epochs_run"] >= 1
     assert set(m["val_per_action_recall"]) == {"forward", "left", "right", "rotate", "stop"}
-    assert torch.load(paths.models / "qann.pt", weights_only=True)["arch"]["n_hidden"] == 5
+    assert torch.load(paths.qann, weights_only=True)["arch"]["n_hidden"] == 5
     r = retrain_ann.run(cfg, paths, progress=False)
     assert r["episodes"] == 6 and r["updates"] > 0
     for key in ("success_rate", "mean_path_length", "collision_rate"):
         assert key in r["before"] and key in r["after"]
-    model, meta = load_model(paths.models / "qann_retrained.pt")
+    model, meta = load_model(paths.qann_retrained)
     assert model.n_hidden == 5 and meta["retrain"]["episodes"] == 6
     assert (paths.plots / "train_ann_curve.csv").is_file() and (paths.plots / "retrain_ann_curve.csv").is_file()

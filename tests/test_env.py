@@ -64,7 +64,7 @@ def test_same_seed_same_trajectory(noise):
     assert not all(np.array_equal(x, y) for x, y in zip(a, c))
 
 
-def facing_wall_env(sonar_index, distance, rays=1, obstacle_wall=False):
+def facing_wall_env(sonar_index, distance, rays=1, obstacle_wall=False, model="cone"):
     """A robot whose sonar ``sonar_index`` points straight at a wall ``distance`` m from its
     transducer (on the body rim)."""
     mount = [90, 50, 30, 10, -10, -30, -50, -90][sonar_index]
@@ -78,7 +78,7 @@ def facing_wall_env(sonar_index, distance, rays=1, obstacle_wall=False):
         obstacles = ()
     start = (wall_x - distance - r, 10.0)
     world = World((20.0, 20.0), obstacles, (Task(start, heading, (2.0, 2.0)),))
-    return PioneerNavEnv(world=world, config={"sonar": {"rays_per_cone": rays}})
+    return PioneerNavEnv(world=world, config={"sonar": {"rays_per_cone": rays, "model": model}})
 
 
 @pytest.mark.parametrize("index", range(8))
@@ -94,14 +94,14 @@ def test_each_sonar_reads_known_wall_distance(index, obstacle_wall):
 @pytest.mark.parametrize("rays", [3, 5])
 def test_cone_takes_nearest_ray(rays):
     # Perpendicular wall: the central ray is the nearest; the outer rays read d / cos(15 deg).
-    env = facing_wall_env(3, 1.5, rays=rays)
+    env = facing_wall_env(3, 1.5, rays=rays, model="ray")
     env.reset(options={"task": 0})
     assert abs(env.sonar_ranges[3] - 1.5) < 1e-6
 
 
 def test_two_ray_cone_reads_the_outer_rays():
     # k = 2: rays at +-15 deg only, so a perpendicular wall reads d / cos(15 deg), not d.
-    env = facing_wall_env(3, 1.5, rays=2)
+    env = facing_wall_env(3, 1.5, rays=2, model="ray")
     env.reset(options={"task": 0})
     assert abs(env.sonar_ranges[3] - 1.5 / math.cos(math.radians(15))) < 1e-6
 
@@ -116,9 +116,9 @@ def test_cone_sees_obstacle_off_axis():
     from qann_pipeline.worlds import Circle
 
     world = World((10.0, 10.0), (Circle(post, 0.1),), (Task(start, heading, (1.0, 1.0)),))
-    one = PioneerNavEnv(world=world)
+    one = PioneerNavEnv(world=world, config={"sonar": {"model": "ray"}})
     one.reset(options={"task": 0})
-    cone = PioneerNavEnv(world=world, config={"sonar": {"rays_per_cone": 3}})
+    cone = PioneerNavEnv(world=world, config={"sonar": {"model": "ray", "rays_per_cone": 3}})
     cone.reset(options={"task": 0})
     assert one.sonar_ranges[3] > 2.5
     assert 1.85 < cone.sonar_ranges[3] < 2.0

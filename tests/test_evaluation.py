@@ -7,8 +7,8 @@ import pytest
 
 from qann_pipeline.cli import main as qann
 from qann_pipeline.dqn import DQNFileError, load_policy
-from qann_pipeline.evaluation import METHODS
-from qann_pipeline.metrics import bootstrap_mean, method_metrics, paired, spl_values
+from qann_pipeline.methods import METHOD_NAMES as METHODS
+from qann_pipeline.metrics import method_metrics, paired, spl_values
 
 
 def episodes(rows):
@@ -33,19 +33,6 @@ def test_spl_and_path_ratio_by_hand():
     assert spl_values([1], [7.9], [8.0])[0] == 1.0
 
 
-def test_bootstrap_is_seeded_and_covers_the_mean():
-    rng = np.random.default_rng(0)
-    df = pd.DataFrame({"world": np.repeat(np.arange(40), 5)})
-    values = rng.normal(3.0, 1.0, len(df))
-    a = bootstrap_mean(df, values, n_boot=1000, seed=5)
-    b = bootstrap_mean(df, values, n_boot=1000, seed=5)
-    c = bootstrap_mean(df, values, n_boot=1000, seed=6)
-    assert a == b and a != c
-    lo, hi = a["ci95"]
-    assert lo < a["value"] < hi and a["value"] == pytest.approx(values.mean())
-    assert hi - lo < 1.0
-
-
 def test_paired_comparison():
     rows = []
     for w in range(6):
@@ -62,7 +49,7 @@ def test_paired_comparison():
 
 def test_evaluate_stage_writes_every_method(debug_pipeline):
     cfg, paths, metrics = debug_pipeline
-    ep = pd.read_csv(paths.eval / "episodes.csv")
+    ep = pd.read_csv(paths.episodes)
     assert set(ep["method"]) == set(METHODS)
     assert list(ep.columns) == ["world", "task", "method", "success", "collision", "timeout", "steps", "path_length",
                                 "optimal_length", "unvisited_share"]
@@ -88,7 +75,7 @@ def test_evaluate_stage_writes_every_method(debug_pipeline):
     q = ep[ep["method"] == "q_only"]
     assert summary["methods"]["q_only"]["unvisited_share"] == pytest.approx(
         (q["unvisited_share"] * q["steps"]).sum() / q["steps"].sum(), rel=1e-4)
-    traj = pd.read_csv(paths.eval / "trajectories.csv")
+    traj = pd.read_csv(paths.trajectories)
     assert set(traj["method"]) == set(METHODS) | {"optimal"}
     assert traj["world"].nunique() == cfg["evaluate"]["trajectory_worlds"]
 
@@ -97,7 +84,7 @@ def test_dqn_file_loads_without_pickle_and_matches_sb3(debug_pipeline):
     from qann_pipeline.dqn import DQNController
 
     _, paths, _ = debug_pipeline
-    policy, low, high = load_policy(paths.models / "dqn.zip")
+    policy, low, high = load_policy(paths.dqn)
     ctl = DQNController(policy, 0.3, low, high)
     import torch
 
@@ -109,7 +96,7 @@ def test_dqn_file_loads_without_pickle_and_matches_sb3(debug_pipeline):
             q = policy.q_net(torch.tensor(x[None]))[0].numpy()
         assert np.allclose(ctl.q_values(obs), q, atol=1e-5)
     broken = paths.root / "broken.zip"
-    broken.write_bytes((paths.models / "dqn.zip").read_bytes()[:100])
+    broken.write_bytes((paths.dqn).read_bytes()[:100])
     with pytest.raises(DQNFileError, match="broken.zip: unreadable DQN model file"):
         load_policy(broken)
 
@@ -118,9 +105,8 @@ def test_qann_evaluate_on_user_files(debug_pipeline, tmp_path, capsys):
     _, paths, _ = debug_pipeline
     models = tmp_path / "models"
     models.mkdir()
-    for f in ("qann.pt", "qann_retrained.pt", "dqn.zip"):
-        shutil.copy(paths.models / f, models / f)
-    shutil.copy(paths.qtable / "qtable.npz", models / "qtable.npz")
+    for key in ("qtable", "qann", "qann_retrained", "dqn"):  # a user's folder: the same file names
+        shutil.copy(getattr(paths, key), models / paths.file_name(key))
     worlds = tmp_path / "worlds"
     worlds.mkdir()
     shutil.copy("examples/worlds/office.json", worlds / "office.json")

@@ -7,14 +7,14 @@ import yaml
 
 from qann_pipeline.cli import compose_params
 from qann_pipeline.cli import main as qann
-from qann_pipeline.config import ConfigError, load_params
-from qann_pipeline.envs.config import EnvConfig, env_config
-from qann_pipeline.qlearning import QLearningConfig, qlearning_config
-from qann_pipeline.quantize import QuantizationConfig, quantization_config
-from qann_pipeline.reward import RewardConfig, reward_config
+from qann_pipeline.config import parse, ConfigError, load_params
+from qann_pipeline.envs.config import EnvConfig
+from qann_pipeline.qlearning import QLearningConfig
+from qann_pipeline.quantize import QuantizationConfig
+from qann_pipeline.reward import RewardConfig
 from qann_pipeline.stages import generate_worlds
-from qann_pipeline.stages.common import Paths
-from qann_pipeline.worlds import WorldsConfig, load_world, worlds_config
+from qann_pipeline.paths import Paths
+from qann_pipeline.worlds import WorldsConfig, load_world
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -39,11 +39,11 @@ def test_params_check_command(tmp_path, monkeypatch):
 
 def test_code_defaults_equal_conf_defaults(params):
     # gymnasium.make() without arguments must behave like the pipeline's default config.
-    assert env_config(params["env"]) == EnvConfig()
-    assert reward_config(params["reward"]) == RewardConfig()
-    assert worlds_config(params["worlds"]) == WorldsConfig()
-    assert quantization_config(params["quantization"]) == QuantizationConfig()
-    assert qlearning_config(params["qlearning"]) == QLearningConfig()
+    assert parse(EnvConfig, params["env"], "env") == EnvConfig()
+    assert parse(RewardConfig, params["reward"], "reward") == RewardConfig()
+    assert parse(WorldsConfig, params["worlds"], "worlds") == WorldsConfig()
+    assert parse(QuantizationConfig, params["quantization"], "quantization") == QuantizationConfig()
+    assert parse(QLearningConfig, params["qlearning"], "qlearning") == QLearningConfig()
 
 
 def test_paper_reward_preset_has_no_terminal_terms():
@@ -108,7 +108,7 @@ def test_generate_worlds_writes_nothing_when_a_split_fails(tmp_path, params, mon
 
 
 def test_pipeline_worlds_need_tasks(tmp_path):
-    from qann_pipeline.stages.common import load_split
+    from qann_pipeline.worlds import load_split
     from qann_pipeline.worlds import World, WorldError, save_world
 
     save_world(World((10.0, 10.0)), tmp_path / "empty.json")

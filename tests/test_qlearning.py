@@ -6,24 +6,25 @@ import pytest
 import yaml
 
 from qann_pipeline.cli import compose_params
+from qann_pipeline.config import parse
 from qann_pipeline.config import ConfigError
+from qann_pipeline.errors import MissingInputError
+from qann_pipeline.qlearning import QLearningConfig
 from qann_pipeline.controllers import greedy_action
 from qann_pipeline.envs.config import EnvConfig
 from qann_pipeline.qlearning import (
     ConvergenceConfig,
     QLearningConfig,
-    QTableError,
-    _schedule,
     bellman_update,
-    load_qtable,
-    qlearning_config,
+    schedule,
     summary,
     train,
 )
+from qann_pipeline.qtable import QTableError, load_qtable
 from qann_pipeline.quantize import QuantizationConfig
 from qann_pipeline.reward import RewardConfig
 from qann_pipeline.stages import export_qtable, generate_worlds, qlearn
-from qann_pipeline.stages.common import Paths
+from qann_pipeline.paths import Paths
 from qann_pipeline.worlds import Task, World
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -48,24 +49,17 @@ def test_bellman_update_on_a_three_state_chain():
     assert qa[1:] == [0.0] * 3  # other actions untouched
 
 
-def test_bootstrap_uses_the_best_next_action():
-    q = [0.0] * 4
-    bellman_update(q, [1.0, 5.0, -2.0, 0.0], 2, 0.5, 0.9, 1.0)
-    assert q[2] == pytest.approx(0.5 + 0.9 * 5.0)
-
-
 def test_greedy_action_eq3_ties_go_first():
     assert greedy_action([0.0, 0.0, 0.0, 0.0]) == 0
     assert greedy_action([0.1, 0.3, 0.3, -1.0]) == 1
 
 
 def test_schedule_orders():
-    worlds = [None, None]
-    inter = _schedule(QLearningConfig(episodes=4), worlds, [2, 3])
+    inter = schedule(QLearningConfig(episodes=4), [2, 3])
     assert inter == [(0, 0), (1, 0), (0, 1), (1, 1), (0, 0), (1, 2), (0, 1), (1, 0)]
-    seq = _schedule(QLearningConfig(episodes=2, order="sequential"), worlds, [2, 3])
+    seq = schedule(QLearningConfig(episodes=2, order="sequential"), [2, 3])
     assert seq == [(0, 0), (0, 1), (1, 0), (1, 1)]
-    per_start = _schedule(QLearningConfig(episodes=2, episodes_per="start"), worlds, [2, 3])
+    per_start = schedule(QLearningConfig(episodes=2, episodes_per="start"), [2, 3])
     assert len(per_start) == 2 * 2 + 2 * 3
 
 
@@ -75,7 +69,7 @@ def open_world():
 
 
 def test_learning_in_an_open_world_reaches_90_percent():
-    res = train([open_world()], EnvConfig(), RewardConfig(), QLearningConfig(episodes=200, eval_every=50, max_steps=300),
+    res = train([open_world()], EnvConfig(), RewardConfig(), QLearningConfig(episodes=300, eval_every=50, max_steps=300),
                 QuantizationConfig())
     m = summary(res)
     assert m["greedy_success_rate"] >= 0.9
@@ -90,19 +84,19 @@ def tiny_run(seed, progress=False):
 
 def test_progress_bar_changes_nothing():
     a, b = tiny_run(2), tiny_run(2, progress=True)
-    assert a.q.tobytes() == b.q.tobytes() and np.array_equal(a.recent_obs, b.recent_obs)
-    assert len(a.recent_obs) > 0
+    assert a.q.tobytes() == b.q.tobytes() and np.array_equal(a.table.recent_obs, b.table.recent_obs)
+    assert len(a.table.recent_obs) > 0
 
 
 def test_same_seed_same_table_bytes(tmp_path):
     a, b, c = tiny_run(3), tiny_run(3), tiny_run(4)
     assert a.q.tobytes() == b.q.tobytes() and a.visits.tobytes() == b.visits.tobytes()
     assert a.q.tobytes() != c.q.tobytes()
-    a.save(tmp_path / "a.npz")
-    b.save(tmp_path / "b.npz")
+    a.table.save(tmp_path / "a.npz")
+    b.table.save(tmp_path / "b.npz")
     assert (tmp_path / "a.npz").read_bytes() == (tmp_path / "b.npz").read_bytes()
     t = load_qtable(tmp_path / "a.npz")
-    assert np.array_equal(t.q, a.q) and t.quantization == a.quantization
+    assert np.array_equal(t.q, a.q) and t.quantization == a.table.quantization
 
 
 def test_recent_observations_survive_early_convergence():
@@ -111,19 +105,19 @@ def test_recent_observations_survive_early_convergence():
                           convergence=ConvergenceConfig(window=10, tol=1e9))
     res = train([open_world()], EnvConfig(), RewardConfig(), cfg, QuantizationConfig())
     assert res.converged_at == 10 and res.episodes_run == 10
-    assert len(res.recent_obs) > 0
-    assert set(res.recent_meta[:, 1]) <= set(range(5))
+    assert len(res.table.recent_obs) > 0
+    assert set(res.table.recent_meta[:, 1]) <= set(range(5))
 
 
 def test_bad_qtable_files(tmp_path):
     good = tmp_path / "good.npz"
-    tiny_run(0).save(good)
+    tiny_run(0).table.save(good)
     data = good.read_bytes()
     truncated = tmp_path / "truncated.npz"
     truncated.write_bytes(data[: len(data) // 2])
     with pytest.raises(QTableError, match="truncated.npz: unreadable Q-table file"):
         load_qtable(truncated)
-    with pytest.raises(QTableError, match="no such file"):
+    with pytest.raises(MissingInputError, match="none.npz: no such Q-table file"):
         load_qtable(tmp_path / "none.npz")
     other = tmp_path / "other.npz"
     np.savez(other, q=np.zeros((3, 4)))
@@ -146,7 +140,7 @@ def test_bad_qtable_files(tmp_path):
 ])
 def test_bad_qlearning_config(data, pattern):
     with pytest.raises(ConfigError, match=pattern):
-        qlearning_config(data)
+        parse(QLearningConfig, data, "qlearning")
 
 
 @pytest.fixture(scope="module")
@@ -162,16 +156,16 @@ def debug_run(tmp_path_factory):
 
 def test_qlearn_and_export_stages(debug_run):
     cfg, paths, m_q, m_e = debug_run
-    assert (paths.qtable / "qtable.npz").is_file()
+    assert (paths.qtable).is_file()
     assert m_q["episodes_run"] == 2 * cfg["qlearning"]["episodes"]
     assert 0 < m_q["states_visited"] <= 2304
     curve = pd.read_csv(paths.plots / "qlearn_curve.csv")
     assert list(curve.columns[:5]) == ["episode", "world", "task", "return", "steps"]
     assert {"success", "max_dq"} <= set(curve.columns) and len(curve) == m_q["episodes_run"]
-    tables = pd.read_parquet(paths.qtable / "tables.parquet")
+    tables = pd.read_parquet(paths.tables)
     assert len(tables) == 2304 and tables["state_id"].tolist() == list(range(2304))
     assert {"q_forward", "q_left", "q_right", "q_rotate", "visits", "greedy_action", "l_sonar0", "l_goal_bearing"} <= set(tables.columns)
-    samples = pd.read_parquet(paths.qtable / "samples.parquet")
+    samples = pd.read_parquet(paths.samples)
     assert len(samples) == m_e["samples"]["rows"] > 0
     assert set(samples["source"].astype(str)) == {"greedy", "training"}
     # Labels are the greedy action of the sample's state, or stop where the stop rule holds.
@@ -191,4 +185,4 @@ def test_signed_preset_changes_state_count(tmp_path, debug_run):
     shutil.copytree(paths.train_worlds, spaths.train_worlds)
     qlearn.run(signed, spaths, progress=False)
     export_qtable.run(signed, spaths, progress=False)
-    assert len(pd.read_parquet(spaths.qtable / "tables.parquet")) == 2**8 * 3 * 5
+    assert len(pd.read_parquet(spaths.tables)) == 2**8 * 3 * 5

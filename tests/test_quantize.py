@@ -4,26 +4,26 @@ import numpy as np
 import pytest
 import yaml
 
-from qann_pipeline.config import ConfigError
-from qann_pipeline.quantize import QuantizationConfig, Quantizer, quantization_config
+from qann_pipeline.config import parse, ConfigError
+from qann_pipeline.quantize import QuantizationConfig, Quantizer
 
 PRESETS = {name: yaml.safe_load(open(f"conf/quantization/{name}.yaml")) for name in ("paper", "signed", "fine")}
 
 
 def test_paper_preset_has_2304_states():
-    q = Quantizer(quantization_config(PRESETS["paper"]))
+    q = Quantizer(parse(QuantizationConfig, PRESETS["paper"], "quantization"))
     assert q.n_states == 2**8 * 3 * 3 == 2304
     assert q.n_levels == [2] * 8 + [3, 3]
 
 
 def test_state_counts_follow_presets():
-    assert Quantizer(quantization_config(PRESETS["signed"])).n_states == 2**8 * 3 * 5
-    assert Quantizer(quantization_config(PRESETS["fine"])).n_states == 3**8 * 4 * 7
+    assert Quantizer(parse(QuantizationConfig, PRESETS["signed"], "quantization")).n_states == 2**8 * 3 * 5
+    assert Quantizer(parse(QuantizationConfig, PRESETS["fine"], "quantization")).n_states == 3**8 * 4 * 7
 
 
 @pytest.mark.parametrize("name", ["paper", "signed"])
 def test_every_id_round_trips(name):
-    q = Quantizer(quantization_config(PRESETS[name]))
+    q = Quantizer(parse(QuantizationConfig, PRESETS[name], "quantization"))
     centres = q.centres()
     levels = q.all_levels()
     for s in range(q.n_states):
@@ -49,11 +49,11 @@ def test_edges_fall_into_the_right_level():
 
 
 def test_signed_bearing_tells_left_from_right():
-    q = Quantizer(quantization_config(PRESETS["signed"]))
+    q = Quantizer(parse(QuantizationConfig, PRESETS["signed"], "quantization"))
     left = [5.0] * 8 + [2.0, 1.0]
     right = [5.0] * 8 + [2.0, -1.0]
     assert q.state_id(left) != q.state_id(right)
-    paper = Quantizer(quantization_config(PRESETS["paper"]))
+    paper = Quantizer(parse(QuantizationConfig, PRESETS["paper"], "quantization"))
     assert paper.state_id(left) == paper.state_id(right)
 
 
@@ -61,7 +61,7 @@ def test_vectorised_equals_scalar():
     rng = np.random.default_rng(0)
     obs = np.column_stack([rng.uniform(0.1, 5.0, (500, 8)), rng.uniform(0, 14, 500), rng.uniform(-math.pi, math.pi, 500)])
     for name in PRESETS:
-        q = Quantizer(quantization_config(PRESETS[name]))
+        q = Quantizer(parse(QuantizationConfig, PRESETS[name], "quantization"))
         assert q.state_ids(obs).tolist() == [q.state_id(o) for o in obs.tolist()]
         assert q.state_ids(obs).max() < q.n_states
 
@@ -79,7 +79,7 @@ def test_vectorised_equals_scalar():
 def test_bad_edges_are_config_errors(override, key):
     data = dict(PRESETS["paper"], **override)
     with pytest.raises(ConfigError, match=key.replace(".", r"\.").replace("(", r"\(")):
-        quantization_config(data)
+        parse(QuantizationConfig, data, "quantization")
 
 
 def test_empty_edges_mean_one_level():

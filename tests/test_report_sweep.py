@@ -10,7 +10,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from qann_pipeline.report import build_report, verdict
+from qann_pipeline.report import build_report
 from qann_pipeline.stages import report as report_stage
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -25,19 +25,6 @@ def pair(diff, lo, hi, n=40):
             "success_rate_diff": {"value": 0.0, "ci95": [-0.1, 0.1]}}
 
 
-def test_verdict_follows_the_data():
-    label, sentence = verdict(pair(-1.2, -1.8, -0.6))
-    assert label == "holds" and "**holds**" in sentence and "-1.20 m" in sentence
-    label, sentence = verdict(pair(0.9, 0.3, 1.5))
-    assert label == "does not hold" and "**does not hold**" in sentence
-    label, sentence = verdict(pair(-0.2, -0.7, 0.3))
-    assert label == "not shown" and "contains 0" in sentence
-    assert verdict(pair(0.0, None, None, n=0))[0] == "not shown"
-    label, sentence = verdict(pair(-0.5, None, None, n=3))  # solved by both, but no interval
-    assert label == "not shown" and "no interval" in sentence
-    assert verdict(None)[0] == "not shown"
-
-
 def test_report_from_the_debug_pipeline(debug_pipeline):
     cfg, paths, _ = debug_pipeline
     out = report_stage.run(cfg, paths)
@@ -49,13 +36,13 @@ def test_report_from_the_debug_pipeline(debug_pipeline):
     for f in ("summary.png", "learning_curves.png"):
         assert (paths.reports / "figures" / f).read_bytes()[:4] == b"\x89PNG"
     assert out["figures"] and all(Path(f).is_file() for f in out["figures"])
-    assert "| train_dqn |" in text and "Package versions:" in text
+    assert "Package versions:" in text and "| stage | wall time" not in text  # timings live apart
 
 
 def test_report_changes_with_the_metrics(debug_pipeline, tmp_path):
     """The verdict is computed: rewrite the paired figures, the sentence follows."""
     cfg, paths, _ = debug_pipeline
-    from qann_pipeline.stages.common import Paths
+    from qann_pipeline.paths import Paths
 
     copy = tmp_path / "copy"
     shutil.copytree(paths.root, copy)

@@ -2,9 +2,9 @@
 import pytest
 import yaml
 
-from qann_pipeline.config import ConfigError
+from qann_pipeline.config import parse, ConfigError
 from qann_pipeline.envs import PioneerNavEnv
-from qann_pipeline.reward import RewardConfig, potential, reward_config, step_reward
+from qann_pipeline.reward import RewardConfig, potential, step_reward
 from qann_pipeline.worlds import Task, World
 
 
@@ -44,7 +44,7 @@ def test_step_towards_wall_is_negative():
 
 
 def test_paper_preset_has_no_extra_terms():
-    paper = reward_config(yaml.safe_load(open("conf/reward/paper.yaml")))
+    paper = parse(RewardConfig, yaml.safe_load(open("conf/reward/paper.yaml")), "reward")
     assert paper.collision == 0 and paper.goal == 0 and paper.time_cost == 0
     r, terms = step_reward(paper, (0.0, -5.0, 0.0), (0.0, -4.75, 0.0), collision=True, success=False, duration=0.5)
     assert r == pytest.approx(0.25)
@@ -59,4 +59,4 @@ def test_paper_preset_has_no_extra_terms():
 ])
 def test_bad_reward_config(data, pattern):
     with pytest.raises(ConfigError, match=pattern):
-        reward_config(data)
+        parse(RewardConfig, data, "reward")

@@ -171,12 +171,12 @@ def test_generator_gives_up_with_clear_error():
 
 
 def test_generator_config_errors_name_the_key():
-    from qann_pipeline.config import ConfigError
-    from qann_pipeline.worlds import worlds_config
+    from qann_pipeline.config import ConfigError, parse
+    from qann_pipeline.worlds import WorldsConfig
 
     with pytest.raises(ConfigError, match=r"worlds\.generator\.n_obstacles: min 5 exceeds max 2"):
-        worlds_config({"generator": {"n_obstacles": [5, 2]}})
+        parse(WorldsConfig, {"generator": {"n_obstacles": [5, 2]}}, "worlds")
     with pytest.raises(ConfigError, match=r"worlds\.train\.n_worlds: must be >= 1"):
-        worlds_config({"train": {"n_worlds": 0, "goals_per_world": 1, "starts_per_goal": 1}})
+        parse(WorldsConfig, {"train": {"n_worlds": 0, "goals_per_world": 1, "starts_per_goal": 1}}, "worlds")
     with pytest.raises(ConfigError, match=r"worlds\.generator\.size\[0\]: expected a number"):
-        worlds_config({"generator": {"size": ["ten", 10]}})
+        parse(WorldsConfig, {"generator": {"size": ["ten", 10]}}, "worlds")

@@ -38,6 +38,7 @@ and, optionally, W_ij takes the gradient step of eq. (6) towards the chosen acti
 from __future__ import annotations
 
 import math
+import pickle
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
@@ -46,10 +47,13 @@ import numpy as np
 import torch
 from torch import nn
 
-from .config import from_mapping, require
-from .io import atomic_path
+from .config import require
+from .errors import MissingInputError, QannError
+from .io import atomic_torch_save
+from .observation import N_OBS, scale
+from .reproducible import deterministic_torch
 
-N_INPUTS = 10
+N_INPUTS = N_OBS
 N_OUTPUTS = 5
 FORMAT = "qann-ann/1"
 
@@ -86,12 +90,6 @@ class ANNConfig:
         require(self.seed >= 0, f"{prefix}.seed", "must be >= 0")
 
 
-def ann_config(data=None, prefix: str = "ann") -> ANNConfig:
-    if isinstance(data, ANNConfig):
-        return data
-    return from_mapping(ANNConfig, data, prefix)
-
-
 class QANN(nn.Module):
     """10-n-5: sigmoid hidden layer (W_ij, b), competitive output layer of rows W_m."""
 
@@ -110,7 +108,7 @@ class QANN(nn.Module):
 
     def scale(self, obs: torch.Tensor) -> torch.Tensor:
         """Observations (env units) to [0, 1]."""
-        return ((obs - self.input_low) / (self.input_high - self.input_low)).clamp(0.0, 1.0)
+        return scale(obs, self.input_low, self.input_high - self.input_low)
 
     def hidden_activations(self, obs: torch.Tensor) -> torch.Tensor:
         return torch.sigmoid(self.hidden(self.scale(obs)))
@@ -191,6 +189,7 @@ def train_ann(x: np.ndarray, y: np.ndarray, state_ids: np.ndarray, cfg: ANNConfi
               action_names=None, progress: bool = False) -> TrainResult:
     """Supervised training of the Q-ANN (eq. 6-7, or the `modern` ablation), early-stopped on
     the accuracy over held-out states. Deterministic for ``cfg.seed``."""
+    deterministic_torch()
     x = np.asarray(x, dtype=np.float32)
     y = np.asarray(y, dtype=np.int64)
     val = split_by_state(state_ids, cfg.val_share, cfg.seed) if cfg.val_share > 0 else np.zeros(len(y), bool)
@@ -259,7 +258,7 @@ def train_ann(x: np.ndarray, y: np.ndarray, state_ids: np.ndarray, cfg: ANNConfi
 # -- the model file ------------------------------------------------------------------------------
 
 
-class ModelFileError(ValueError):
+class ModelFileError(QannError, ValueError):
     """A model file is missing, truncated, altered or of another format; the message names it."""
 
 
@@ -271,19 +270,23 @@ def save_model(model: QANN, path: str | Path, extra: dict | None = None) -> None
         "state_dict": {k: v.detach().clone() for k, v in model.state_dict().items()},
         "meta": dict(extra or {}),
     }
-    with atomic_path(path) as tmp:
-        torch.save(payload, tmp)
+    atomic_torch_save(path, payload)
 
 
 def load_model(path: str | Path) -> tuple[QANN, dict]:
-    """Load and check a model file; any problem is a :class:`ModelFileError` naming the file."""
+    """Load and check a model file (``weights_only=True``: nothing but tensors and plain data is
+    ever unpickled); any problem is a :class:`ModelFileError` naming the file."""
     path = Path(path)
     if not path.is_file():
-        raise ModelFileError(f"{path}: no such model file")
+        raise MissingInputError(path, "no such model file")
     try:
         payload = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as exc:  # truncated zip, altered bytes, a pickle that needs more than weights
-        raise ModelFileError(f"{path}: unreadable model file ({type(exc).__name__}: {str(exc).splitlines()[0][:200]})") from None
+    except pickle.UnpicklingError:  # it holds objects other than weights: refused, not run
+        raise ModelFileError(f"{path}: not a model saved by this project: it holds pickled objects other than "
+                             "weights, which are never unpickled") from None
+    except (RuntimeError, EOFError, OSError, ValueError) as exc:  # truncated or altered zip
+        raise ModelFileError(f"{path}: unreadable model file, truncated or altered ({type(exc).__name__}: "
+                             f"{str(exc).splitlines()[0][:200]})") from None
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
         raise ModelFileError(f"{path}: not a {FORMAT} model file")
     try:
@@ -294,15 +297,9 @@ def load_model(path: str | Path) -> tuple[QANN, dict]:
         sd = payload["state_dict"]
         model = QANN(n_hidden, sd["input_low"], sd["input_high"], float(sd["score_scale"]))
         model.load_state_dict(sd, strict=True)
-    except Exception as exc:
-        raise ModelFileError(f"{path}: inconsistent model file ({type(exc).__name__}: {str(exc).splitlines()[0][:200]})") from None
+    except (KeyError, TypeError, ValueError, RuntimeError) as exc:  # missing keys, shapes that do not fit
+        raise ModelFileError(f"{path}: inconsistent model file ({type(exc).__name__}: "
+                             f"{str(exc).splitlines()[0][:200]})") from None
     if not all(torch.isfinite(v).all() for v in model.state_dict().values()):
         raise ModelFileError(f"{path}: model weights hold non-finite values")
     return model, dict(payload.get("meta", {}))
-
-
-def input_bounds(sonar_range: tuple[float, float], max_goal_distance: float) -> tuple[list[float], list[float]]:
-    """The observation's bounds, mapped to [0, 1] at the ANN's input."""
-    low = [sonar_range[0]] * 8 + [0.0, -math.pi]
-    high = [sonar_range[1]] * 8 + [max_goal_distance, math.pi]
-    return low, high

@@ -1,7 +1,8 @@
 """Benchmarks that print figures (speed targets live here, not in timed tests).
 
-``qann bench env``: env steps/s on a default world against the raw pymunk loop the env is built
-on (8 segment queries + one ``Space.step``), measured in the same run; medians over repeats.
+``qann bench env``: env steps/s on a default world with the exact sonar cone and with the one-ray
+sonar model, against the raw pymunk loop the env is built on (8 segment queries + one
+``Space.step``), measured in the same run; medians over repeats.
 """
 
 from __future__ import annotations
@@ -58,14 +59,18 @@ def bench_env(steps: int = 50_000, repeats: int = 3, seed: int = 0) -> dict:
     from .envs.space import build_space
 
     world = _default_world(seed)
-    env = gym.make(ENV_ID, world=world)
+    env = gym.make(ENV_ID, world=world)  # the default sonar: the exact cone
+    ray = gym.make(ENV_ID, world=world, config={"sonar": {"model": "ray"}}).unwrapped  # one ray per sonar
     rng = np.random.default_rng(seed)
-    env_rates, wrapped_rates, ref_rates = [], [], []
+    for e in (env, ray):
+        _env_steps(e, 1000, np.random.default_rng(seed))  # warm-up: numba's JIT (or cache load) is not timed
+    env_rates, wrapped_rates, ray_rates, ref_rates = [], [], [], []
     episodes = 0
-    for _ in range(repeats):
+    for r in range(repeats):
         ref_rates.append(_raw_pymunk(build_space(world), steps, rng))
-        rate, episodes = _env_steps(env.unwrapped, steps, rng)
+        rate, episodes = _env_steps(env.unwrapped, steps, np.random.default_rng([seed, r]))
         env_rates.append(rate)
+        ray_rates.append(_env_steps(ray, steps, np.random.default_rng([seed, r]))[0])  # the same actions
         wrapped_rates.append(_env_steps(env, steps, rng)[0])
     out = {
         "seed": seed,
@@ -75,20 +80,25 @@ def bench_env(steps: int = 50_000, repeats: int = 3, seed: int = 0) -> dict:
         "obstacles": len(world.obstacles),
         "env_steps_per_s": statistics.median(env_rates),
         "env_wrapped_steps_per_s": statistics.median(wrapped_rates),
+        "env_ray_steps_per_s": statistics.median(ray_rates),
         "reference_steps_per_s": statistics.median(ref_rates),
     }
     out["ratio"] = out["env_steps_per_s"] / out["reference_steps_per_s"]
     out["ratio_wrapped"] = out["env_wrapped_steps_per_s"] / out["reference_steps_per_s"]
+    out["ratio_cone_ray"] = out["env_steps_per_s"] / out["env_ray_steps_per_s"]
     return out
 
 
 def print_env(res: dict) -> None:
     print(f"world: default generator, seed {res['seed']}, {res['obstacles']} obstacles; {res['steps']} steps x "
           f"{res['repeats']} repeats (medians), random motion actions, {res['episodes_per_run']} episodes per run")
-    print(f"env (unwrapped)         : {res['env_steps_per_s']:10,.0f} steps/s")
-    print(f"env (gymnasium.make)    : {res['env_wrapped_steps_per_s']:10,.0f} steps/s")
-    print(f"raw pymunk reference    : {res['reference_steps_per_s']:10,.0f} steps/s  (8 segment queries + Space.step)")
-    print(f"ratio env / reference   : {res['ratio']:.2f}  (gymnasium.make: {res['ratio_wrapped']:.2f}); "
+    print(f"env, exact cone (unwrapped)      : {res['env_steps_per_s']:10,.0f} steps/s")
+    print(f"env, exact cone (gymnasium.make) : {res['env_wrapped_steps_per_s']:10,.0f} steps/s")
+    print(f"env, one-ray sonar (unwrapped)   : {res['env_ray_steps_per_s']:10,.0f} steps/s  (sonar.model: ray)")
+    print(f"raw pymunk reference             : {res['reference_steps_per_s']:10,.0f} steps/s  "
+          "(8 segment queries + Space.step)")
+    print(f"ratio exact cone / one ray       : {res['ratio_cone_ray']:.2f}  (target >= 0.8)")
+    print(f"ratio env / reference            : {res['ratio']:.2f}  (gymnasium.make: {res['ratio_wrapped']:.2f}); "
           "target >= 0.5 and >= 20,000 steps/s")
 
 
@@ -132,9 +142,10 @@ def bench_ann(steps: int = 20_000, repeats: int = 3, seed: int = 0) -> dict:
     observation, against one env step, on observations from a default world."""
     import torch
 
-    from .ann import QANN, input_bounds
+    from .ann import QANN
     from .controllers import ANNController
     from .envs import PioneerNavEnv
+    from .observation import input_bounds
     from .worlds import GeneratorConfig, generate_world
 
     torch.set_num_threads(1)

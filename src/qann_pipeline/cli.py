@@ -12,7 +12,8 @@
     qann params                                 compose params.yaml from conf/ (as DVC does)
 
 Commands that need config read the ``params.yaml`` of the current folder when there is one
-(``--params`` names another), else the defaults, which equal ``conf/``'s.
+(``--params`` names another), else they compose ``conf/`` (of the current folder, or of the
+repository this package was installed from).
 """
 
 from __future__ import annotations
@@ -23,28 +24,53 @@ from pathlib import Path
 from typing import Any
 
 from .config import ConfigError, load_params
+from .errors import QannError
+
+REPO_CONF = Path(__file__).resolve().parents[2] / "conf"  # an editable install's repository
+
+
+def config_dir() -> Path:
+    """``./conf`` when there is one, else the repository's ``conf/``."""
+    for d in (Path("conf"), REPO_CONF):
+        if (d / "config.yaml").is_file():
+            return d
+    raise ConfigError("conf/: not found here nor beside the installed package (run from the repository root, "
+                      "or pass --params FILE)")
 
 
 def _params(path: str | None) -> dict[str, Any]:
+    import yaml
+
     if path is not None:
         return load_params(path)
-    return load_params("params.yaml") if Path("params.yaml").is_file() else {}
+    if Path("params.yaml").is_file():
+        return load_params("params.yaml")
+    return yaml.safe_load(compose_params(config_dir()))
+
+
+def _config(path: str | None):
+    from .settings import load_config
+
+    return load_config(_params(path))
 
 
 def _robot_radius(params: dict, override: float | None) -> float:
-    from .envs.config import env_config
+    return override if override is not None else _config_of(params).env.robot.radius
 
-    return override if override is not None else env_config(params.get("env")).robot.radius
+
+def _config_of(params: dict):
+    from .settings import load_config
+
+    return load_config(params)
 
 
 def cmd_world_generate(args) -> int:
     import numpy as np
 
-    from .worlds import GenerationError, generate_world, save_world, worlds_config
+    from .worlds import GenerationError, generate_world, save_world
 
-    params = _params(args.params)
-    gen = worlds_config(params.get("worlds")).generator
-    radius = _robot_radius(params, None)
+    cfg = _config(args.params)
+    gen, radius = cfg.worlds.generator, cfg.env.robot.radius
     try:
         world = generate_world(np.random.default_rng(args.seed), gen, radius, args.goals, args.starts_per_goal)
     except GenerationError as exc:
@@ -115,33 +141,34 @@ def cmd_bench_ann(args) -> int:
 
 
 def cmd_evaluate(args) -> int:
-    from .envs.config import env_config
+    from .config import parse
     from .evaluation import (
+        EvalOutputs,
+        EvaluateConfig,
         EvaluationError,
-        ModelFiles,
-        evaluate_config,
         load_worlds_for_eval,
+        model_files,
         run_evaluation,
     )
-    from .reward import reward_config
-    from .stages.common import Paths
+    from .paths import Paths
 
     params = _params(args.params)
-    env_cfg = env_config(params.get("env"))
+    cfg = _config_of(params)
     e_data = dict(params.get("evaluate") or {})
     if args.methods:
         e_data["methods"] = [m.strip() for m in args.methods.split(",") if m.strip()]
     if args.on_invalid:
         e_data["on_invalid_world"] = args.on_invalid
-    e_cfg = evaluate_config(e_data)
+    e_cfg = parse(EvaluateConfig, e_data, "evaluate")
     paths = Paths(params)
-    files = ModelFiles.in_dir(Path(args.models)) if args.models else ModelFiles.in_dir(paths.models, paths.qtable)
+    files = model_files(paths, args.models)
+    outputs = EvalOutputs.in_dir(paths, args.out)
     try:
-        worlds, bad = load_worlds_for_eval(args.worlds, env_cfg.robot.radius, e_cfg.on_invalid_world)
+        worlds, bad = load_worlds_for_eval(args.worlds, cfg.env.robot.radius, e_cfg.on_invalid_world)
         for line in bad:
             print(f"skipped: {line}", file=sys.stderr)
-        summary = run_evaluation(worlds, files, env_cfg, reward_config(params.get("reward")), e_cfg, Path(args.out),
-                                 progress=not args.quiet, extra={"skipped_worlds": bad})
+        summary = run_evaluation(worlds, files, cfg.env, cfg.reward, e_cfg, outputs, progress=not args.quiet,
+                                 extra={"skipped_worlds": bad})
     except EvaluationError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
@@ -149,7 +176,8 @@ def cmd_evaluate(args) -> int:
         pr = v["path_ratio"]["value"]
         print(f"{m:18s} success {v['success_rate']['value']:.2f}  collisions {v['collision_rate']['value']:.2f}  "
               f"SPL {v['spl']['value']:.2f}  path ratio {'n/a' if pr is None else f'{pr:.3f}'}  (n = {v['n_episodes']})")
-    print(f"wrote {args.out}/episodes.csv, trajectories.csv, evaluate.json ({len(worlds)} worlds, {len(bad)} skipped)")
+    print(f"wrote {outputs.episodes}, {outputs.trajectories.name}, {outputs.summary.name} ({len(worlds)} worlds, "
+          f"{len(bad)} skipped)")
     return 0
 
 
@@ -245,9 +273,9 @@ def build_parser() -> argparse.ArgumentParser:
     ev = sub.add_parser("evaluate", help="evaluate the methods on any world files")
     ev.add_argument("--worlds", nargs="+", required=True, help="world files or folders of *.json")
     ev.add_argument("--methods", help="comma-separated subset (default: evaluate.methods)")
-    ev.add_argument("--models", help="folder with qtable.npz, qann.pt, qann_retrained.pt, dqn.zip "
-                                     "(default: the pipeline's data/qtable and data/models)")
-    ev.add_argument("--out", required=True, help="folder for episodes.csv, trajectories.csv, evaluate.json")
+    ev.add_argument("--models", help="folder with the learned methods' files, named as in conf/paths "
+                                     "(default: the pipeline's own)")
+    ev.add_argument("--out", required=True, help="folder for the episodes, trajectories and summary files")
     ev.add_argument("--on-invalid", choices=["skip", "refuse"], help="invalid world files: skip them (default) "
                                                                       "or refuse to run")
     ev.add_argument("--params")
@@ -287,6 +315,9 @@ def main(argv: list[str] | None = None) -> int:
         return int(args.func(args) or 0)
     except ConfigError as exc:
         print(f"config error: {exc}", file=sys.stderr)
+        return 2
+    except QannError as exc:
+        print(f"error: {exc}", file=sys.stderr)
         return 2
 
 

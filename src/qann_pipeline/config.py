@@ -22,7 +22,10 @@ import yaml
 T = TypeVar("T")
 
 
-class ConfigError(ValueError):
+from .errors import QannError
+
+
+class ConfigError(QannError, ValueError):
     """A config value is missing, of the wrong type, out of range, or unknown. The message
     starts with the dotted key (``env.sonar.max_range: ...``)."""
 
@@ -113,6 +116,21 @@ def from_mapping(cls: type[T], data: Any, prefix: str) -> T:
     return obj
 
 
+def parse(cls: type[T], data: Any, prefix: str) -> T:
+    """``data`` as the config dataclass ``cls``: an instance passes through; a mapping (None:
+    every default) is validated, errors naming ``prefix.key``."""
+    if isinstance(data, cls):
+        return data
+    return from_mapping(cls, data, prefix)
+
+
+def section(cfg: Any, name: str, cls: type[T]) -> T:
+    """Section ``name`` of a whole config (a mapping such as params.yaml, or a PipelineConfig)
+    as the dataclass ``cls``, validated; a stage reads only the sections it needs."""
+    data = getattr(cfg, name) if dataclasses.is_dataclass(cfg) else (cfg or {}).get(name)
+    return parse(cls, data, name)
+
+
 def require(condition: bool, key: str, message: str) -> None:
     """Raise :class:`ConfigError` naming ``key`` unless ``condition`` holds."""
     if not condition:
@@ -142,7 +160,7 @@ def load_params(path: str | Path = "params.yaml") -> dict[str, Any]:
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
-        raise ConfigError(f"{path}: not found (it is composed from conf/ by DVC; run `qann params`)")
+        raise ConfigError(f"{path}: not found (it is composed from conf/)") from None
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .envs.config import N_MOTION_ACTIONS, STOP
+from .observation import scale
 
 
 def greedy_action(row) -> int:
@@ -154,8 +155,11 @@ class ANNController(Controller):
         self.last_h: np.ndarray | None = None
 
     def hidden(self, obs) -> np.ndarray:
-        x = np.clip((np.asarray(obs, dtype=np.float64) - self.low) / self.span, 0.0, 1.0)
-        return 1.0 / (1.0 + np.exp(-(self.w @ x + self.b)))
+        return 1.0 / (1.0 + np.exp(-(self.w @ self.inputs(obs) + self.b)))
+
+    def inputs(self, obs) -> np.ndarray:
+        """The observation scaled to [0, 1], as the network sees it."""
+        return scale(np.asarray(obs, dtype=np.float64), self.low, self.span)
 
     def motion_action(self, obs) -> int:
         h = self.hidden(obs)

@@ -13,7 +13,7 @@ torch state_dict, ``weights_only=True``) into a Q-network built from that JSON.
 from __future__ import annotations
 
 import io
-import math
+import re
 import tempfile
 import time
 import zipfile
@@ -25,11 +25,22 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from .ann import input_bounds
-from .config import from_mapping, require
+from .config import require
 from .controllers import Controller
 from .envs.config import N_MOTION_ACTIONS
+from .errors import MissingInputError, QannError
+from .observation import N_OBS, obs_bounds, scale
+from .reproducible import deterministic_torch
 from .worlds import task_cycle
+
+
+def _zoo_hyperparams() -> dict[str, Any]:
+    """conf/dqn/default.yaml's hyperparams (rl-baselines3-zoo's LunarLander entry; a test checks
+    that the two agree)."""
+    return {"learning_rate": 0.00063, "buffer_size": 50000, "learning_starts": 1000, "batch_size": 128,
+            "gamma": 0.99, "train_freq": 4, "gradient_steps": 1, "target_update_interval": 250,
+            "exploration_fraction": 0.12, "exploration_initial_eps": 1.0, "exploration_final_eps": 0.05,
+            "policy_kwargs": {"net_arch": [256, 256]}}
 
 
 @dataclass(frozen=True)
@@ -39,7 +50,7 @@ class DQNConfig:
     max_steps: int = 500  # per training episode (time-outs bootstrap: SB3 handles truncation)
     eval_freq: int = 10_000  # env steps between EvalCallback evaluations
     eval_tasks: int = 10  # training tasks the EvalCallback runs (first of each world, cycling)
-    hyperparams: dict[str, Any] = field(default_factory=dict)  # SB3's DQN(...) keyword arguments
+    hyperparams: dict[str, Any] = field(default_factory=_zoo_hyperparams)  # SB3's DQN(...) keyword arguments
 
     def check(self, prefix: str) -> None:
         require(self.total_timesteps >= 1, f"{prefix}.total_timesteps", "must be >= 1")
@@ -53,12 +64,6 @@ class DQNConfig:
             require(k in allowed, f"{prefix}.hyperparams.{k}", f"not a DQN hyperparameter we pass (allowed: {sorted(allowed)})")
         pk = self.hyperparams.get("policy_kwargs", {}) or {}
         require(set(pk) <= {"net_arch"}, f"{prefix}.hyperparams.policy_kwargs", "only net_arch is supported")
-
-
-def dqn_config(data=None, prefix: str = "dqn") -> DQNConfig:
-    if isinstance(data, DQNConfig):
-        return data
-    return from_mapping(DQNConfig, data, prefix)
 
 
 def net_arch(cfg: DQNConfig) -> list[int]:
@@ -77,8 +82,7 @@ class TrainingTasksEnv(gym.Env):
         self.envs = [PioneerNavEnv(world=w, config=env_cfg, reward=reward_cfg) for w in worlds]
         self.tasks = tasks if tasks is not None else task_cycle(worlds)
         self._next = 0
-        max_d = max(math.hypot(*w.size) for w in worlds)
-        low, high = input_bounds((env_cfg.sonar.min_range, env_cfg.sonar.max_range), max_d)
+        low, high = obs_bounds(env_cfg.sonar, worlds)
         self.low = np.array(low, dtype=np.float32)
         self.span = np.array(high, dtype=np.float32) - self.low
         self.observation_space = spaces.Box(0.0, 1.0, shape=(10,), dtype=np.float32)
@@ -86,7 +90,7 @@ class TrainingTasksEnv(gym.Env):
         self._env = self.envs[0]
 
     def _scale(self, obs):
-        return np.clip((obs - self.low) / self.span, 0.0, 1.0).astype(np.float32)
+        return scale(obs, self.low, self.span).astype(np.float32)
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
@@ -106,12 +110,11 @@ class TrainingTasksEnv(gym.Env):
 
 def train_dqn(worlds, env_cfg, reward_cfg, cfg: DQNConfig, progress: bool = False):
     """Train SB3's DQN; returns the model, the EvalCallback's curve and the wall time."""
-    import torch
     from stable_baselines3 import DQN
     from stable_baselines3.common.callbacks import EvalCallback
     from stable_baselines3.common.monitor import Monitor
 
-    torch.set_num_threads(1)
+    deterministic_torch()
     ecfg = replace(env_cfg, max_steps=cfg.max_steps)
     env = Monitor(TrainingTasksEnv(worlds, ecfg, reward_cfg))
     eval_tasks = task_cycle(worlds)[: cfg.eval_tasks]
@@ -138,22 +141,41 @@ def train_dqn(worlds, env_cfg, reward_cfg, cfg: DQNConfig, progress: bool = Fals
 META_NAME = "qann_meta.json"
 
 
+# SB3 stores these for resuming training; they hold wall-clock times (the Monitor's episode
+# times, the start time), so they are left out of the saved zip: the same training gives the
+# same bytes. DQN.load still reads the zip (a later .learn() starts them afresh).
+TIME_DEPENDENT = ("ep_info_buffer", "ep_success_buffer", "start_time")
+ZIP_DATE = (1980, 1, 1, 0, 0, 0)
+ADDRESS = re.compile(rb" at 0x[0-9a-f]+")
+
+
 def save_dqn(model, path: str | Path, input_low, input_high, arch: list[int]) -> None:
     """SB3's zip, plus ``qann_meta.json`` inside it: the input scaling and the network shape, so
-    that :func:`load_policy` rebuilds the Q-network without unpickling anything."""
+    that :func:`load_policy` rebuilds the Q-network without unpickling anything. Written with
+    fixed member timestamps and without SB3's wall-clock fields, so it is reproducible."""
     import json
 
-    from .io import atomic_path
+    from .io import atomic_write_bytes
 
-    with atomic_path(path) as tmp:
-        model.save(tmp)
-        with zipfile.ZipFile(tmp, "a") as zf:
-            zf.writestr(META_NAME, json.dumps({"format": "qann-dqn/1", "input_low": list(map(float, input_low)),
-                                               "input_high": list(map(float, input_high)), "net_arch": list(arch)}))
+    raw = io.BytesIO()
+    model.save(raw, exclude=list(TIME_DEPENDENT))
+    out = io.BytesIO()
+    with zipfile.ZipFile(io.BytesIO(raw.getvalue())) as src, zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as dst:
+        # SB3's ``data`` JSON also holds human-readable reprs of the policy class's functions,
+        # with their memory addresses ("<function ... at 0x7f...>"): informational only (loading
+        # reads the ":serialized:" entries), and dropped so that the bytes do not vary.
+        members = [(i.filename, ADDRESS.sub(b"", src.read(i)) if i.filename == "data" else src.read(i))
+                   for i in src.infolist()]
+        members.append((META_NAME, json.dumps({"format": "qann-dqn/1", "input_low": list(map(float, input_low)),
+                                               "input_high": list(map(float, input_high)),
+                                               "net_arch": list(arch)}).encode()))
+        for name, data in members:
+            dst.writestr(zipfile.ZipInfo(name, date_time=ZIP_DATE), data, compress_type=zipfile.ZIP_DEFLATED)
+    atomic_write_bytes(path, out.getvalue())
 
 
-class DQNFileError(ValueError):
-    """A DQN zip is missing, truncated or does not match the configured network."""
+class DQNFileError(QannError, ValueError):
+    """A DQN zip is truncated, altered or does not match the configured network."""
 
 
 def load_policy(path: str | Path):
@@ -161,29 +183,39 @@ def load_policy(path: str | Path):
     (a torch state_dict, ``weights_only=True``) and ``qann_meta.json``; SB3's ``DQN.load`` would
     unpickle the zip's ``data``."""
     import json
+    import pickle
 
     import torch
     from stable_baselines3.dqn.policies import DQNPolicy
 
     path = Path(path)
     if not path.is_file():
-        raise DQNFileError(f"{path}: no such DQN model file")
+        raise MissingInputError(path, "no such DQN model file")
     try:
         with zipfile.ZipFile(path) as zf:
             blob = zf.read("policy.pth")
             meta = json.loads(zf.read(META_NAME))
         state = torch.load(io.BytesIO(blob), map_location="cpu", weights_only=True)
+    except pickle.UnpicklingError:
+        raise DQNFileError(f"{path}: not a DQN saved by this project: its policy.pth holds pickled objects other "
+                           "than weights, which are never unpickled") from None
+    except KeyError as exc:  # a member is missing
+        raise DQNFileError(f"{path}: not a DQN zip saved by this project ({exc.args[0]})") from None
+    except (zipfile.BadZipFile, json.JSONDecodeError, RuntimeError, EOFError, OSError, ValueError) as exc:
+        raise DQNFileError(f"{path}: unreadable DQN model file, truncated or altered ({type(exc).__name__}: "
+                           f"{str(exc).splitlines()[0][:200] if str(exc) else ''})") from None
+    try:
         arch = [int(n) for n in meta["net_arch"]]
-        low, high = meta["input_low"], meta["input_high"]
-        if len(low) != 10 or len(high) != 10:
-            raise ValueError("input bounds must have 10 values")
-    except Exception as exc:
-        raise DQNFileError(f"{path}: unreadable DQN model file ({type(exc).__name__}: {exc})") from None
-    policy = DQNPolicy(spaces.Box(0.0, 1.0, shape=(10,), dtype=np.float32), spaces.Discrete(N_MOTION_ACTIONS),
+        low, high = [float(v) for v in meta["input_low"]], [float(v) for v in meta["input_high"]]
+    except (KeyError, TypeError, ValueError) as exc:
+        raise DQNFileError(f"{path}: {META_NAME} is malformed ({type(exc).__name__}: {exc})") from None
+    if len(low) != N_OBS or len(high) != N_OBS:
+        raise DQNFileError(f"{path}: {META_NAME}: input bounds must have {N_OBS} values")
+    policy = DQNPolicy(spaces.Box(0.0, 1.0, shape=(N_OBS,), dtype=np.float32), spaces.Discrete(N_MOTION_ACTIONS),
                        lr_schedule=lambda _: 0.0, net_arch=arch)
     try:
         policy.load_state_dict(state)
-    except Exception as exc:
+    except (RuntimeError, KeyError, TypeError) as exc:
         raise DQNFileError(f"{path}: policy.pth does not match net_arch {arch} ({type(exc).__name__})") from None
     policy.set_training_mode(False)
     return policy, low, high
@@ -204,7 +236,7 @@ class DQNController(Controller):
         self.span = np.asarray(input_high, dtype=np.float64) - self.low
 
     def q_values(self, obs) -> np.ndarray:
-        x = np.clip((np.asarray(obs, dtype=np.float64) - self.low) / self.span, 0.0, 1.0)
+        x = scale(np.asarray(obs, dtype=np.float64), self.low, self.span)
         for k, (w, b) in enumerate(self.weights):
             x = w @ x + b
             if k < len(self.weights) - 1:

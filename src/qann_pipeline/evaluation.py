@@ -15,16 +15,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .config import from_mapping, require
-from .controllers import (
-    QTableController,
-    RandomController,
-    StraightToGoalController,
-    run_episode,
-)
-
-METHODS = ("q_only", "q_ann", "q_ann_retrained", "dqn", "straight_to_goal", "random")
-LEARNED = {"q_only": "qtable", "q_ann": "qann", "q_ann_retrained": "qann_retrained", "dqn": "dqn"}
+from .config import require
+from .controllers import run_episode
+from .errors import QannError
+from .methods import BASELINE, BY_NAME, METHOD_NAMES, METHODS, PAIRED
 
 
 @dataclass(frozen=True)
@@ -39,7 +33,7 @@ class StraightToGoalConfig:
 
 @dataclass(frozen=True)
 class EvaluateConfig:
-    methods: tuple[str, ...] = METHODS  # which methods run
+    methods: tuple[str, ...] = METHOD_NAMES  # which methods run
     max_steps: int = 500  # per episode; then a time-out
     bootstrap_samples: int = 2000  # resamples of worlds for the 95 % intervals
     seed: int = 0  # seeds the bootstrap and the random method
@@ -50,7 +44,7 @@ class EvaluateConfig:
     def check(self, prefix: str) -> None:
         require(len(self.methods) >= 1, f"{prefix}.methods", "needs at least one method")
         for m in self.methods:
-            require(m in METHODS, f"{prefix}.methods", f"unknown method {m!r} (known: {', '.join(METHODS)})")
+            require(m in METHOD_NAMES, f"{prefix}.methods", f"unknown method {m!r} (known: {', '.join(METHOD_NAMES)})")
         require(len(set(self.methods)) == len(self.methods), f"{prefix}.methods", "repeats a method")
         require(self.max_steps >= 1, f"{prefix}.max_steps", "must be >= 1")
         require(self.bootstrap_samples >= 100, f"{prefix}.bootstrap_samples", "must be >= 100")
@@ -58,63 +52,31 @@ class EvaluateConfig:
         require(self.on_invalid_world in ("skip", "refuse"), f"{prefix}.on_invalid_world", "must be skip or refuse")
 
 
-def evaluate_config(data=None, prefix: str = "evaluate") -> EvaluateConfig:
-    if isinstance(data, EvaluateConfig):
-        return data
-    return from_mapping(EvaluateConfig, data, prefix)
+def model_files(paths, models_dir: str | Path | None = None) -> dict[str, Path]:
+    """The file of every learned method: the pipeline's (``paths``), or those of the same names
+    in a user's folder ``models_dir``."""
+    out = {}
+    for m in METHODS:
+        if m.artefact is not None:
+            out[m.name] = getattr(paths, m.artefact) if models_dir is None else Path(models_dir) / paths.file_name(m.artefact)
+    return out
 
 
-@dataclass(frozen=True)
-class ModelFiles:
-    qtable: Path
-    qann: Path
-    qann_retrained: Path
-    dqn: Path
-
-    @classmethod
-    def in_dir(cls, models_dir: Path, qtable_dir: Path | None = None) -> "ModelFiles":
-        q = qtable_dir if qtable_dir is not None else models_dir
-        return cls(q / "qtable.npz", models_dir / "qann.pt", models_dir / "qann_retrained.pt", models_dir / "dqn.zip")
-
-
-class EvaluationError(ValueError):
+class EvaluationError(QannError, ValueError):
     """A model file a requested method needs is missing or broken, or no world is usable."""
 
 
-def load_controllers(methods, files: ModelFiles, env_cfg, cfg: EvaluateConfig) -> dict:
+def load_controllers(methods, files: dict[str, Path], env_cfg, cfg: EvaluateConfig) -> dict:
     """Every requested controller, or an :class:`EvaluationError` before any episode runs."""
-    from .ann import ModelFileError, load_model
-    from .controllers import ANNController
-    from .dqn import DQNController, DQNFileError, load_policy
-    from .qlearning import QTableError, load_qtable
-    from .quantize import Quantizer
-
-    out = {}
-    missing = [str(getattr(files, LEARNED[m])) for m in methods if m in LEARNED and not getattr(files, LEARNED[m]).is_file()]
+    missing = [str(files[m]) for m in methods if BY_NAME[m].artefact is not None and not files[m].is_file()]
     if missing:
-        raise EvaluationError("model files not found: " + ", ".join(missing) + " (run `dvc repro`, or pass --models DIR "
-                              "holding qtable.npz, qann.pt, qann_retrained.pt, dqn.zip, or leave those methods out)")
-    gr = env_cfg.goal_radius
+        names = ", ".join(sorted({f.name for f in files.values()}))
+        raise EvaluationError(f"model files not found: {', '.join(missing)} (a models folder holds {names}; "
+                              "or leave those methods out)")
     try:
-        for m in methods:
-            if m == "q_only":
-                t = load_qtable(files.qtable)
-                q = Quantizer(t.quantization, (env_cfg.sonar.min_range, env_cfg.sonar.max_range))
-                out[m] = QTableController(t.q.tolist(), t.visits, q, gr)
-            elif m in ("q_ann", "q_ann_retrained"):
-                model, _ = load_model(getattr(files, LEARNED[m]))
-                out[m] = ANNController(model, gr)
-            elif m == "dqn":
-                policy, low, high = load_policy(files.dqn)
-                out[m] = DQNController(policy, gr, low, high)
-            elif m == "straight_to_goal":
-                s = cfg.straight_to_goal
-                out[m] = StraightToGoalController(gr, s.near, s.bearing_tolerance)
-            elif m == "random":
-                out[m] = RandomController(gr, seed=cfg.seed)
-    except (QTableError, ModelFileError, DQNFileError) as exc:
+        return {m: BY_NAME[m].load(files.get(m), env_cfg, cfg) for m in methods}
+    except QannError as exc:
         raise EvaluationError(str(exc)) from None
-    return out
 
 
 def evaluate_worlds(worlds: list[tuple[str, object]], controllers: dict, env_cfg, reward_cfg, cfg: EvaluateConfig,
@@ -162,20 +124,32 @@ def evaluate_worlds(worlds: list[tuple[str, object]], controllers: dict, env_cfg
     return episodes, pd.DataFrame(traj, columns=["world", "task", "method", "step", "x", "y"])
 
 
-def run_evaluation(worlds, files: ModelFiles, env_cfg, reward_cfg, cfg: EvaluateConfig, out_dir: Path,
-                   json_path: Path | None = None, progress: bool = False, extra: dict | None = None) -> dict:
+@dataclass(frozen=True)
+class EvalOutputs:
+    """Where an evaluation writes: per-episode CSV, trajectories CSV, summary JSON."""
+
+    episodes: Path
+    trajectories: Path
+    summary: Path
+
+    @classmethod
+    def in_dir(cls, paths, out_dir: str | Path) -> "EvalOutputs":
+        """The pipeline's file names (``paths``) inside a user's folder ``out_dir``."""
+        out = Path(out_dir)
+        return cls(out / paths.file_name("episodes"), out / paths.file_name("trajectories"),
+                   out / paths.metrics_file("evaluate").name)
+
+
+def run_evaluation(worlds, files: dict[str, Path], env_cfg, reward_cfg, cfg: EvaluateConfig, outputs: EvalOutputs,
+                   progress: bool = False, extra: dict | None = None) -> dict:
     """Controllers from ``files``, every task of ``worlds``, the summary (plus ``extra``); the
     files written only once everything has run."""
-    import time
-
     controllers = load_controllers(cfg.methods, files, env_cfg, cfg)
-    t0 = time.perf_counter()
     episodes, traj = evaluate_worlds(worlds, controllers, env_cfg, reward_cfg, cfg, progress=progress)
     summary = summarize(episodes, cfg)
     summary["worlds"] = len(worlds)
-    summary["wall_time_s"] = round(time.perf_counter() - t0, 3)
     summary.update(extra or {})
-    write_results(out_dir, episodes, traj, summary, json_path=json_path)
+    write_results(outputs, episodes, traj, summary)
     return summary
 
 
@@ -183,29 +157,27 @@ def summarize(episodes: pd.DataFrame, cfg: EvaluateConfig) -> dict:
     from .metrics import method_metrics, paired
 
     out = {"methods": {}, "paired": {}}
-    for m in [m for m in METHODS if m in set(episodes["method"])]:
+    present = set(episodes["method"])
+    for m in [m for m in METHOD_NAMES if m in present]:
         d = episodes[episodes["method"] == m]
         out["methods"][m] = method_metrics(d, cfg.bootstrap_samples, cfg.seed)
-        if m == "q_only":  # share of all its steps (not a mean of per-episode shares)
+        if m == BASELINE:  # share of all its steps (not a mean of per-episode shares)
             unvisited = (d["unvisited_share"].astype(float) * d["steps"]).sum()
             out["methods"][m]["unvisited_share"] = float(unvisited / d["steps"].sum())
-    for a in ("q_ann", "q_ann_retrained", "dqn"):
-        p = paired(episodes, a, "q_only", cfg.bootstrap_samples, cfg.seed)
+    for a in PAIRED:
+        p = paired(episodes, a, BASELINE, cfg.bootstrap_samples, cfg.seed)
         if p is not None:
-            out["paired"][f"{a}_vs_q_only"] = p
+            out["paired"][f"{a}_vs_{BASELINE}"] = p
     return out
 
 
-def write_results(out_dir: Path, episodes: pd.DataFrame, trajectories: pd.DataFrame, summary: dict,
-                  json_path: Path | None = None) -> None:
-    """episodes.csv and trajectories.csv into ``out_dir``; the summary to ``json_path``
-    (default ``out_dir``/evaluate.json). Each file is written whole or not at all."""
+def write_results(outputs: EvalOutputs, episodes: pd.DataFrame, trajectories: pd.DataFrame, summary: dict) -> None:
+    """Each file is written whole or not at all."""
     from .io import atomic_write_json, atomic_write_text
 
-    out_dir = Path(out_dir)
-    atomic_write_text(out_dir / "episodes.csv", episodes.to_csv(index=False, float_format="%.6g"))
-    atomic_write_text(out_dir / "trajectories.csv", trajectories.to_csv(index=False, float_format="%.4f"))
-    atomic_write_json(json_path or out_dir / "evaluate.json", summary)
+    atomic_write_text(outputs.episodes, episodes.to_csv(index=False, float_format="%.6g"))
+    atomic_write_text(outputs.trajectories, trajectories.to_csv(index=False, float_format="%.4f"))
+    atomic_write_json(outputs.summary, summary)
 
 
 def load_worlds_for_eval(paths, robot_radius: float, on_invalid: str = "skip"):

@@ -17,17 +17,16 @@ import numpy as np
 import pandas as pd
 
 from .envs.config import ACTION_NAMES, STOP, EnvConfig
-from .qlearning import MOTION_NAMES, ExportConfig, QTable
+from .observation import max_goal_distance
+from .qlearning import MOTION_NAMES, ExportConfig
+from .qtable import QTable
 from .quantize import VARIABLES, Quantizer
 
 OBS_COLUMNS = list(VARIABLES)  # sonar0..sonar7, goal_distance, goal_bearing
 
 
 def quantizer_for(table: QTable, env_cfg: EnvConfig, worlds) -> Quantizer:
-    import math
-
-    max_d = max(math.hypot(*w.size) for w in worlds)
-    return Quantizer(table.quantization, (env_cfg.sonar.min_range, env_cfg.sonar.max_range), max_d)
+    return Quantizer(table.quantization, (env_cfg.sonar.min_range, env_cfg.sonar.max_range), max_goal_distance(worlds))
 
 
 def greedy_actions(q: np.ndarray) -> np.ndarray:

@@ -1,7 +1,9 @@
 """Atomic output: a file or folder appears whole or not at all.
 
-Each writer writes to a temporary sibling and renames it into place (``os.replace``), so an
-interrupted stage never leaves a half-written output behind for DVC or a user to pick up.
+Each writer writes to a temporary sibling, flushes it to disk (``fsync``) and renames it into
+place (``os.replace``), so an interrupted stage never leaves a half-written output behind for DVC
+or a user to pick up, and a crash after the rename cannot leave an empty file. Files get the
+usual permissions (0666 less the umask: 0644 by default), not ``mkstemp``'s private 0600.
 """
 
 from __future__ import annotations
@@ -16,6 +18,23 @@ from pathlib import Path
 from typing import Any
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def _finish(tmp: str | Path, path: Path, mode: int = 0o666) -> None:
+    """Give ``tmp`` the usual permissions, flush it to disk and rename it to ``path``."""
+    os.chmod(tmp, mode & ~_umask())
+    fd = os.open(tmp, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+    os.replace(tmp, path)
+
+
 def atomic_write_bytes(path: str | Path, data: bytes) -> None:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -23,7 +42,7 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> None:
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
-        os.replace(tmp, path)
+        _finish(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
@@ -37,6 +56,27 @@ def atomic_write_json(path: str | Path, obj: Any) -> None:
     atomic_write_text(path, json.dumps(obj, indent=2, sort_keys=False, allow_nan=False) + "\n")
 
 
+def atomic_write_csv(path: str | Path, rows) -> None:
+    """Rows (a list of dicts or a DataFrame) as CSV, 6 significant digits."""
+    import pandas as pd
+
+    df = rows if isinstance(rows, pd.DataFrame) else pd.DataFrame(rows)
+    atomic_write_text(path, df.to_csv(index=False, float_format="%.6g"))
+
+
+def atomic_torch_save(path: str | Path, obj: Any) -> None:
+    """``torch.save`` through memory: saved to a file name, torch names the zip's records after
+    it (a random temporary name would change the bytes); this way the same tensors give the
+    same bytes."""
+    import io
+
+    import torch
+
+    buf = io.BytesIO()
+    torch.save(obj, buf)
+    atomic_write_bytes(path, buf.getvalue())
+
+
 @contextmanager
 def atomic_path(path: str | Path) -> Iterator[Path]:
     """Yield a temporary path beside ``path`` for a writer that wants a file name (numpy,
@@ -47,7 +87,7 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     os.close(fd)
     try:
         yield Path(tmp)
-        os.replace(tmp, path)
+        _finish(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
@@ -62,6 +102,7 @@ def atomic_write_dir(path: str | Path, fill: Callable[[Path], None]) -> None:
     tmp = Path(tempfile.mkdtemp(dir=path.parent, prefix=f".{path.name}."))
     try:
         fill(tmp)
+        os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp makes it 0700
         old = None
         if path.exists():
             old = path.with_name(f".{path.name}.old.{os.getpid()}")

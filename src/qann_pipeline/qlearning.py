@@ -16,21 +16,21 @@ the worlds interleaved so that one table learns them all (DESIGN.md section 2).
 
 from __future__ import annotations
 
-import math
 import random
 import time
 from collections import deque
-from dataclasses import dataclass
-from pathlib import Path
+from dataclasses import dataclass, replace
 from typing import Literal
 
 import numpy as np
 
-from .config import from_mapping, require, to_dict
+from .config import require, to_dict
 from .controllers import EpisodeResult, QTableController, greedy_action, run_episode
 from .envs.config import N_MOTION_ACTIONS, EnvConfig
-from .io import atomic_save_npz
-from .quantize import QuantizationConfig, Quantizer, quantization_config
+from .observation import max_goal_distance
+from .progress import progress_bar
+from .qtable import QTable
+from .quantize import QuantizationConfig, Quantizer
 from .reward import RewardConfig
 
 MOTION_NAMES = ("forward", "left", "right", "rotate")
@@ -47,6 +47,13 @@ class AlphaConfig:
         require(0 < self.omega <= 1, f"{prefix}.omega", f"must be in (0, 1], got {self.omega}")
         require(0 < self.value <= 1, f"{prefix}.value", f"must be in (0, 1], got {self.value}")
         require(0 <= self.min <= 1, f"{prefix}.min", f"must be in [0, 1], got {self.min}")
+
+    def at(self, visits: int) -> float:
+        """alpha_n of the update of a pair (s, m) already updated ``visits`` times."""
+        if self.schedule == "constant":
+            return self.value
+        alpha = (1.0 + visits) ** -self.omega
+        return alpha if alpha > self.min else self.min
 
 
 @dataclass(frozen=True)
@@ -112,12 +119,6 @@ class QLearningConfig:
         require(self.seed >= 0, f"{prefix}.seed", "must be >= 0")
 
 
-def qlearning_config(data=None, prefix: str = "qlearning") -> QLearningConfig:
-    if isinstance(data, QLearningConfig):
-        return data
-    return from_mapping(QLearningConfig, data, prefix)
-
-
 def bellman_update(q: list[float], q_next: list[float] | None, action: int, reward: float, gamma: float,
                    alpha: float) -> float:
     """Eq. (2) in place on the row ``q`` of Q(s, .); ``q_next`` is Q(s', .), or None for a
@@ -135,86 +136,12 @@ def greedy_rollout(env, q, visits, quantizer: Quantizer, task: int, record=None,
     return run_episode(env, controller, task, record=record, keep_trajectory=keep_trajectory)
 
 
-@dataclass
-class QLearningResult:
-    q: np.ndarray  # (n_states, 4) Q values
-    visits: np.ndarray  # (n_states, 4) update counts
-    quantization: QuantizationConfig
-    curve: list[dict]  # one row per training episode
-    greedy_curve: list[dict]  # one row per greedy evaluation
-    recent_obs: np.ndarray  # (n, 10) observations of the last `record_last` episodes
-    recent_meta: np.ndarray  # (n, 3) world, task, 1 if the obs is a success's final one
-    episodes_run: int
-    converged_at: int | None
-    wall_time_s: float
-    eval_time_s: float  # of wall_time_s, the greedy evaluations
-    steps: int
-    kept_episode: int  # the episode after which the kept table was taken
-
-    def save(self, path: str | Path) -> None:
-        q = self.quantization
-        atomic_save_npz(
-            path, q=self.q, visits=self.visits, recent_obs=self.recent_obs, recent_meta=self.recent_meta,
-            sonar_edges=np.array(q.sonar_edges, float), goal_distance_edges=np.array(q.goal_distance_edges, float),
-            bearing_edges=np.array(q.bearing_edges, float), bearing_signed=np.array(q.bearing_signed),
-            quantization_name=np.array(q.name),
-        )
-
-
-class QTableError(ValueError):
-    """A Q-table file is missing, truncated or inconsistent; the message names the file."""
-
-
-@dataclass
-class QTable:
-    q: np.ndarray
-    visits: np.ndarray
-    quantization: QuantizationConfig
-    recent_obs: np.ndarray
-    recent_meta: np.ndarray
-
-
-def load_qtable(path: str | Path) -> QTable:
-    """Read ``qtable.npz`` (no pickle) and check its shapes against its quantization."""
-    path = Path(path)
-    keys = ("q", "visits", "recent_obs", "recent_meta", "sonar_edges", "goal_distance_edges", "bearing_edges",
-            "bearing_signed", "quantization_name")
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            missing = [k for k in keys if k not in z.files]
-            if missing:
-                raise QTableError(f"{path}: not a Q-table file (missing {', '.join(missing)})")
-            d = {k: z[k] for k in keys}
-    except FileNotFoundError:
-        raise QTableError(f"{path}: no such file (run `dvc repro qlearn`)") from None
-    except QTableError:
-        raise
-    except Exception as exc:  # zipfile/npy errors on truncated or altered files
-        raise QTableError(f"{path}: unreadable Q-table file ({type(exc).__name__}: {exc})") from None
-    qcfg = quantization_config({
-        "name": str(d["quantization_name"]), "sonar_edges": d["sonar_edges"].tolist(),
-        "goal_distance_edges": d["goal_distance_edges"].tolist(), "bearing_edges": d["bearing_edges"].tolist(),
-        "bearing_signed": bool(d["bearing_signed"]),
-    }, prefix=f"{path}:quantization")
-    n = Quantizer(qcfg).n_states
-    for k in ("q", "visits"):
-        if d[k].shape != (n, N_MOTION_ACTIONS):
-            raise QTableError(f"{path}: {k} has shape {d[k].shape}, expected ({n}, {N_MOTION_ACTIONS}) "
-                              f"for quantization {qcfg.name!r}")
-    if not np.all(np.isfinite(d["q"])):
-        raise QTableError(f"{path}: q holds non-finite values")
-    ro, rm = d["recent_obs"], d["recent_meta"]
-    if ro.ndim != 2 or ro.shape[1] != 10 or rm.shape != (len(ro), 3):
-        raise QTableError(f"{path}: recent_obs {ro.shape} / recent_meta {rm.shape} should be (n, 10) / (n, 3)")
-    return QTable(d["q"], d["visits"], qcfg, d["recent_obs"], d["recent_meta"])
-
-
-def _schedule(cfg: QLearningConfig, worlds: list, starts: list[int]) -> list[tuple[int, int]]:
+def schedule(cfg: QLearningConfig, n_tasks: list[int]) -> list[tuple[int, int]]:
     """(world, task) of every episode: each world's tasks cycled; worlds round-robin or in turn."""
     per_world = []
-    for w, n_tasks in enumerate(starts):
-        n = cfg.episodes * (n_tasks if cfg.episodes_per == "start" else 1)
-        per_world.append([(w, e % n_tasks) for e in range(n)])
+    for w, n in enumerate(n_tasks):
+        count = cfg.episodes * (n if cfg.episodes_per == "start" else 1)
+        per_world.append([(w, e % n) for e in range(count)])
     if cfg.order == "sequential":
         return [x for lst in per_world for x in lst]
     out = []
@@ -223,11 +150,137 @@ def _schedule(cfg: QLearningConfig, worlds: list, starts: list[int]) -> list[tup
     return out
 
 
-def train(worlds: list, env_cfg: EnvConfig, reward_cfg: RewardConfig, q_cfg: QLearningConfig,
-          quant_cfg: QuantizationConfig, progress: bool = False) -> QLearningResult:
-    """Q-learning on the training worlds' tasks; deterministic for ``q_cfg.seed``."""
-    from dataclasses import replace
+# -- the parts of a training run, each with one job ----------------------------------------------
 
+
+class GreedyEvaluator:
+    """Greedy rollouts (eq. 3) of the current table on every training task: success, collision
+    and time-out rates."""
+
+    def __init__(self, envs: list, quantizer: Quantizer, goal_radius: float):
+        self.envs = envs
+        self.quantizer = quantizer
+        self.goal_radius = goal_radius
+        self.seconds = 0.0  # time spent evaluating
+
+    def __call__(self, q, visits) -> dict:
+        t0 = time.perf_counter()
+        # One controller for the whole evaluation: it snapshots which states were visited once.
+        controller = QTableController(q, visits, self.quantizer, self.goal_radius)
+        res = [run_episode(env, controller, t) for env in self.envs for t in range(len(env.world.tasks))]
+        n = len(res)
+        self.seconds += time.perf_counter() - t0
+        return {"success_rate": sum(r.success for r in res) / n, "collision_rate": sum(r.collision for r in res) / n,
+                "timeout_rate": sum(r.timeout for r in res) / n}
+
+
+class TableKeeper:
+    """Keeps a copy of the table: after the best greedy evaluation so far (``best``; ties go to
+    the later, more trained table) or after the last one (``last``). The paper stops Q-learning
+    once the robot finds good collision-free paths (section VI)."""
+
+    def __init__(self, rule: str):
+        self.rule = rule
+        self.success = -1.0
+        self.episode: int | None = None
+        self.q: list[list[float]] | None = None
+        self.visits: list[list[int]] | None = None
+
+    def offer(self, episode: int, success: float, q, visits) -> None:
+        if self.rule == "last" or success >= self.success:
+            self.success, self.episode = success, episode
+            self.q, self.visits = [row[:] for row in q], [row[:] for row in visits]
+
+
+class ConvergenceMonitor:
+    """Converged when max |dQ| over the last ``window`` episodes is below ``tol``."""
+
+    def __init__(self, window: int, tol: float):
+        self.window = deque(maxlen=window)
+        self.tol = tol
+
+    def add(self, max_dq: float) -> bool:
+        self.window.append(max_dq)
+        return len(self.window) == self.window.maxlen and max(self.window) < self.tol
+
+
+class EpisodeRecorder:
+    """The observations of the last ``n`` training episodes (the ANN's training data), with
+    (world, task, final-of-a-success) per observation."""
+
+    def __init__(self, n: int):
+        self.active = n > 0
+        self.episodes: deque = deque(maxlen=max(n, 1))
+
+    def add(self, obs: list[np.ndarray], world: int, task: int, success: bool) -> None:
+        if self.active:
+            self.episodes.append((obs, world, task, success))
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        obs = np.array([o for ep, *_ in self.episodes for o in ep], dtype=np.float32).reshape(-1, 10)
+        meta = np.array([(w, t, int(ok and i == len(ep) - 1)) for ep, w, t, ok in self.episodes for i in range(len(ep))],
+                        dtype=np.int64).reshape(-1, 3)
+        return obs, meta
+
+
+def learning_episode(env, task: int, q: list, visits: list, state_id, rnd: random.Random, eps: float,
+                     alpha: AlphaConfig, gamma: float, record: bool) -> tuple[float, float, int, dict, list]:
+    """One epsilon-greedy training episode with eq. (2) after every step: (return, max |dQ|,
+    steps, the last info, the observations acted on, plus the final one of a success)."""
+    obs, _ = env.reset(options={"task": task})
+    s = state_id(obs.tolist())
+    ret, max_dq, steps = 0.0, 0.0, 0
+    ep_obs: list[np.ndarray] = []
+    at = alpha.at
+    while True:
+        row = q[s]
+        a = rnd.randrange(N_MOTION_ACTIONS) if rnd.random() < eps else greedy_action(row)
+        if record:
+            ep_obs.append(obs)
+        obs, r, term, trunc, info = env.step(a)
+        s2 = state_id(obs.tolist())
+        n = visits[s][a]
+        visits[s][a] = n + 1
+        # eq. (2): a terminal transition does not bootstrap, a truncated one does
+        dq = bellman_update(row, None if term else q[s2], a, r, gamma, at(n))
+        if abs(dq) > max_dq:
+            max_dq = abs(dq)
+        ret += r
+        steps += 1
+        s = s2
+        if term or trunc:
+            break
+    if record and info.get("is_success"):
+        ep_obs.append(obs)  # the final observation, where the stop rule holds
+    return ret, max_dq, steps, info, ep_obs
+
+
+@dataclass
+class QLearningRun:
+    """A training run: the kept table, the curves and what happened."""
+
+    table: QTable
+    curve: list[dict]  # one row per training episode
+    greedy_curve: list[dict]  # one row per greedy evaluation
+    episodes_run: int
+    converged_at: int | None
+    steps: int
+    kept_episode: int  # the episode after which the kept table was taken
+    wall_time_s: float
+    eval_time_s: float  # of wall_time_s, the greedy evaluations
+
+    @property
+    def q(self) -> np.ndarray:
+        return self.table.q
+
+    @property
+    def visits(self) -> np.ndarray:
+        return self.table.visits
+
+
+def train(worlds: list, env_cfg: EnvConfig, reward_cfg: RewardConfig, q_cfg: QLearningConfig,
+          quant_cfg: QuantizationConfig, progress: bool = False) -> QLearningRun:
+    """Q-learning on the training worlds' tasks; deterministic for ``q_cfg.seed``."""
     from .envs import PioneerNavEnv
 
     if not worlds or any(not w.tasks for w in worlds):
@@ -240,145 +293,70 @@ def train(worlds: list, env_cfg: EnvConfig, reward_cfg: RewardConfig, q_cfg: QLe
     for env, child in zip(envs + eval_envs, ss.spawn(len(envs) + len(eval_envs))):
         env.reset(seed=int(child.generate_state(1)[0]))
     rnd = random.Random(q_cfg.seed)
-    max_d = max(math.hypot(*w.size) for w in worlds)
-    quantizer = Quantizer(quant_cfg, (env_cfg.sonar.min_range, env_cfg.sonar.max_range), max_d)
-    n_states = quantizer.n_states
-    q = [[q_cfg.init_q] * N_MOTION_ACTIONS for _ in range(n_states)]
-    visits = [[0] * N_MOTION_ACTIONS for _ in range(n_states)]
-    schedule = _schedule(q_cfg, worlds, [len(w.tasks) for w in worlds])
-    total = len(schedule)
-    gamma = q_cfg.gamma
-    a_cfg = q_cfg.alpha
-    use_visits = a_cfg.schedule == "visits"
-    neg_omega, alpha_min, alpha_const = -a_cfg.omega, a_cfg.min, a_cfg.value
-    state_id = quantizer.state_id
+    quantizer = Quantizer(quant_cfg, (env_cfg.sonar.min_range, env_cfg.sonar.max_range), max_goal_distance(worlds))
+    q = [[q_cfg.init_q] * N_MOTION_ACTIONS for _ in range(quantizer.n_states)]
+    visits = [[0] * N_MOTION_ACTIONS for _ in range(quantizer.n_states)]
+    episodes = schedule(q_cfg, [len(w.tasks) for w in worlds])
+    evaluate = GreedyEvaluator(eval_envs, quantizer, env_cfg.goal_radius)
+    keeper = TableKeeper(q_cfg.keep)
+    convergence = ConvergenceMonitor(q_cfg.convergence.window, q_cfg.convergence.tol)
+    recorder = EpisodeRecorder(q_cfg.record_last)
     curve: list[dict] = []
     greedy_curve: list[dict] = []
-    # The last `record_last` episodes' observations, whether the budget runs out or it converges.
-    recent: deque[tuple[list[np.ndarray], int, int, bool]] = deque(maxlen=max(q_cfg.record_last, 1))
-    window_dq: list[float] = []
-    converged_at = None
-    total_steps = 0
-    bar = None
-    if progress:
-        from tqdm import tqdm
+    converged_at, total_steps = None, 0
+    bar = progress_bar(progress, total=len(episodes), desc=f"qlearn [{quant_cfg.name}]", unit="ep")
+    start = time.perf_counter()
 
-        bar = tqdm(total=total, desc=f"qlearn [{quant_cfg.name}]", unit="ep", mininterval=1.0)
-    start_time = time.perf_counter()
+    def evaluate_and_keep(episode: int) -> None:
+        greedy_curve.append({"episode": episode, **evaluate(q, visits)})
+        keeper.offer(episode, greedy_curve[-1]["success_rate"], q, visits)
 
-    eval_time = [0.0]
-
-    def evaluate(episode: int) -> None:
-        t0 = time.perf_counter()
-        # One controller for the whole evaluation: it snapshots which states were visited once,
-        # not once per task.
-        controller = QTableController(q, visits, quantizer, env_cfg.goal_radius)
-        res = [run_episode(eval_envs[w], controller, t) for w, world in enumerate(worlds) for t in range(len(world.tasks))]
-        n = len(res)
-        greedy_curve.append({
-            "episode": episode,
-            "success_rate": sum(r.success for r in res) / n,
-            "collision_rate": sum(r.collision for r in res) / n,
-            "timeout_rate": sum(r.timeout for r in res) / n,
-        })
-        # The paper stops once the robot finds good collision-free paths (section VI): keep the
-        # table of the best greedy evaluation so far (ties: the later, more trained one).
-        if q_cfg.keep == "last" or greedy_curve[-1]["success_rate"] >= kept["success"]:
-            kept.update(success=greedy_curve[-1]["success_rate"], episode=episode,
-                        q=[row[:] for row in q], visits=[row[:] for row in visits])
-        eval_time[0] += time.perf_counter() - t0
-
-    kept: dict = {"success": -1.0}
-    for episode, (w, task) in enumerate(schedule):
-        env = envs[w]
-        eps = q_cfg.epsilon.at(episode, total)
-        record = q_cfg.record_last > 0
-        ep_obs: list[np.ndarray] = []
-        obs, _ = env.reset(options={"task": task})
-        obs_l = obs.tolist()
-        s = state_id(obs_l)
-        ret, max_dq, steps = 0.0, 0.0, 0
-        info = {}
-        while True:
-            row = q[s]
-            a = rnd.randrange(N_MOTION_ACTIONS) if rnd.random() < eps else greedy_action(row)
-            if record:
-                ep_obs.append(obs)
-            obs, r, term, trunc, info = env.step(a)
-            obs_l = obs.tolist()
-            s2 = state_id(obs_l)
-            n = visits[s][a]
-            visits[s][a] = n + 1
-            if use_visits:
-                alpha = (1.0 + n) ** neg_omega
-                if alpha < alpha_min:
-                    alpha = alpha_min
-            else:
-                alpha = alpha_const
-            # eq. (2): a terminal transition does not bootstrap, a truncated one does
-            dq = bellman_update(row, None if term else q[s2], a, r, gamma, alpha)
-            if abs(dq) > max_dq:
-                max_dq = abs(dq)
-            ret += r
-            steps += 1
-            s = s2
-            if term or trunc:
-                break
-        if record:
-            success = bool(info.get("is_success"))
-            if success:
-                ep_obs.append(obs)  # the final observation, where the stop rule holds
-            recent.append((ep_obs, w, task, success))
+    for episode, (w, task) in enumerate(episodes):
+        eps = q_cfg.epsilon.at(episode, len(episodes))
+        ret, max_dq, steps, info, ep_obs = learning_episode(envs[w], task, q, visits, quantizer.state_id, rnd, eps,
+                                                            q_cfg.alpha, q_cfg.gamma, recorder.active)
+        recorder.add(ep_obs, w, task, bool(info["is_success"]))
         total_steps += steps
         curve.append({"episode": episode, "world": w, "task": task, "return": ret, "steps": steps,
                       "success": int(info["is_success"]), "collision": int(info["collision"]),
                       "max_dq": max_dq, "epsilon": eps})
-        window_dq.append(max_dq)
-        if len(window_dq) > q_cfg.convergence.window:
-            window_dq.pop(0)
         if bar is not None:
             bar.update(1)
             if episode % 50 == 0:
                 last = curve[-200:]
                 bar.set_postfix(success=f"{sum(c['success'] for c in last) / len(last):.2f}", eps=f"{eps:.2f}",
-                                states=sum(1 for v in visits if v[0] or v[1] or v[2] or v[3]), refresh=False)
+                                refresh=False)
         if (episode + 1) % q_cfg.eval_every == 0:
-            evaluate(episode + 1)
-        if len(window_dq) == q_cfg.convergence.window and max(window_dq) < q_cfg.convergence.tol:
+            evaluate_and_keep(episode + 1)
+        if convergence.add(max_dq):
             converged_at = episode + 1
             break
     if bar is not None:
         bar.close()
-    episodes_run = len(curve)
-    if not greedy_curve or greedy_curve[-1]["episode"] != episodes_run:
-        evaluate(episodes_run)
-    return QLearningResult(
-        q=np.array(kept["q"], dtype=np.float64), visits=np.array(kept["visits"], dtype=np.int64),
-        quantization=quant_cfg,
-        curve=curve, greedy_curve=greedy_curve,
-        recent_obs=np.array([o for ep, *_ in recent for o in ep], dtype=np.float32).reshape(-1, 10),
-        recent_meta=np.array([(w, t, int(ok and i == len(ep) - 1)) for ep, w, t, ok in recent for i in range(len(ep))],
-                             dtype=np.int64).reshape(-1, 3),
-        episodes_run=episodes_run, converged_at=converged_at, wall_time_s=time.perf_counter() - start_time,
-        eval_time_s=eval_time[0],
-        steps=total_steps, kept_episode=kept["episode"],
-    )
+    if not greedy_curve or greedy_curve[-1]["episode"] != len(curve):
+        evaluate_and_keep(len(curve))
+    recent_obs, recent_meta = recorder.arrays()
+    table = QTable(np.array(keeper.q, dtype=np.float64), np.array(keeper.visits, dtype=np.int64), quant_cfg,
+                   recent_obs, recent_meta)
+    return QLearningRun(table, curve, greedy_curve, len(curve), converged_at, total_steps, keeper.episode,
+                        time.perf_counter() - start, evaluate.seconds)
 
 
-def summary(result: QLearningResult) -> dict:
-    n_states = result.q.shape[0]
-    visited = int(np.count_nonzero(result.visits.sum(axis=1)))
-    last = result.greedy_curve[-1]
-    kept = next(g for g in result.greedy_curve if g["episode"] == result.kept_episode)
+def summary(run: QLearningRun) -> dict:
+    """The run's figures (no wall times: those are in :func:`timings`)."""
+    n_states = run.q.shape[0]
+    visited = int(np.count_nonzero(run.visits.sum(axis=1)))
+    last = run.greedy_curve[-1]
+    kept = next(g for g in run.greedy_curve if g["episode"] == run.kept_episode)
     return {
-        "quantization": result.quantization.name,
+        "quantization": run.table.quantization.name,
         "n_states": n_states,
-        "episodes_run": result.episodes_run,
-        "converged_at": result.converged_at,
-        "steps": result.steps,
+        "episodes_run": run.episodes_run,
+        "converged_at": run.converged_at,
+        "steps": run.steps,
         "states_visited": visited,
         "states_visited_share": visited / n_states,
-        "kept_episode": result.kept_episode,
+        "kept_episode": run.kept_episode,
         # the kept table on the training tasks (selected on them: an optimistic figure)
         "greedy_success_rate": kept["success_rate"],
         "greedy_collision_rate": kept["collision_rate"],
@@ -387,8 +365,10 @@ def summary(result: QLearningResult) -> dict:
         "last_greedy_success_rate": last["success_rate"],
         "last_greedy_collision_rate": last["collision_rate"],
         "last_greedy_timeout_rate": last["timeout_rate"],
-        "wall_time_s": round(result.wall_time_s, 3),
-        "eval_time_s": round(result.eval_time_s, 3),
-        "learning_steps_per_s": result.steps / max(result.wall_time_s - result.eval_time_s, 1e-9),
-        "quantization_config": to_dict(result.quantization),
+        "quantization_config": to_dict(run.table.quantization),
     }
+
+
+def timings(run: QLearningRun) -> dict:
+    return {"wall_time_s": run.wall_time_s, "eval_time_s": run.eval_time_s,
+            "learning_steps_per_s": run.steps / max(run.wall_time_s - run.eval_time_s, 1e-9)}

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .config import from_mapping, require
+from .config import require
 
 VARIABLES = tuple(f"sonar{i}" for i in range(8)) + ("goal_distance", "goal_bearing")
 
@@ -42,12 +42,6 @@ class QuantizationConfig:
         edges_ok(self.goal_distance_edges, "goal_distance_edges", 0.0, math.inf)
         lo = -math.pi if self.bearing_signed else 0.0
         edges_ok(self.bearing_edges, "bearing_edges", lo, math.pi)
-
-
-def quantization_config(data=None, prefix: str = "quantization") -> QuantizationConfig:
-    if isinstance(data, QuantizationConfig):
-        return data
-    return from_mapping(QuantizationConfig, data, prefix)
 
 
 class Quantizer:

@@ -9,26 +9,16 @@ from __future__ import annotations
 import json
 from importlib import metadata
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pandas as pd
 
-METHOD_LABELS = {
-    "q_only": "Q-learning only",
-    "q_ann": "Q-ANN (supervised)",
-    "q_ann_retrained": "Q-ANN (retrained)",
-    "dqn": "DQN (SB3)",
-    "straight_to_goal": "straight-to-goal",
-    "random": "random",
-    "optimal": "optimal (planner)",
-}
-METHOD_COLORS = {
-    "q_only": "#d62728", "q_ann": "#9467bd", "q_ann_retrained": "#1f77b4", "dqn": "#ff7f0e",
-    "straight_to_goal": "#8c564b", "random": "#7f7f7f", "optimal": "#2ca02c",
-}
+from .errors import MissingInputError, QannError
+from .methods import BASELINE, METHOD_NAMES, OPTIMAL, color, label
+from .paths import STAGES
+
 PACKAGES = ("numpy", "pymunk", "gymnasium", "torch", "stable-baselines3", "hydra-core", "dvc", "pandas", "matplotlib")
-STAGES = ("generate_worlds", "qlearn", "export_qtable", "train_ann", "retrain_ann", "train_dqn", "evaluate")
+HEADLINE = {"success": "success_rate", "spl": "spl", "path_ratio": "path_ratio"}  # headline key: metric
 
 
 def verdict(pair: dict | None, name: str = "Q-ANN") -> tuple[str, str]:
@@ -70,7 +60,7 @@ def summary_table(ev: dict) -> str:
     lines = ["| method | success | collision | time-out | SPL | path ratio (successes) | episodes |",
              "|---|---|---|---|---|---|---|"]
     for m, v in ev["methods"].items():
-        lines.append(f"| {METHOD_LABELS.get(m, m)} | {_fmt(v['success_rate'], True)} | {_fmt(v['collision_rate'], True)} | "
+        lines.append(f"| {label(m)} | {_fmt(v['success_rate'], True)} | {_fmt(v['collision_rate'], True)} | "
                      f"{_fmt(v['timeout_rate'], True)} | {_fmt(v['spl'])} | {_fmt(v['path_ratio'])} "
                      f"(n = {v['path_ratio'].get('n', 0)}) | {v['n_episodes']} |")
     return "\n".join(lines)
@@ -80,8 +70,8 @@ def paired_table(ev: dict) -> str:
     lines = ["| comparison | tasks both solved | path difference [m] | path ratio | shorter on | success difference |",
              "|---|---|---|---|---|---|"]
     for key, p in ev.get("paired", {}).items():
-        a = key.replace("_vs_q_only", "")
-        lines.append(f"| {METHOD_LABELS.get(a, a)} vs Q-learning only | {p['both_solved']} of {p['tasks']} | "
+        a = key.removesuffix(f"_vs_{BASELINE}")
+        lines.append(f"| {label(a)} vs Q-learning only | {p['both_solved']} of {p['tasks']} | "
                      f"{_fmt(p['path_length_diff_m'], digits=2)} | {_fmt(p['path_length_ratio'])} | "
                      f"{_fmt(p['a_shorter_share'], True)} | {_fmt(p['success_rate_diff'], True)} |")
     return "\n".join(lines)
@@ -115,14 +105,14 @@ def trajectory_figure(world, traj: pd.DataFrame, task: int, title: str, path: Pa
     ax = fig.add_axes([0.08, 0.08, 0.62, 0.84])
     draw_world(ax, world, show_tasks=False)
     t = world.tasks[task]
-    for m in ["optimal"] + [m for m in METHOD_LABELS if m != "optimal"]:
+    for m in (OPTIMAL.name, *METHOD_NAMES):
         d = traj[(traj["method"] == m) & (traj["task"] == task)].sort_values("step")
         if d.empty:
             continue
-        ax.plot(d["x"], d["y"], "--" if m == "optimal" else "-", color=METHOD_COLORS[m], lw=2.2 if m == "optimal" else 1.4,
-                label=METHOD_LABELS[m], alpha=0.9)
+        ax.plot(d["x"], d["y"], "--" if m == "optimal" else "-", color=color(m), lw=2.2 if m == "optimal" else 1.4,
+                label=label(m), alpha=0.9)
         if m != "optimal":
-            ax.plot(d["x"].iloc[-1], d["y"].iloc[-1], "x", color=METHOD_COLORS[m], ms=6)
+            ax.plot(d["x"].iloc[-1], d["y"].iloc[-1], "x", color=color(m), ms=6)
     ax.plot(*t.start, "o", color="black", ms=7, label="start")
     ax.plot(*t.goal, "*", color="#2ca02c", ms=15, label="goal")
     ax.set_title(title, fontsize=9)
@@ -130,19 +120,19 @@ def trajectory_figure(world, traj: pd.DataFrame, task: int, title: str, path: Pa
     _save(fig, path)
 
 
-def curves_figure(plots: Path, path: Path) -> None:
+def curves_figure(paths, path: Path) -> None:
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(11, 7.5))
     axes = fig.subplots(2, 2)
     ax = axes[0, 0]
-    f = plots / "qlearn_curve.csv"
+    f = paths.qlearn_curve
     if f.is_file():
         c = pd.read_csv(f)
         w = max(1, len(c) // 50)
         ax.plot(c["episode"], c["success"].rolling(w, min_periods=1).mean(), label=f"training episodes (mean of {w})",
                 color="#999999")
-    f = plots / "qlearn_greedy.csv"
+    f = paths.qlearn_greedy
     if f.is_file():
         g = pd.read_csv(f)
         ax.plot(g["episode"], g["success_rate"], "o-", label="greedy table, success", color="#d62728")
@@ -150,7 +140,7 @@ def curves_figure(plots: Path, path: Path) -> None:
     ax.set(title="Q-learning (training tasks)", xlabel="episode", ylabel="rate", ylim=(0, 1))
     ax.legend(fontsize=7)
     ax = axes[0, 1]
-    f = plots / "train_ann_curve.csv"
+    f = paths.train_ann_curve
     if f.is_file():
         c = pd.read_csv(f)
         ax.plot(c["epoch"], c["train_accuracy"], label="train")
@@ -159,7 +149,7 @@ def curves_figure(plots: Path, path: Path) -> None:
     ax.set(title="Q-ANN supervised training", xlabel="epoch", ylabel="accuracy")
     ax.legend(fontsize=7)
     ax = axes[1, 0]
-    f = plots / "retrain_ann_evals.csv"
+    f = paths.retrain_ann_evals
     if f.is_file():
         c = pd.read_csv(f)
         ax.plot(c["episode"], c["success_rate"], "o-", label="success")
@@ -168,7 +158,7 @@ def curves_figure(plots: Path, path: Path) -> None:
     ax.set(title="Q-ANN retraining (training tasks)", xlabel="retraining episode", ylabel="rate", ylim=(0, 1))
     ax.legend(fontsize=7)
     ax = axes[1, 1]
-    f = plots / "train_dqn_curve.csv"
+    f = paths.train_dqn_curve
     if f.is_file():
         c = pd.read_csv(f)
         if c["success_rate"].notna().any():
@@ -194,14 +184,14 @@ def summary_figure(ev: dict, path: Path) -> None:
             vals.append(val)
             los.append(val - lo)
             his.append(hi - val)
-        ax.bar(range(len(methods)), vals, yerr=[los, his], color=[METHOD_COLORS[m] for m in methods], capsize=3)
-        ax.set_xticks(range(len(methods)), [METHOD_LABELS[m] for m in methods], rotation=40, ha="right", fontsize=7)
+        ax.bar(range(len(methods)), vals, yerr=[los, his], color=[color(m) for m in methods], capsize=3)
+        ax.set_xticks(range(len(methods)), [label(m) for m in methods], rotation=40, ha="right", fontsize=7)
         ax.set_title(title + " (95 % CI over worlds)", fontsize=9)
     fig.tight_layout()
     _save(fig, path)
 
 
-class ReportError(ValueError):
+class ReportError(QannError, ValueError):
     """A metrics file the report needs is unreadable; the message names it."""
 
 
@@ -211,22 +201,42 @@ def _read(path: Path) -> dict:
     try:
         return json.loads(path.read_text())
     except json.JSONDecodeError as exc:
-        raise ReportError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno}); rerun the stage that writes it") from None
+        raise ReportError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") from None
 
 
-def build_report(cfg: dict[str, Any], paths, n_trajectory_figures: int = 3) -> dict:
-    """Write report.md and the figures; returns the verdicts."""
-    from .io import atomic_write_text
+def headline(ev: dict, verdicts: dict[str, str]) -> dict[str, dict]:
+    """Per method: success, SPL, path ratio, and the verdict on its paired claim where it has
+    one; what `dvc metrics show` prints, one row per method."""
+    out = {}
+    for m, v in ev["methods"].items():
+        out[m] = {k: (None if v[metric]["value"] is None else round(v[metric]["value"], 4)) for k, metric in HEADLINE.items()}
+        if m in verdicts:
+            out[m]["shorter_paths"] = verdicts[m]
+    return out
+
+
+def build_report(cfg, paths, n_trajectory_figures: int = 3) -> dict:
+    """Write the report, its figures and the headline metrics; returns the verdicts. ``cfg``: a
+    composed config mapping or a PipelineConfig."""
+    import os
+
+    from .io import atomic_write_dir, atomic_write_json, atomic_write_text
+    from .settings import load_config
     from .worlds import load_world
 
-    metrics = {s: _read(paths.metrics_file(s)) for s in STAGES}
+    cfg = load_config(cfg)
+
+    metrics = {s: _read(paths.metrics_file(s)) for s in STAGES if s != "report"}
     ev = metrics["evaluate"]
     if not ev:
-        raise FileNotFoundError(f"{paths.metrics_file('evaluate')}: no evaluation (run `dvc repro evaluate`)")
-    figures = paths.reports / "figures"
+        raise MissingInputError(paths.metrics_file("evaluate"), "no evaluation")
+    if not paths.trajectories.is_file():
+        raise MissingInputError(paths.trajectories, "no trajectories")
+    figures = paths.figures
+    fig_link = Path(os.path.relpath(figures, paths.report.parent))
     summary_figure(ev, figures / "summary.png")
-    curves_figure(paths.plots, figures / "learning_curves.png")
-    traj = pd.read_csv(paths.eval / "trajectories.csv")
+    curves_figure(paths, figures / "learning_curves.png")
+    traj = pd.read_csv(paths.trajectories)
     traj_figs = []
     for name in list(dict.fromkeys(traj["world"]))[:n_trajectory_figures]:
         wpath = paths.unseen_worlds / f"{name}.json"
@@ -241,13 +251,14 @@ def build_report(cfg: dict[str, Any], paths, n_trajectory_figures: int = 3) -> d
         f = figures / f"trajectories_{name}.png"
         trajectory_figure(world, d, task, f"unseen {name}, task {task}", f)
         traj_figs.append(f)
-    main_label, main_sentence = verdict(ev.get("paired", {}).get("q_ann_retrained_vs_q_only"), "the retrained Q-ANN")
-    sup_label, sup_sentence = verdict(ev.get("paired", {}).get("q_ann_vs_q_only"), "the supervised Q-ANN")
+    pairs = ev.get("paired", {})
+    main_label, main_sentence = verdict(pairs.get(f"q_ann_retrained_vs_{BASELINE}"), "the retrained Q-ANN")
+    sup_label, sup_sentence = verdict(pairs.get(f"q_ann_vs_{BASELINE}"), "the supervised Q-ANN")
     q, a, r, dq, gw = metrics["qlearn"], metrics["train_ann"], metrics["retrain_ann"], metrics["train_dqn"], metrics["generate_worlds"]
     lines = [
         "# Q-ANN reproduction: report",
         "",
-        "Generated by `dvc repro` (stage `report`) from the metrics in `reports/metrics/`; do not edit by hand.",
+        f"Generated by `dvc repro` (stage `report`) from the metrics in `{paths.cfg.metrics}/`; do not edit by hand.",
         "Paper: Xiao, Liao, Zhou, \"Mobile Robot Path Planning Based on Q-ANN\".",
         "",
         "## Verdict",
@@ -267,14 +278,14 @@ def build_report(cfg: dict[str, Any], paths, n_trajectory_figures: int = 3) -> d
         "SPL: success weighted by optimal / actual path length (Anderson et al. 2018). Path ratio: path length over "
         "the optimal (planner, robot radius inflated) on successful episodes.",
     ]
-    if "q_only" in ev["methods"] and "unvisited_share" in ev["methods"]["q_only"]:
-        lines += ["", f"Q-learning only spent {100 * ev['methods']['q_only']['unvisited_share']:.1f} % of its steps "
+    if BASELINE in ev["methods"] and "unvisited_share" in ev["methods"][BASELINE]:
+        lines += ["", f"Q-learning only spent {100 * ev['methods'][BASELINE]['unvisited_share']:.1f} % of its steps "
                       "in states its table never visited (their greedy action is a tie-break)."]
-    lines += ["", "![summary](figures/summary.png)", "", "## Paired against Q-learning only", "", paired_table(ev), ""]
+    lines += ["", f"![summary]({fig_link / 'summary.png'})", "", "## Paired against Q-learning only", "", paired_table(ev), ""]
     lines += ["## Trajectories", "", "In the manner of the paper's Fig. 4 and 5: one unseen world, each method's path "
               "(a cross marks where it ended), the optimal path, start and goal.", ""]
-    lines += [f"![{f.stem}](figures/{f.name})" for f in traj_figs]
-    lines += ["", "## Learning", "", "![learning curves](figures/learning_curves.png)", ""]
+    lines += [f"![{f.stem}]({fig_link / f.name})" for f in traj_figs]
+    lines += ["", "## Learning", "", f"![learning curves]({fig_link / 'learning_curves.png'})", ""]
     if q:
         lines += [f"- Q-learning [{q.get('quantization')}, {q.get('n_states')} states]: {q.get('episodes_run')} episodes, "
                   f"{q.get('steps')} steps; converged: {q.get('converged_at') or 'no (budget ran out)'}; "
@@ -303,24 +314,30 @@ def build_report(cfg: dict[str, Any], paths, n_trajectory_figures: int = 3) -> d
                   f"{gw['unseen']['worlds']} unseen worlds ({gw['unseen']['tasks']} tasks), seed {gw.get('seed')}; "
                   f"{100 * gw['unseen'].get('blocked_share', 0):.0f} % of unseen tasks have no straight path."]
     key = {
-        "quantization": cfg.get("quantization", {}).get("name"),
-        "reward.w": cfg.get("reward", {}).get("w"),
-        "reward.collision / goal / time_cost": [cfg.get("reward", {}).get(k) for k in ("collision", "goal", "time_cost")],
-        "qlearning (gamma, episodes per world, max steps)": [cfg.get("qlearning", {}).get(k) for k in ("gamma", "episodes", "max_steps")],
-        "ann (a, trainer, lr_hidden, lr_kohonen)": [cfg.get("ann", {}).get(k) for k in ("a", "trainer", "lr_hidden", "lr_kohonen")],
-        "retrain (episodes, lr, hidden)": [cfg.get("retrain", {}).get(k) for k in ("episodes", "lr", "hidden")],
-        "dqn.total_timesteps": cfg.get("dqn", {}).get("total_timesteps"),
-        "evaluate.max_steps": cfg.get("evaluate", {}).get("max_steps"),
+        "quantization": cfg.quantization.name,
+        "env.sonar (model, cone_deg, noise_std)": [cfg.env.sonar.model, cfg.env.sonar.cone_deg,
+                                                   cfg.env.sonar.noise_std],
+        "reward.w": list(cfg.reward.w),
+        "reward.collision / goal / time_cost": [cfg.reward.collision, cfg.reward.goal, cfg.reward.time_cost],
+        "qlearning (gamma, episodes per world, max steps)": [cfg.qlearning.gamma, cfg.qlearning.episodes,
+                                                             cfg.qlearning.max_steps],
+        "ann (a, trainer, lr_hidden, lr_kohonen)": [cfg.ann.a, cfg.ann.trainer, cfg.ann.lr_hidden, cfg.ann.lr_kohonen],
+        "retrain (episodes, lr, hidden)": [cfg.retrain.episodes, cfg.retrain.lr, cfg.retrain.hidden],
+        "dqn.total_timesteps": cfg.dqn.total_timesteps,
+        "evaluate.max_steps": cfg.evaluate.max_steps,
     }
     lines += [f"- `{k}`: {v}" for k, v in key.items()]
-    lines += ["", "Stage wall times (seconds, from each stage's metrics):", "", "| stage | wall time [s] |", "|---|---|"]
-    total = 0.0
-    for s in STAGES:
-        w = metrics[s].get("wall_time_s")
-        if w is not None:
-            total += float(w)
-        lines.append(f"| {s} | {'n/a' if w is None else f'{float(w):.1f}'} |")
-    lines.append(f"| total (stages' own timers) | {total:.1f} |")
-    lines += ["", "Package versions: " + ", ".join(f"{k} {v}" for k, v in _versions().items()), ""]
-    atomic_write_text(paths.reports / "report.md", "\n".join(lines))
-    return {"verdict": main_label, "verdict_supervised": sup_label, "figures": [str(f) for f in traj_figs]}
+    lines += ["", f"Stage wall times are in `{paths.cfg.timings}/` (kept out of the results, so that reruns compare "
+              "byte for byte).", "",
+              "Package versions: " + ", ".join(f"{k} {v}" for k, v in _versions().items()), ""]
+    verdicts = {"q_ann_retrained": main_label, "q_ann": sup_label}
+    heads = headline(ev, verdicts)
+
+    def fill_headline(tmp: Path) -> None:
+        for m, row in heads.items():
+            atomic_write_json(tmp / f"{m}.json", row)
+
+    atomic_write_dir(paths.headline, fill_headline)
+    atomic_write_text(paths.report, "\n".join(lines))
+    return {"report": str(paths.report), "verdict": main_label, "verdict_supervised": sup_label,
+            "figures": [str(f) for f in traj_figs]}

@@ -22,7 +22,7 @@ from typing import Literal
 
 import numpy as np
 
-from .config import from_mapping, require
+from .config import require
 from .controllers import ANNController, run_episode
 from .envs.config import N_MOTION_ACTIONS
 from .worlds import task_cycle
@@ -43,12 +43,6 @@ class RetrainConfig:
         require(self.lr_hidden > 0, f"{prefix}.lr_hidden", "must be > 0")
         require(self.max_steps >= 1, f"{prefix}.max_steps", "must be >= 1")
         require(self.eval_every >= 1, f"{prefix}.eval_every", "must be >= 1")
-
-
-def retrain_config(data=None, prefix: str = "retrain") -> RetrainConfig:
-    if isinstance(data, RetrainConfig):
-        return data
-    return from_mapping(RetrainConfig, data, prefix)
 
 
 class RetrainingController(ANNController):
@@ -73,7 +67,7 @@ class RetrainingController(ANNController):
 
     def _hidden_step(self, obs, h: np.ndarray, action: int, reward: float) -> None:
         # dE_c/dW_ij for E_c = sum_m (y_m - t_m)^2 / 2, y_m = exp(-beta ||h - W_m||^2), rows fixed.
-        x = np.clip((np.asarray(obs, dtype=np.float64) - self.low) / self.span, 0.0, 1.0)
+        x = self.inputs(obs)
         diff = h - self.rows  # (5, n)
         beta = self.score_scale
         y = np.exp(-beta * (diff**2).sum(axis=1))

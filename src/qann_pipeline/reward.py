@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .config import from_mapping, require
+from .config import require
 
 TERM_NAMES = ("obstacle", "goal_distance", "goal_bearing")
 
@@ -36,12 +36,6 @@ class RewardConfig:
     def check(self, prefix: str) -> None:
         require(len(self.w) == 10, f"{prefix}.w", f"needs 10 weights (w0..w9), got {len(self.w)}")
         require(self.time_cost >= 0, f"{prefix}.time_cost", f"must be >= 0, got {self.time_cost}")
-
-
-def reward_config(data=None, prefix: str = "reward") -> RewardConfig:
-    if isinstance(data, RewardConfig):
-        return data
-    return from_mapping(RewardConfig, data, prefix)
 
 
 def potential_terms(w, sonar_ranges, goal_distance: float, goal_bearing: float) -> tuple[float, float, float]:

@@ -23,19 +23,18 @@ from typing import Any
 import pandas as pd
 
 from .io import atomic_write_json, atomic_write_text
-from .report import METHOD_COLORS, METHOD_LABELS
+from .methods import BASELINE, LEARNED, MAIN, METHOD_NAMES, color, label
+from .paths import STAGES, Paths
+from .settings import load_config
 
-STAGE_ORDER = ("generate_worlds", "qlearn", "export_qtable", "train_ann", "retrain_ann", "train_dqn", "evaluate",
-               "report")
 
-
-def run_pipeline(cfg: dict[str, Any], root: Path, progress: bool = False, stages=STAGE_ORDER) -> dict[str, Any]:
-    """Every stage in order on ``cfg`` (a resolved config dict) with outputs under ``root``."""
+def run_pipeline(cfg: dict[str, Any], root: Path, progress: bool = False, stages=STAGES) -> dict[str, Any]:
+    """Every stage in order on ``cfg`` (a resolved config dict) with outputs under ``root``. The
+    whole config is validated first: a bad value fails before any stage runs."""
     import importlib
 
-    from .stages.common import Paths
-
-    paths = Paths(cfg, root)
+    cfg = load_config(cfg)
+    paths = Paths({"paths": cfg.paths}, root)
     metrics: dict[str, Any] = {}
     times: dict[str, float] = {}
     for name in stages:
@@ -45,8 +44,8 @@ def run_pipeline(cfg: dict[str, Any], root: Path, progress: bool = False, stages
         metrics[name] = module.run(cfg, paths, progress=progress)
         times[name] = round(time.perf_counter() - t0, 3)
     summary = job_summary(metrics)
-    summary["stage_wall_time_s"] = times
     atomic_write_json(Path(root) / "summary.json", summary)
+    atomic_write_json(Path(root) / "timings.json", times)  # apart: summary.json is the same on a rerun
     return summary
 
 
@@ -104,7 +103,7 @@ def hydra_sweep(argv: list[str], config_dir: str | Path = "conf") -> int:
         data = OmegaConf.to_container(cfg, resolve=True)
         summary = run_pipeline(data, out, progress=False)
         print(f"[{out}] done: verdict {summary.get('verdict')}", flush=True)
-        return summary.get("q_ann_retrained.success_rate")
+        return summary.get(f"{MAIN}.success_rate")
 
     saved = sys.argv
     sys.argv = ["qann-sweep"] + args
@@ -184,8 +183,8 @@ def aggregate(df: pd.DataFrame, keys: list[str]) -> pd.DataFrame:
     return pd.DataFrame(out).drop(columns=["_all"], errors="ignore")
 
 
-HEADLINE = ("q_only.success_rate", "q_ann.success_rate", "q_ann_retrained.success_rate", "dqn.success_rate",
-            "q_only.path_ratio", "q_ann_retrained.path_ratio", "q_ann_retrained_vs_q_only.path_diff_m")
+HEADLINE = (*(f"{m}.success_rate" for m in LEARNED), f"{BASELINE}.path_ratio", f"{MAIN}.path_ratio",
+            f"{MAIN}_vs_{BASELINE}.path_diff_m")
 
 
 def sweep_report(sweep_dir: str | Path, out_dir: str | Path | None = None) -> dict:
@@ -221,7 +220,7 @@ def sweep_report(sweep_dir: str | Path, out_dir: str | Path | None = None) -> di
         md += ["", "Verdicts (retrained Q-ANN vs Q-only, per job): " +
                ", ".join(f"{k}: {v}" for k, v in df["verdict"].value_counts().items())]
     figures = []
-    methods = [m for m in ("q_only", "q_ann", "q_ann_retrained", "dqn") if f"{m}.success_rate" in agg.columns]
+    methods = [m for m in METHOD_NAMES if f"{m}.success_rate" in agg.columns]
     for key in [k for k in group if agg[k].nunique() > 1]:
         others = [k for k in group if k != key and agg[k].nunique() > 1]
         fig = Figure(figsize=(10, 3.8))
@@ -237,7 +236,7 @@ def sweep_report(sweep_dir: str | Path, out_dir: str | Path | None = None) -> di
                         continue
                     x = g[key].astype(str) if not pd.api.types.is_numeric_dtype(g[key]) else g[key]
                     ax.errorbar(x, g[c], yerr=g.get(f"{c}_ci95"), marker="o", capsize=3, linestyle=style,
-                                color=METHOD_COLORS[m], label=METHOD_LABELS[m] + (f" ({lbl})" if others else ""))
+                                color=color(m), label=label(m) + (f" ({lbl})" if others else ""))
             ax.set(xlabel=key, ylabel=metric, title=f"{metric} vs {key}")
         axes[0].legend(fontsize=6)
         fig.tight_layout()
@@ -246,9 +245,9 @@ def sweep_report(sweep_dir: str | Path, out_dir: str | Path | None = None) -> di
             fig.savefig(tmp, format="png", dpi=100)
         figures.append(f)
     varying = [k for k in group if agg[k].nunique() > 1]
-    if len(varying) == 2 and "q_ann_retrained.success_rate" in agg.columns:
+    if len(varying) == 2 and f"{MAIN}.success_rate" in agg.columns:
         k1, k2 = varying
-        piv = agg.pivot_table(index=k1, columns=k2, values="q_ann_retrained.success_rate")
+        piv = agg.pivot_table(index=k1, columns=k2, values=f"{MAIN}.success_rate")
         fig = Figure(figsize=(5.5, 4.2))
         ax = fig.add_subplot()
         im = ax.imshow(piv.to_numpy(float), cmap="viridis", vmin=0, vmax=1, aspect="auto")

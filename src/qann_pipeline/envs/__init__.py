@@ -15,6 +15,16 @@ def register_envs() -> None:
 
 register_envs()
 
-from .pioneer_nav import PioneerNavEnv  # noqa: E402
+
+
+def __getattr__(name: str):
+    # PioneerNavEnv is imported on first use, so that importing envs.config (which the world
+    # model and every config section need) never pulls in the simulator and its imports.
+    if name == "PioneerNavEnv":
+        from .pioneer_nav import PioneerNavEnv
+
+        return PioneerNavEnv
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = ["ENV_ID", "PioneerNavEnv", "register_envs"]

@@ -9,8 +9,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Literal
 
-from ..config import from_mapping, require
+from ..config import require
 
 ACTION_NAMES = ("forward", "left", "right", "rotate", "stop")  # the paper's m_f, m_l, m_r, m_o, m_s
 STOP = ACTION_NAMES.index("stop")
@@ -35,7 +36,8 @@ class SonarConfig:
     min_range: float = 0.1  # [m] readings are clipped to [min_range, max_range]
     max_range: float = 5.0  # [m]
     cone_deg: float = 30.0  # [deg] full opening of each sonar's cone
-    rays_per_cone: int = 1  # rays cast across the cone; the nearest hit is the reading
+    model: Literal["ray", "cone"] = "cone"  # cone: exact nearest point in the sector; ray: ray casts
+    rays_per_cone: int = 1  # model ray: rays cast across the cone; the nearest hit is the reading
     noise_std: float = 0.0  # [m] Gaussian noise on each reading, from the env's seeded generator
 
     def check(self, prefix: str) -> None:
@@ -95,9 +97,3 @@ class EnvConfig:
 
     def action_list(self) -> list[ActionSpec]:
         return [self.actions[n] for n in ACTION_NAMES]
-
-
-def env_config(data=None, prefix: str = "env") -> EnvConfig:
-    if isinstance(data, EnvConfig):
-        return data
-    return from_mapping(EnvConfig, data, prefix)

@@ -15,7 +15,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ..reward import RewardConfig, potential_terms, reward_config, step_reward
+from ..config import parse
+from ..reward import RewardConfig, potential_terms, step_reward
 from ..worlds import (
     CLEARANCE_MARGIN,
     GeneratorConfig,
@@ -23,11 +24,10 @@ from ..worlds import (
     World,
     WorldError,
     generate_world,
-    generator_config,
     load_world,
     world_problems,
 )
-from .config import ACTION_NAMES, STOP, EnvConfig, env_config
+from .config import ACTION_NAMES, STOP, EnvConfig
 from .robot import move
 from .sonar import SonarArray
 from .space import build_space
@@ -110,11 +110,9 @@ class PioneerNavEnv(gym.Env):
 
     def __init__(self, world: World | str | Path | None = None, config: Any = None, reward: Any = None,
                  generator: Any = None, render_mode: str | None = None):
-        self.cfg: EnvConfig = env_config(config)
-        self.reward_cfg: RewardConfig = reward_config(reward)
-        self.gen_cfg: GeneratorConfig = (
-            generator if isinstance(generator, GeneratorConfig) else generator_config(generator)
-        )
+        self.cfg: EnvConfig = parse(EnvConfig, config, "env")
+        self.reward_cfg: RewardConfig = parse(RewardConfig, reward, "reward")
+        self.gen_cfg: GeneratorConfig = parse(GeneratorConfig, generator, "worlds.generator")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
         self.render_mode = render_mode

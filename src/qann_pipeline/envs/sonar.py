@@ -1,18 +1,22 @@
 """The Pioneer 3's front sonar ring: 8 transducers on the body rim, ARIA numbering.
 
 Sonar #0 points at +90 deg (left) ... #7 at -90 deg (right), counter-clockwise positive from the
-heading. Each reading is the distance [m] from the transducer (on the rim, at the sonar's angle)
-to the first obstacle or wall along the beam, clipped to [min_range, max_range]. With
-``rays_per_cone = k > 1`` the beam is k rays spread evenly across the cone and the reading is
-the nearest (a sonar's echo comes from the nearest surface in its cone).
+heading. Each reading is a distance [m] from the transducer (on the rim, at the sonar's angle),
+clipped to [min_range, max_range] (max_range when nothing is in range). ``model: cone`` (the
+default) reads the exact nearest point of any obstacle or wall inside the sonar's sector (a
+sonar's echo comes from the nearest surface in its cone; :mod:`.cone`). ``model: ray`` reads the
+first hit along the beam axis, or with ``rays_per_cone = k > 1`` the nearest of k rays spread
+evenly across the cone.
 """
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
 import pymunk
 
+from .cone import ConeWorld
 from .config import SonarConfig
 from .space import QUERY_FILTER
 
@@ -25,9 +29,22 @@ class SonarArray:
         half = math.radians(cfg.cone_deg) / 2.0
         k = cfg.rays_per_cone
         self.offsets = [0.0] if k == 1 else [-half + 2 * half * j / (k - 1) for j in range(k)]
+        self.spec = np.array([robot_radius, half, cfg.min_range, cfg.max_range, *self.mount])  # see cone_ranges
+        self._out = np.empty(len(self.mount))
+        self._space: pymunk.Space | None = None  # the space whose shapes self._cone holds
+        self._cone: ConeWorld | None = None
 
     def read(self, space: pymunk.Space, x: float, y: float, heading: float) -> list[float]:
-        """Noise-free readings [m] of the 8 sonars for a robot at (x, y, heading)."""
+        """Noise-free readings [m] of the 8 sonars for a robot at (x [m], y [m], heading [rad]).
+        The cone model reads the space's (static) shapes once, on its first reading."""
+        if self.cfg.model == "ray":
+            return self.read_rays(space, x, y, heading)
+        if space is not self._space:
+            self._space, self._cone = space, ConeWorld.from_space(space)
+        return self._cone.ranges(x, y, heading, self.spec, self._out).tolist()
+
+    def read_rays(self, space: pymunk.Space, x: float, y: float, heading: float) -> list[float]:
+        """The ray model's readings [m]: the nearest first hit of the rays across each cone."""
         cfg = self.cfg
         rmax, rmin, r = cfg.max_range, cfg.min_range, self.radius
         query = space.segment_query_first

@@ -1,8 +1,8 @@
 """DVC stage ``evaluate``: every method on the unseen worlds.
 
-Reads the unseen worlds, ``paths.qtable``/qtable.npz, ``paths.models``/{qann, qann_retrained}.pt
-and dqn.zip, ``env``, ``reward``, ``evaluate``; writes ``paths.eval``/episodes.csv,
-``paths.eval``/trajectories.csv and ``paths.metrics``/evaluate.json.
+Reads the unseen worlds, every learned method's file (``paths.qtable``, ``paths.qann``,
+``paths.qann_retrained``, ``paths.dqn``), ``env``, ``reward``, ``evaluate``; writes
+``paths.episodes``, ``paths.trajectories`` and ``paths.metrics``/evaluate.json.
 """
 
 from __future__ import annotations
@@ -10,23 +10,30 @@ from __future__ import annotations
 import sys
 from typing import Any
 
-from ..envs.config import env_config
+from ..config import section
+from ..envs.config import EnvConfig
 from ..evaluation import (
-    ModelFiles,
-    evaluate_config,
+    EvalOutputs,
+    EvaluateConfig,
     load_worlds_for_eval,
+    model_files,
     run_evaluation,
 )
-from ..reward import reward_config
-from .common import Paths, stage_main
+from ..paths import Paths
+from ..reward import RewardConfig
+from .common import Timer, stage_main, write_timings
 
 
 def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, Any]:
-    env_cfg = env_config(cfg.get("env"))
-    e_cfg = evaluate_config(cfg.get("evaluate"))
-    worlds, _ = load_worlds_for_eval([paths.unseen_worlds], env_cfg.robot.radius, "refuse")
-    return run_evaluation(worlds, ModelFiles.in_dir(paths.models, paths.qtable), env_cfg, reward_config(cfg.get("reward")),
-                          e_cfg, paths.eval, json_path=paths.metrics_file("evaluate"), progress=progress)
+    env = section(cfg, "env", EnvConfig)
+    reward = section(cfg, "reward", RewardConfig)
+    evaluate = section(cfg, "evaluate", EvaluateConfig)
+    worlds, _ = load_worlds_for_eval([paths.unseen_worlds], env.robot.radius, "refuse")
+    outputs = EvalOutputs(paths.episodes, paths.trajectories, paths.metrics_file("evaluate"))
+    with Timer() as t:
+        summary = run_evaluation(worlds, model_files(paths), env, reward, evaluate, outputs, progress=progress)
+    write_timings(paths, "evaluate", t.seconds)
+    return summary
 
 
 def describe(m: dict) -> str:
@@ -36,6 +43,7 @@ def describe(m: dict) -> str:
         lines.append(f"{name:18s} success {v['success_rate']['value']:.2f}  SPL {v['spl']['value']:.2f}  "
                      f"path ratio {'n/a' if pr is None else f'{pr:.3f}'}")
     return "\n".join(lines)
+
 
 main = stage_main(run, describe)
 

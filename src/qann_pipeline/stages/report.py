@@ -1,21 +1,27 @@
-"""DVC stage ``report``: ``paths.reports``/report.md and ``paths.reports``/figures/*.png from the
-metrics, curves and trajectories of the other stages."""
+"""DVC stage ``report``: ``paths.report``, ``paths.figures`` and the headline metrics
+(``paths.headline``/<method>.json) from the metrics, curves and trajectories of the other stages."""
 
 from __future__ import annotations
 
 import sys
 from typing import Any
 
+from ..paths import Paths
 from ..report import build_report
-from .common import Paths, stage_main
+from ..settings import load_config
+from .common import Timer, stage_main, write_timings
 
 
 def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, Any]:
-    return build_report(cfg, paths)
+    with Timer() as t:
+        out = build_report(load_config(cfg), paths)
+    write_timings(paths, "report", t.seconds)
+    return out
 
 
 def describe(m: dict) -> str:
-    return f"report: reports/report.md; verdict on the paper's claim (retrained Q-ANN): {m['verdict']}"
+    return f"report: {m['report']}; verdict on the paper's claim (retrained Q-ANN): {m['verdict']}"
+
 
 main = stage_main(run, describe)
 

@@ -1,0 +1,51 @@
+"""The whole configuration as one typed object, validated before any work starts.
+
+:class:`PipelineConfig` has one field per section of ``conf/`` (``paths``, ``env``, ``reward``,
+``worlds``, ``quantization``, ``qlearning``, ``ann``, ``retrain``, ``dqn``, ``evaluate``). Each
+section is the frozen dataclass of the module that uses it; its defaults equal conf/'s (a test
+compares every section), so ``gymnasium.make`` or a library call without a config behaves like
+the pipeline. :func:`load_config` builds it from a composed mapping (params.yaml, a Hydra job's
+config) and raises :class:`~qann_pipeline.config.ConfigError` naming the dotted key of the first
+bad value, whichever stage would have read it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from typing import Any
+
+from .ann import ANNConfig
+from .config import from_mapping
+from .dqn import DQNConfig
+from .envs.config import EnvConfig
+from .evaluation import EvaluateConfig
+from .paths import PathsConfig
+from .qlearning import QLearningConfig
+from .quantize import QuantizationConfig
+from .retrain import RetrainConfig
+from .reward import RewardConfig
+from .worlds import WorldsConfig
+
+
+@dataclass(frozen=True)
+class PipelineConfig:
+    paths: PathsConfig
+    env: EnvConfig = EnvConfig()
+    reward: RewardConfig = RewardConfig()
+    worlds: WorldsConfig = WorldsConfig()
+    quantization: QuantizationConfig = QuantizationConfig()
+    qlearning: QLearningConfig = QLearningConfig()
+    ann: ANNConfig = ANNConfig()
+    retrain: RetrainConfig = RetrainConfig()
+    dqn: DQNConfig = DQNConfig()
+    evaluate: EvaluateConfig = EvaluateConfig()
+
+
+SECTIONS = tuple(f.name for f in fields(PipelineConfig))
+
+
+def load_config(data: Any) -> PipelineConfig:
+    """``data`` (a mapping of every section, or a PipelineConfig) as a validated PipelineConfig."""
+    if isinstance(data, PipelineConfig):
+        return data
+    return from_mapping(PipelineConfig, data, "")

@@ -1,0 +1,107 @@
+"""The world model: a rectangle with walls on its border, convex obstacles and navigation tasks.
+
+Metres and radians, origin at the lower-left corner (DESIGN.md section 4). The file format is
+:mod:`.fileformat`, the generator :mod:`.generator`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import geometry
+from ..envs.config import RobotConfig
+
+SCHEMA = "qann-world/1"  # the file format's name, written into every world file (see .fileformat)
+# [m] beyond the robot radius. Twice the planner's largest corner bulge, so that a start or goal
+# that passes this check is never inside the planner's (slightly larger) inflated obstacles.
+CLEARANCE_MARGIN = 0.02
+DEFAULT_ROBOT_RADIUS = RobotConfig.radius  # [m] the Pioneer 3 of env.robot.radius
+
+
+@dataclass(frozen=True)
+class Rect:
+    center: tuple[float, float]
+    size: tuple[float, float]  # [m] width, height
+    angle: float = 0.0  # [rad] counter-clockwise
+    type: str = field(default="rect", init=False)
+
+    def vertices(self) -> np.ndarray:
+        return geometry.rect_vertices(self.center, self.size, self.angle)
+
+    def signed_distance(self, point) -> float:
+        return geometry.polygon_signed_distance(point, self.vertices())
+
+    def to_json(self) -> dict:
+        return {"type": "rect", "center": list(self.center), "size": list(self.size), "angle": self.angle}
+
+
+@dataclass(frozen=True)
+class Circle:
+    center: tuple[float, float]
+    radius: float  # [m]
+    type: str = field(default="circle", init=False)
+
+    def signed_distance(self, point) -> float:
+        return geometry.circle_signed_distance(point, self.center, self.radius)
+
+    def to_json(self) -> dict:
+        return {"type": "circle", "center": list(self.center), "radius": self.radius}
+
+
+@dataclass(frozen=True)
+class Polygon:
+    points: tuple[tuple[float, float], ...]  # convex, either orientation
+    type: str = field(default="polygon", init=False)
+
+    def vertices(self) -> np.ndarray:
+        return geometry.as_ccw(np.array(self.points, dtype=float))
+
+    def signed_distance(self, point) -> float:
+        return geometry.polygon_signed_distance(point, self.vertices())
+
+    def to_json(self) -> dict:
+        return {"type": "polygon", "vertices": [list(p) for p in self.points]}
+
+
+Obstacle = Rect | Circle | Polygon
+
+
+@dataclass(frozen=True)
+class Task:
+    start: tuple[float, float]  # [m] robot centre
+    heading: float  # [rad] counter-clockwise from +x
+    goal: tuple[float, float]  # [m]
+
+    def to_json(self) -> dict:
+        return {"start": list(self.start), "heading": self.heading, "goal": list(self.goal)}
+
+
+@dataclass(frozen=True)
+class World:
+    size: tuple[float, float]
+    obstacles: tuple[Obstacle, ...] = ()
+    tasks: tuple[Task, ...] = ()
+
+    def to_json(self) -> dict:
+        return {
+            "schema": SCHEMA,
+            "size": list(self.size),
+            "obstacles": [o.to_json() for o in self.obstacles],
+            "tasks": [t.to_json() for t in self.tasks],
+        }
+
+    def clearance(self, point) -> float:
+        """Distance [m] from ``point`` to the nearest obstacle or wall (negative inside)."""
+        d = geometry.box_clearance(point, self.size)
+        for ob in self.obstacles:
+            d = min(d, ob.signed_distance(point))
+        return d
+
+
+def task_cycle(worlds) -> list[tuple[int, int]]:
+    """(world, task) pairs with the worlds interleaved and each world's tasks cycled until the
+    largest world's are all used: one pass over the training tasks that favours no world."""
+    n = max(len(w.tasks) for w in worlds)
+    return [(k, i % len(w.tasks)) for i in range(n) for k, w in enumerate(worlds)]
