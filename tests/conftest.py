@@ -28,6 +28,7 @@ def debug_pipeline(tmp_path_factory):
     import yaml
 
     from qann_pipeline.cli import compose_params
+    from qann_pipeline.paths import Paths
     from qann_pipeline.stages import (
         evaluate,
         export_qtable,
@@ -37,7 +38,6 @@ def debug_pipeline(tmp_path_factory):
         train_ann,
         train_dqn,
     )
-    from qann_pipeline.paths import Paths
 
     root = tmp_path_factory.mktemp("debug_pipeline")
     cfg = yaml.safe_load(compose_params(Path(__file__).resolve().parents[1] / "conf", ["experiment=debug"]))

@@ -8,6 +8,7 @@ import yaml
 
 from qann_pipeline.ann import (
     QANN,
+    ANNConfig,
     ModelFileError,
     batch_lvq_step,
     hidden_size,
@@ -17,16 +18,14 @@ from qann_pipeline.ann import (
     train_ann,
 )
 from qann_pipeline.cli import compose_params
-from qann_pipeline.config import parse
-from qann_pipeline.ann import ANNConfig
-from qann_pipeline.config import ConfigError
-from qann_pipeline.errors import MissingInputError
+from qann_pipeline.config import ConfigError, parse
 from qann_pipeline.controllers import ANNController
+from qann_pipeline.errors import MissingInputError
+from qann_pipeline.observation import input_bounds
+from qann_pipeline.paths import Paths
 from qann_pipeline.retrain import RetrainConfig, RetrainingController
 from qann_pipeline.stages import export_qtable, generate_worlds, qlearn, retrain_ann
 from qann_pipeline.stages import train_ann as train_ann_stage
-from qann_pipeline.observation import input_bounds
-from qann_pipeline.paths import Paths
 
 ROOT = Path(__file__).resolve().parents[1]
 LOW, HIGH = input_bounds((0.1, 5.0), 14.0)

@@ -15,7 +15,14 @@ from qann_pipeline.envs.cone import ConeWorld
 from qann_pipeline.envs.config import SonarConfig
 from qann_pipeline.envs.sonar import SonarArray
 from qann_pipeline.envs.space import QUERY_FILTER, build_space
-from qann_pipeline.worlds import Circle, GeneratorConfig, Rect, Task, World, generate_world
+from qann_pipeline.worlds import (
+    Circle,
+    GeneratorConfig,
+    Rect,
+    Task,
+    World,
+    generate_world,
+)
 
 R = 0.25  # [m] robot radius
 H = math.radians(15)  # [rad] half-angle of the default 30 deg cone

@@ -7,13 +7,13 @@ import yaml
 
 from qann_pipeline.cli import compose_params
 from qann_pipeline.cli import main as qann
-from qann_pipeline.config import parse, ConfigError, load_params
+from qann_pipeline.config import ConfigError, load_params, parse
 from qann_pipeline.envs.config import EnvConfig
+from qann_pipeline.paths import Paths
 from qann_pipeline.qlearning import QLearningConfig
 from qann_pipeline.quantize import QuantizationConfig
 from qann_pipeline.reward import RewardConfig
 from qann_pipeline.stages import generate_worlds
-from qann_pipeline.paths import Paths
 from qann_pipeline.worlds import WorldsConfig, load_world
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -108,8 +108,7 @@ def test_generate_worlds_writes_nothing_when_a_split_fails(tmp_path, params, mon
 
 
 def test_pipeline_worlds_need_tasks(tmp_path):
-    from qann_pipeline.worlds import load_split
-    from qann_pipeline.worlds import World, WorldError, save_world
+    from qann_pipeline.worlds import World, WorldError, load_split, save_world
 
     save_world(World((10.0, 10.0)), tmp_path / "empty.json")
     with pytest.raises(WorldError, match=r"empty\.json: tasks: a pipeline world needs at least one task"):

@@ -6,12 +6,11 @@ import pytest
 import yaml
 
 from qann_pipeline.cli import compose_params
-from qann_pipeline.config import parse
-from qann_pipeline.config import ConfigError
-from qann_pipeline.errors import MissingInputError
-from qann_pipeline.qlearning import QLearningConfig
+from qann_pipeline.config import ConfigError, parse
 from qann_pipeline.controllers import greedy_action
 from qann_pipeline.envs.config import EnvConfig
+from qann_pipeline.errors import MissingInputError
+from qann_pipeline.paths import Paths
 from qann_pipeline.qlearning import (
     ConvergenceConfig,
     QLearningConfig,
@@ -24,7 +23,6 @@ from qann_pipeline.qtable import QTableError, load_qtable
 from qann_pipeline.quantize import QuantizationConfig
 from qann_pipeline.reward import RewardConfig
 from qann_pipeline.stages import export_qtable, generate_worlds, qlearn
-from qann_pipeline.paths import Paths
 from qann_pipeline.worlds import Task, World
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -27,7 +27,7 @@ The ``paper`` trainer updates the two layers by their own rules, on each mini-ba
 The ``modern`` trainer (an ablation, never the default) treats -d as logits and trains every
 weight by cross-entropy with Adam.
 
-Reward-driven retraining (section V.B) is :func:`retrain_step`: after each action, the winner's
+Reward-driven retraining (section V.B) is :class:`qann_pipeline.retrain.RetrainingController`: after each action, the winner's
 row moves towards h when r_t > 0 and away when r_t < 0, at a rate far below the supervised one:
 
     W_c <- W_c + sign(r_t) lr_retrain (h - W_c)

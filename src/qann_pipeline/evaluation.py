@@ -9,6 +9,7 @@ from the planner (robot radius inflated).
 from __future__ import annotations
 
 import math
+from collections import Counter
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -186,8 +187,7 @@ def load_worlds_for_eval(paths, robot_radius: float, on_invalid: str = "skip"):
     from .worlds import WorldError, load_world, world_files
 
     files = world_files(paths)
-    good, bad = [], []
-    unique_stems = len(files) == len({x.stem for x in files})
+    loaded, bad = [], []
     for f in files:
         try:
             w = load_world(f, robot_radius)
@@ -197,7 +197,10 @@ def load_worlds_for_eval(paths, robot_radius: float, on_invalid: str = "skip"):
         if not w.tasks:
             bad.append(f"{f}: tasks: the world has no tasks to evaluate")
             continue
-        good.append((f.stem if unique_stems else str(f), w))
+        loaded.append((f, w))
+    # a world is named by its file stem, or by its path where two valid files share a stem
+    stems = Counter(f.stem for f, _ in loaded)
+    good = [(f.stem if stems[f.stem] == 1 else str(f), w) for f, w in loaded]
     if bad and on_invalid == "refuse":
         raise EvaluationError("invalid world files (nothing was run):\n" + "\n".join(bad))
     if not good:

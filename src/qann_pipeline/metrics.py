@@ -7,6 +7,9 @@
 
 Each comes with a 95 % percentile bootstrap interval from resampling *worlds* with replacement
 (tasks of one world are not independent), from a seeded generator.
+A ratio over a subset (the path ratio over successes) is undefined on a resample that holds
+none of the subset; such resamples are left out, so its interval is conditional on at least one
+success in the resample (with few successes it is wide, and says so).
 """
 
 from __future__ import annotations

@@ -1,0 +1,170 @@
+"""The pipeline's integrity: layers, one config, exact reruns, safe writes."""
+
+from __future__ import annotations
+
+import ast
+import dataclasses
+import hashlib
+import os
+from pathlib import Path
+
+import pytest
+import yaml
+
+from qann_pipeline.cli import compose_params
+from qann_pipeline.config import ConfigError
+from qann_pipeline.settings import SECTIONS, PipelineConfig, load_config
+
+ROOT = Path(__file__).resolve().parents[1]
+PKG = ROOT / "src" / "qann_pipeline"
+UPPER = ("qann_pipeline.stages", "qann_pipeline.cli", "qann_pipeline.sweep")  # entry points, above the library
+
+
+def _imports(path: Path) -> set[str]:
+    rel = path.relative_to(PKG.parent).with_suffix("")
+    package = ".".join(rel.parts[:-1]) if rel.name != "__init__" else ".".join(rel.parts[:-1])
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            out.update(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")[: len(package.split(".")) - node.level + 1]
+                mod = ".".join(base + ([node.module] if node.module else []))
+            else:
+                mod = node.module or ""
+            out.add(mod)
+            out.update(f"{mod}.{a.name}" for a in node.names)
+    return out
+
+
+def library_modules():
+    for path in sorted(PKG.rglob("*.py")):
+        rel = path.relative_to(PKG).as_posix()
+        if rel.startswith("stages/") or rel in ("cli.py", "sweep.py"):
+            continue
+        yield path
+
+
+@pytest.mark.parametrize("path", list(library_modules()), ids=lambda p: p.relative_to(PKG).as_posix())
+def test_the_library_never_imports_the_entry_points(path):
+    bad = sorted(m for m in _imports(path) if any(m == u or m.startswith(u + ".") for u in UPPER))
+    assert not bad, f"{path.relative_to(ROOT)} imports {bad}"
+
+
+def test_the_layer_check_sees_a_lazy_import(tmp_path):
+    f = PKG / "report.py"
+    src = f.read_text() + "\n\ndef _bad():\n    from .stages.common import stage_main\n"
+    (tmp_path / "report.py").write_text(src)
+    imports = {m for m in _imports(f)}
+    assert not any(m.startswith("qann_pipeline.stages") for m in imports)
+    # the same parser on the altered source does see it
+    tree_mods = set()
+    for node in ast.walk(ast.parse(src)):
+        if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("stages"):
+            tree_mods.add(node.module)
+    assert tree_mods == {"stages.common"}
+
+
+@pytest.fixture(scope="module")
+def params():
+    return yaml.safe_load(compose_params(ROOT / "conf"))
+
+
+def test_every_section_default_equals_conf(params):
+    """Each config key is defined by conf/; the dataclasses' defaults (what gymnasium.make and a
+    library call without config use) must agree with it, section by section."""
+    cfg = load_config(params)
+    defaults = PipelineConfig(paths=cfg.paths)
+    assert set(params) == set(SECTIONS)
+    for name in SECTIONS:
+        assert getattr(cfg, name) == getattr(defaults, name), f"section {name}: code defaults differ from conf/"
+
+
+def test_the_defaults_check_can_fail(params):
+    changed = yaml.safe_load(yaml.safe_dump(params))
+    changed["dqn"]["hyperparams"]["learning_rate"] = 0.1
+    cfg = load_config(changed)
+    assert cfg.dqn != PipelineConfig(paths=cfg.paths).dqn
+
+
+def test_paths_have_no_defaults_in_code():
+    from qann_pipeline.paths import PathsConfig
+
+    assert all(f.default is dataclasses.MISSING for f in dataclasses.fields(PathsConfig))
+
+
+@pytest.mark.parametrize("key,value,pattern", [
+    ("ann.a", 20, r"ann\.a: must be in \[1, 10\]"),
+    ("env.sonar.max_range", -1.0, r"env\.sonar\.min_range"),
+    ("evaluate.methods", ["q_only", "bug9"], r"evaluate\.methods: unknown method 'bug9'"),
+    ("qlearning.nope", 1, r"qlearning\.nope: unknown key"),
+])
+def test_a_bad_value_fails_before_any_work(tmp_path, params, key, value, pattern):
+    from qann_pipeline.sweep import run_pipeline
+
+    cfg = yaml.safe_load(yaml.safe_dump(params))
+    node = cfg
+    *parents, last = key.split(".")
+    for p in parents:
+        node = node[p]
+    node[last] = value
+    with pytest.raises(ConfigError, match=pattern):
+        run_pipeline(cfg, tmp_path / "job")
+    assert not (tmp_path / "job").exists()
+
+
+def _hashes(root: Path) -> dict[str, str]:
+    return {p.relative_to(root).as_posix(): hashlib.md5(p.read_bytes()).hexdigest()
+            for p in sorted(root.rglob("*")) if p.is_file()}
+
+
+def test_the_debug_pipeline_reruns_byte_for_byte(tmp_path):
+    """Same config and seed, same bytes in every output but the timings."""
+    from qann_pipeline.sweep import run_pipeline
+
+    cfg = yaml.safe_load(compose_params(ROOT / "conf", ["experiment=debug"]))
+    runs = []
+    for k in range(2):
+        run_pipeline(cfg, tmp_path / str(k))
+        runs.append(_hashes(tmp_path / str(k)))
+    timings = {f for f in runs[0] if f.startswith(cfg["paths"]["timings"] + "/") or f == "timings.json"}
+    assert timings and set(runs[0]) == set(runs[1])
+    differ = sorted(f for f in runs[0] if runs[0][f] != runs[1][f] and f not in timings)
+    assert not differ, f"outputs differ between two runs of one config: {differ}"
+    for artefact in ("qtable", "qann", "qann_retrained", "dqn", "episodes", "report"):
+        assert cfg["paths"][artefact] in runs[0]
+
+
+def test_atomic_writes_keep_the_usual_permissions(tmp_path):
+    from qann_pipeline.io import (
+        atomic_path,
+        atomic_save_npz,
+        atomic_write_dir,
+        atomic_write_json,
+    )
+
+    old = os.umask(0o022)
+    try:
+        atomic_write_json(tmp_path / "a.json", {"x": 1})
+        atomic_save_npz(tmp_path / "b.npz", x=[1, 2])
+        with atomic_path(tmp_path / "c.bin") as tmp:
+            tmp.write_bytes(b"c")
+        atomic_write_dir(tmp_path / "d", lambda d: (d / "e.txt").write_text("e"))
+    finally:
+        os.umask(old)
+    for name in ("a.json", "b.npz", "c.bin", "d/e.txt"):
+        assert (tmp_path / name).stat().st_mode & 0o777 == 0o644, name
+    assert (tmp_path / "d").stat().st_mode & 0o777 == 0o755
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temporary left behind
+
+
+def test_atomic_write_fsyncs_before_the_rename(tmp_path, monkeypatch):
+    from qann_pipeline import io
+
+    calls = []
+    real_fsync, real_replace = os.fsync, os.replace
+    monkeypatch.setattr(io.os, "fsync", lambda fd: (calls.append("fsync"), real_fsync(fd))[1])
+    monkeypatch.setattr(io.os, "replace", lambda a, b: (calls.append("replace"), real_replace(a, b))[1])
+    io.atomic_write_text(tmp_path / "f.txt", "x")
+    assert calls == ["fsync", "replace"]
