@@ -301,6 +301,8 @@ stages:
           cache: false
       - ${paths.trajectories}:
           cache: false
+      - ${paths.robustness}:
+          cache: false
       - ${paths.metrics}/evaluate.json:
           cache: false
       - ${paths.timings}/evaluate.json:

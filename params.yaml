@@ -18,6 +18,7 @@ paths:
   dqn: data/models/dqn.zip
   episodes: reports/eval/episodes.csv
   trajectories: reports/eval/trajectories.csv
+  robustness: reports/eval/robustness.csv
   report: reports/report.md
   qlearn_curve: reports/plots/qlearn_curve.csv
   qlearn_greedy: reports/plots/qlearn_greedy.csv
@@ -46,6 +47,7 @@ env:
     model: cone
     rays_per_cone: 1
     noise_std: 0.0
+    dropout: 0.0
   actions:
     forward:
       v: 0.5
@@ -216,3 +218,8 @@ evaluate:
   straight_to_goal:
     near: 0.5
     bearing_tolerance: 0.3
+  perturbations:
+  - noise_std: 0.02
+  - noise_std: 0.05
+  - noise_std: 0.1
+  - dropout: 0.1

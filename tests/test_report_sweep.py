@@ -37,6 +37,8 @@ def test_report_from_the_debug_pipeline(debug_pipeline):
         assert (paths.reports / "figures" / f).read_bytes()[:4] == b"\x89PNG"
     assert out["figures"] and all(Path(f).is_file() for f in out["figures"])
     assert "Package versions:" in text and "| stage | wall time" not in text  # timings live apart
+    assert "## Robustness: sensor perturbations" in text and "| nominal | noise=0.02 |" in text
+    assert (paths.figures / "robustness.png").read_bytes()[:4] == b"\x89PNG"
 
 
 def test_report_changes_with_the_metrics(debug_pipeline, tmp_path):

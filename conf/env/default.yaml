@@ -11,6 +11,7 @@ sonar:
   model: cone           # cone: the exact nearest point of any obstacle inside the cone; ray: ray casts
   rays_per_cone: 1      # model ray only. 1: one ray per sonar; k > 1: k rays across the cone, nearest hit wins
   noise_std: 0.0        # [m] Gaussian reading noise (0: noise-free, as the paper's simulator)
+  dropout: 0.0          # probability that a reading is lost and reads max_range (0: never)
 # (v [m/s], omega [rad/s], duration [s]) per action. forward moves 0.25 m, one robot radius, so a
 # step is small against the 0.3 m goal radius and the 0.5 m sonar "near" scale; left/right turn
 # 45 deg on a short arc (pure rotations would leave d_rg unchanged and give eq. (5) no signal

@@ -8,3 +8,8 @@ on_invalid_world: skip    # qann evaluate on a user's files: skip (report) or re
 straight_to_goal:
   near: 0.5               # [m] a front sonar (within 30 deg) nearer than this: turn away
   bearing_tolerance: 0.3  # [rad] turn towards the goal beyond this (the paper preset's bearing edge)
+perturbations:            # the robustness table: every method again under each sensor perturbation
+  - {noise_std: 0.02}     # [m] Gaussian noise on each reading (replaces env.sonar.noise_std)
+  - {noise_std: 0.05}
+  - {noise_std: 0.1}
+  - {dropout: 0.1}        # each reading lost (reads max range) with probability 0.1

@@ -22,6 +22,7 @@ qann_retrained: ${.models}/qann_retrained.pt
 dqn: ${.models}/dqn.zip
 episodes: ${.eval}/episodes.csv
 trajectories: ${.eval}/trajectories.csv
+robustness: ${.eval}/robustness.csv
 report: ${.reports}/report.md
 qlearn_curve: ${.plots}/qlearn_curve.csv
 qlearn_greedy: ${.plots}/qlearn_greedy.csv

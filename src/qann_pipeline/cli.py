@@ -141,11 +141,14 @@ def cmd_bench_ann(args) -> int:
 
 
 def cmd_evaluate(args) -> int:
+    from dataclasses import replace
+
     from .config import parse
     from .evaluation import (
         EvalOutputs,
         EvaluateConfig,
         EvaluationError,
+        PerturbationConfig,
         load_worlds_for_eval,
         model_files,
         run_evaluation,
@@ -160,6 +163,8 @@ def cmd_evaluate(args) -> int:
     if args.on_invalid:
         e_data["on_invalid_world"] = args.on_invalid
     e_cfg = parse(EvaluateConfig, e_data, "evaluate")
+    # on a user's maps the perturbations run only when asked for
+    e_cfg = replace(e_cfg, perturbations=tuple(PerturbationConfig.from_text(t) for t in args.perturb or ()))
     paths = Paths(params)
     files = model_files(paths, args.models)
     outputs = EvalOutputs.in_dir(paths, args.out)
@@ -176,6 +181,8 @@ def cmd_evaluate(args) -> int:
         pr = v["path_ratio"]["value"]
         print(f"{m:18s} success {v['success_rate']['value']:.2f}  collisions {v['collision_rate']['value']:.2f}  "
               f"SPL {v['spl']['value']:.2f}  path ratio {'n/a' if pr is None else f'{pr:.3f}'}  (n = {v['n_episodes']})")
+    for cname, per in list(summary["robustness"].items())[1:]:
+        print(f"under {cname}: " + ", ".join(f"{m} {v['success_rate']['value']:.2f}" for m, v in per.items()))
     print(f"wrote {outputs.episodes}, {outputs.trajectories.name}, {outputs.summary.name} ({len(worlds)} worlds, "
           f"{len(bad)} skipped)")
     return 0
@@ -278,6 +285,9 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--out", required=True, help="folder for the episodes, trajectories and summary files")
     ev.add_argument("--on-invalid", choices=["skip", "refuse"], help="invalid world files: skip them (default) "
                                                                       "or refuse to run")
+    ev.add_argument("--perturb", action="append", metavar="SPEC",
+                    help="also run under a sensor perturbation: noise=<m>, dropout=<probability> or both "
+                         "(noise=0.05,dropout=0.1); repeat for several")
     ev.add_argument("--params")
     ev.add_argument("--quiet", "-q", action="store_true")
     ev.set_defaults(func=cmd_evaluate)

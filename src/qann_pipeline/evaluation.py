@@ -32,6 +32,51 @@ class StraightToGoalConfig:
         require(0 < self.bearing_tolerance < math.pi, f"{prefix}.bearing_tolerance", "must be in (0, pi)")
 
 
+NOMINAL = "none"  # the sensor condition of the config itself
+
+
+@dataclass(frozen=True)
+class PerturbationConfig:
+    """A sensor perturbation of the robustness table; it replaces the env's sonar noise."""
+
+    noise_std: float = 0.0  # [m] Gaussian noise on every reading
+    dropout: float = 0.0  # probability that a reading is lost (reads max range)
+
+    def check(self, prefix: str) -> None:
+        require(self.noise_std >= 0, f"{prefix}.noise_std", f"must be >= 0, got {self.noise_std}")
+        require(0 <= self.dropout < 1, f"{prefix}.dropout", f"must be in [0, 1), got {self.dropout}")
+
+    @property
+    def name(self) -> str:
+        parts = [f"noise={self.noise_std:g}"] if self.noise_std else []
+        parts += [f"dropout={self.dropout:g}"] if self.dropout else []
+        return ",".join(parts) or NOMINAL
+
+    def apply(self, sonar):
+        return replace(sonar, noise_std=self.noise_std, dropout=self.dropout)
+
+    @classmethod
+    def from_text(cls, text: str, key: str = "--perturb") -> "PerturbationConfig":
+        """``noise=0.05``, ``dropout=0.1`` or both, comma-separated (units as the fields)."""
+        from .config import ConfigError, parse
+
+        data = {}
+        for part in filter(None, (p.strip() for p in text.split(","))):
+            k, sep, v = part.partition("=")
+            field = {"noise": "noise_std", "noise_std": "noise_std", "dropout": "dropout"}.get(k.strip())
+            if not sep or field is None:
+                raise ConfigError(f"{key}: {part!r} is not noise=<m> or dropout=<probability>")
+            try:
+                data[field] = float(v)
+            except ValueError:
+                raise ConfigError(f"{key}: {part!r}: {v!r} is not a number") from None
+        return parse(cls, data, key)
+
+
+DEFAULT_PERTURBATIONS = (PerturbationConfig(noise_std=0.02), PerturbationConfig(noise_std=0.05),
+                         PerturbationConfig(noise_std=0.1), PerturbationConfig(dropout=0.1))
+
+
 @dataclass(frozen=True)
 class EvaluateConfig:
     methods: tuple[str, ...] = METHOD_NAMES  # which methods run
@@ -41,6 +86,8 @@ class EvaluateConfig:
     trajectory_worlds: int = 3  # the first k unseen worlds keep every method's (x, y) per step
     on_invalid_world: str = "skip"  # skip: report and go on; refuse: stop before running anything
     straight_to_goal: StraightToGoalConfig = StraightToGoalConfig()
+    # every method again under each sensor perturbation (the robustness table); [] for none
+    perturbations: tuple[PerturbationConfig, ...] = DEFAULT_PERTURBATIONS
 
     def check(self, prefix: str) -> None:
         require(len(self.methods) >= 1, f"{prefix}.methods", "needs at least one method")
@@ -51,6 +98,9 @@ class EvaluateConfig:
         require(self.bootstrap_samples >= 100, f"{prefix}.bootstrap_samples", "must be >= 100")
         require(self.trajectory_worlds >= 0, f"{prefix}.trajectory_worlds", "must be >= 0")
         require(self.on_invalid_world in ("skip", "refuse"), f"{prefix}.on_invalid_world", "must be skip or refuse")
+        names = [p.name for p in self.perturbations]
+        require(len(set(names)) == len(names), f"{prefix}.perturbations", f"repeats a perturbation: {names}")
+        require(NOMINAL not in names, f"{prefix}.perturbations", "a perturbation needs noise_std > 0 or dropout > 0")
 
 
 def model_files(paths, models_dir: str | Path | None = None) -> dict[str, Path]:
@@ -80,24 +130,30 @@ def load_controllers(methods, files: dict[str, Path], env_cfg, cfg: EvaluateConf
         raise EvaluationError(str(exc)) from None
 
 
+def conditions(env_cfg, cfg: EvaluateConfig) -> list[tuple[str, object]]:
+    """(name, env config) of every sensor condition: the nominal one, then each perturbation."""
+    return [(NOMINAL, env_cfg)] + [(p.name, replace(env_cfg, sonar=p.apply(env_cfg.sonar))) for p in cfg.perturbations]
+
+
 def evaluate_worlds(worlds: list[tuple[str, object]], controllers: dict, env_cfg, reward_cfg, cfg: EvaluateConfig,
-                    progress: bool = False) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """Run every controller on every task of ``worlds`` (name, World); returns the episodes
-    and the trajectories of the first ``cfg.trajectory_worlds`` worlds (the optimal path as
-    method ``optimal``)."""
+                    progress: bool = False) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
+    """Run every controller on every task of ``worlds`` (name, World), under the nominal sensor
+    and under each of ``cfg.perturbations``. Returns the nominal episodes, the trajectories of
+    the first ``cfg.trajectory_worlds`` worlds (nominal; the optimal path as method
+    ``optimal``) and the perturbed episodes (with their ``perturbation``)."""
     from .envs import PioneerNavEnv
     from .planners import VisibilityGraphPlanner
 
-    ecfg = replace(env_cfg, max_steps=cfg.max_steps)
+    conds = [(name, replace(c, max_steps=cfg.max_steps)) for name, c in conditions(env_cfg, cfg)]
     rows, traj = [], []
     it = enumerate(worlds)
     if progress:
         from tqdm import tqdm
 
-        it = tqdm(list(it), desc="evaluate", unit="world", mininterval=1.0)
+        it = tqdm(list(it), desc=f"evaluate ({len(conds)} sensor conditions)", unit="world", mininterval=1.0)
     for k, (name, world) in it:
         planner = VisibilityGraphPlanner(world, env_cfg.robot.radius)
-        env = PioneerNavEnv(world=world, config=ecfg, reward=reward_cfg)
+        envs = [(cname, PioneerNavEnv(world=world, config=c, reward=reward_cfg)) for cname, c in conds]
         keep = k < cfg.trajectory_worlds
         for t, task in enumerate(world.tasks):
             plan = planner.plan(task.start, task.goal)
@@ -110,19 +166,24 @@ def evaluate_worlds(worlds: list[tuple[str, object]], controllers: dict, env_cfg
             # Every method starts the task from the same seed (sonar noise, if any), so results
             # do not depend on which other methods ran before.
             seed = int(np.random.SeedSequence([cfg.seed, k, t]).generate_state(1)[0])
-            for m, ctl in controllers.items():
-                r = run_episode(env, ctl, t, keep_trajectory=keep, seed=seed)
-                rows.append({
-                    "world": name, "task": t, "method": m, "success": int(r.success), "collision": int(r.collision),
-                    "timeout": int(r.timeout), "steps": r.steps, "path_length": r.path_length,
-                    "optimal_length": optimal,
-                    "unvisited_share": (r.unvisited_steps / r.steps) if r.unvisited_steps is not None else None,
-                })
-                if keep:
-                    traj.extend({"world": name, "task": t, "method": m, "step": i, "x": x, "y": y}
-                                for i, (x, y) in enumerate(r.trajectory))
-    episodes = pd.DataFrame(rows)
-    return episodes, pd.DataFrame(traj, columns=["world", "task", "method", "step", "x", "y"])
+            for cname, env in envs:
+                nominal = cname == NOMINAL
+                for m, ctl in controllers.items():
+                    r = run_episode(env, ctl, t, keep_trajectory=keep and nominal, seed=seed)
+                    rows.append({
+                        "perturbation": cname, "world": name, "task": t, "method": m, "success": int(r.success),
+                        "collision": int(r.collision), "timeout": int(r.timeout), "steps": r.steps,
+                        "path_length": r.path_length, "optimal_length": optimal,
+                        "unvisited_share": (r.unvisited_steps / r.steps) if r.unvisited_steps is not None else None,
+                    })
+                    if keep and nominal:
+                        traj.extend({"world": name, "task": t, "method": m, "step": i, "x": x, "y": y}
+                                    for i, (x, y) in enumerate(r.trajectory))
+    df = pd.DataFrame(rows)
+    is_nominal = df["perturbation"] == NOMINAL
+    episodes = df[is_nominal].drop(columns="perturbation").reset_index(drop=True)
+    perturbed = df[~is_nominal].reset_index(drop=True)
+    return episodes, pd.DataFrame(traj, columns=["world", "task", "method", "step", "x", "y"]), perturbed
 
 
 @dataclass(frozen=True)
@@ -131,6 +192,7 @@ class EvalOutputs:
 
     episodes: Path
     trajectories: Path
+    robustness: Path  # the perturbed episodes
     summary: Path
 
     @classmethod
@@ -138,7 +200,7 @@ class EvalOutputs:
         """The pipeline's file names (``paths``) inside a user's folder ``out_dir``."""
         out = Path(out_dir)
         return cls(out / paths.file_name("episodes"), out / paths.file_name("trajectories"),
-                   out / paths.metrics_file("evaluate").name)
+                   out / paths.file_name("robustness"), out / paths.metrics_file("evaluate").name)
 
 
 def run_evaluation(worlds, files: dict[str, Path], env_cfg, reward_cfg, cfg: EvaluateConfig, outputs: EvalOutputs,
@@ -146,11 +208,12 @@ def run_evaluation(worlds, files: dict[str, Path], env_cfg, reward_cfg, cfg: Eva
     """Controllers from ``files``, every task of ``worlds``, the summary (plus ``extra``); the
     files written only once everything has run."""
     controllers = load_controllers(cfg.methods, files, env_cfg, cfg)
-    episodes, traj = evaluate_worlds(worlds, controllers, env_cfg, reward_cfg, cfg, progress=progress)
+    episodes, traj, perturbed = evaluate_worlds(worlds, controllers, env_cfg, reward_cfg, cfg, progress=progress)
     summary = summarize(episodes, cfg)
     summary["worlds"] = len(worlds)
+    summary["robustness"] = robustness(episodes, perturbed, cfg)
     summary.update(extra or {})
-    write_results(outputs, episodes, traj, summary)
+    write_results(outputs, episodes, traj, perturbed, summary)
     return summary
 
 
@@ -172,11 +235,28 @@ def summarize(episodes: pd.DataFrame, cfg: EvaluateConfig) -> dict:
     return out
 
 
-def write_results(outputs: EvalOutputs, episodes: pd.DataFrame, trajectories: pd.DataFrame, summary: dict) -> None:
+def robustness(episodes: pd.DataFrame, perturbed: pd.DataFrame, cfg: EvaluateConfig) -> dict:
+    """Per sensor condition (nominal first) and method: success and collision rates, SPL, each
+    with its bootstrap interval over worlds."""
+    from .metrics import method_metrics
+
+    out = {}
+    frames = [(NOMINAL, episodes)] + [(p.name, perturbed[perturbed["perturbation"] == p.name]) for p in cfg.perturbations]
+    for cname, df in frames:
+        out[cname] = {}
+        for m in [m for m in METHOD_NAMES if m in set(df["method"])]:
+            mm = method_metrics(df[df["method"] == m], cfg.bootstrap_samples, cfg.seed)
+            out[cname][m] = {k: mm[k] for k in ("success_rate", "collision_rate", "spl")}
+    return out
+
+
+def write_results(outputs: EvalOutputs, episodes: pd.DataFrame, trajectories: pd.DataFrame, perturbed: pd.DataFrame,
+                  summary: dict) -> None:
     """Each file is written whole or not at all."""
     from .io import atomic_write_json, atomic_write_text
 
     atomic_write_text(outputs.episodes, episodes.to_csv(index=False, float_format="%.6g"))
+    atomic_write_text(outputs.robustness, perturbed.to_csv(index=False, float_format="%.6g"))
     atomic_write_text(outputs.trajectories, trajectories.to_csv(index=False, float_format="%.4f"))
     atomic_write_json(outputs.summary, summary)
 

@@ -40,6 +40,7 @@ class PathsConfig:
     dqn: str  # SB3's DQN zip
     episodes: str  # evaluation: one row per episode (CSV)
     trajectories: str  # evaluation: (x, y) per step on the first worlds (CSV)
+    robustness: str  # evaluation: one row per episode under each sensor perturbation (CSV)
     report: str  # the generated report (markdown)
     qlearn_curve: str  # Q-learning: one row per training episode
     qlearn_greedy: str  # Q-learning: one row per greedy evaluation

@@ -191,6 +191,48 @@ def summary_figure(ev: dict, path: Path) -> None:
     _save(fig, path)
 
 
+def robustness_table(ev: dict) -> str:
+    """Success and collision rate per method (rows) and sensor condition (columns)."""
+    rob = ev.get("robustness") or {}
+    if len(rob) < 2:
+        return ""
+    conds = list(rob)
+    lines = ["| method | " + " | ".join("nominal" if c == "none" else c for c in conds) + " |",
+             "|---|" + "---|" * len(conds)]
+    for m in rob[conds[0]]:
+        cells = []
+        for c in conds:
+            v = rob[c].get(m)
+            cells.append("n/a" if v is None else f"{_fmt(v['success_rate'], True)} / {_fmt(v['collision_rate'], True)}")
+        lines.append(f"| {label(m)} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def robustness_figure(ev: dict, path: Path) -> None:
+    from matplotlib.figure import Figure
+
+    rob = ev["robustness"]
+    conds = list(rob)
+    fig = Figure(figsize=(11, 3.8))
+    axes = fig.subplots(1, 2)
+    x = np.arange(len(conds))
+    methods = list(rob[conds[0]])
+    width = 0.8 / max(len(methods), 1)
+    for ax, key, title in zip(axes, ("success_rate", "collision_rate"), ("success rate", "collision rate")):
+        for j, m in enumerate(methods):
+            vals = [rob[c][m][key] for c in conds]
+            v = np.array([d["value"] for d in vals], dtype=float)
+            lo = np.array([d["ci95"][0] if d["ci95"][0] is not None else d["value"] for d in vals], dtype=float)
+            hi = np.array([d["ci95"][1] if d["ci95"][1] is not None else d["value"] for d in vals], dtype=float)
+            ax.bar(x + (j - (len(methods) - 1) / 2) * width, v, width, yerr=[v - lo, hi - v], color=color(m),
+                   label=label(m), capsize=2)
+        ax.set_xticks(x, ["nominal" if c == "none" else c for c in conds], fontsize=8)
+        ax.set(ylim=(0, 1), title=f"{title} under sensor perturbations (95 % CI over worlds)")
+    axes[0].legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    _save(fig, path)
+
+
 class ReportError(QannError, ValueError):
     """A metrics file the report needs is unreadable; the message names it."""
 
@@ -282,6 +324,15 @@ def build_report(cfg, paths, n_trajectory_figures: int = 3) -> dict:
         lines += ["", f"Q-learning only spent {100 * ev['methods'][BASELINE]['unvisited_share']:.1f} % of its steps "
                       "in states its table never visited (their greedy action is a tie-break)."]
     lines += ["", f"![summary]({fig_link / 'summary.png'})", "", "## Paired against Q-learning only", "", paired_table(ev), ""]
+    rob_table = robustness_table(ev)
+    if rob_table:
+        robustness_figure(ev, figures / "robustness.png")
+        lines += ["## Robustness: sensor perturbations", "",
+                  "Every method again on the same unseen tasks with the sonar readings perturbed (Gaussian noise "
+                  "of the given standard deviation [m], or each reading lost, reading max range, with the given "
+                  "probability); the controllers are the same, trained on the nominal sensor. Cells: success / "
+                  "collisions, 95 % intervals over worlds.", "", rob_table, "",
+                  f"![robustness]({fig_link / 'robustness.png'})", ""]
     lines += ["## Trajectories", "", "In the manner of the paper's Fig. 4 and 5: one unseen world, each method's path "
               "(a cross marks where it ended), the optimal path, start and goal.", ""]
     lines += [f"![{f.stem}]({fig_link / f.name})" for f in traj_figs]

@@ -39,6 +39,7 @@ class SonarConfig:
     model: Literal["ray", "cone"] = "cone"  # cone: exact nearest point in the sector; ray: ray casts
     rays_per_cone: int = 1  # model ray: rays cast across the cone; the nearest hit is the reading
     noise_std: float = 0.0  # [m] Gaussian noise on each reading, from the env's seeded generator
+    dropout: float = 0.0  # probability that a reading is lost (reads max_range), from the same generator
 
     def check(self, prefix: str) -> None:
         require(len(self.angles_deg) == 8, f"{prefix}.angles_deg", f"needs 8 sonars, got {len(self.angles_deg)}")
@@ -48,6 +49,7 @@ class SonarConfig:
         require(0 < self.cone_deg < 180, f"{prefix}.cone_deg", f"must be in (0, 180), got {self.cone_deg}")
         require(self.rays_per_cone >= 1, f"{prefix}.rays_per_cone", "must be >= 1")
         require(self.noise_std >= 0, f"{prefix}.noise_std", "must be >= 0")
+        require(0 <= self.dropout < 1, f"{prefix}.dropout", f"must be in [0, 1), got {self.dropout}")
 
 
 @dataclass(frozen=True)

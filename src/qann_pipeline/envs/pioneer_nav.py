@@ -70,7 +70,8 @@ class PioneerNavEnv(gym.Env):
     | 9   | goal bearing theta_rg relative to the heading | -pi   | pi (excl.)   | rad  |
 
     Sonar ranges are measured from each transducer on the body rim, clipped to the sonar range,
-    optionally with Gaussian noise (``sonar.noise_std``). theta_rg is positive when the goal is
+    optionally with Gaussian noise (``sonar.noise_std``) and lost echoes (``sonar.dropout``: a
+    reading reads max_range with that probability). theta_rg is positive when the goal is
     to the robot's left.
 
     ## Rewards
@@ -208,8 +209,12 @@ class PioneerNavEnv(gym.Env):
         self.goal_bearing = wrap_angle(math.atan2(dy, dx) - self.heading)
         terms = potential_terms(self._w, ranges, self.goal_distance, self.goal_bearing)
         s = self.cfg.sonar
-        if s.noise_std > 0:
-            noisy = np.clip(np.asarray(ranges) + self.np_random.normal(0.0, s.noise_std, 8), s.min_range, s.max_range)
+        if s.noise_std > 0 or s.dropout > 0:
+            noisy = np.asarray(ranges)
+            if s.noise_std > 0:
+                noisy = np.clip(noisy + self.np_random.normal(0.0, s.noise_std, 8), s.min_range, s.max_range)
+            if s.dropout > 0:  # a lost echo reads as nothing in range
+                noisy = np.where(self.np_random.random(8) < s.dropout, s.max_range, noisy)
             obs = np.empty(10, dtype=np.float32)
             obs[:8] = noisy
             obs[8] = self.goal_distance

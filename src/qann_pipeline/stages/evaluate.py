@@ -29,7 +29,7 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
     reward = section(cfg, "reward", RewardConfig)
     evaluate = section(cfg, "evaluate", EvaluateConfig)
     worlds, _ = load_worlds_for_eval([paths.unseen_worlds], env.robot.radius, "refuse")
-    outputs = EvalOutputs(paths.episodes, paths.trajectories, paths.metrics_file("evaluate"))
+    outputs = EvalOutputs(paths.episodes, paths.trajectories, paths.robustness, paths.metrics_file("evaluate"))
     with Timer() as t:
         summary = run_evaluation(worlds, model_files(paths), env, reward, evaluate, outputs, progress=progress)
     write_timings(paths, "evaluate", t.seconds)
