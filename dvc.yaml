@@ -2,8 +2,10 @@
 # Every path comes from params.yaml (`paths`, composed from conf/paths/default.yaml): no file name
 # is typed here. Each stage lists the project modules its entry imports, transitively (a test,
 # tests/test_dvc_deps.py, derives them from the code and fails on a missing one), and only the
-# params it reads. Wall times go to ${paths.timings}/<stage>.json, apart from the results, so
-# that two runs of one config give the same bytes everywhere else.
+# params it reads. Every learner is trained once per training seed (`seeds`), the seeds of a stage
+# on `jobs` joblib processes, each seed in its own seed_<s>/ of the stage's folder. Only evaluate
+# and report read the test worlds. Wall times go to ${paths.timings}/<stage>.json, apart from the
+# results, so that two runs of one config give the same bytes everywhere else.
 stages:
   generate_worlds:
     cmd: python -m qann_pipeline.stages.generate_worlds
@@ -28,7 +30,8 @@ stages:
       - paths
     outs:
       - ${paths.train_worlds}
-      - ${paths.unseen_worlds}
+      - ${paths.test_worlds}
+      - ${paths.validation_worlds}
       - ${paths.metrics}/generate_worlds.json:
           cache: false
       - ${paths.timings}/generate_worlds.json:
@@ -54,15 +57,17 @@ stages:
       - src/qann_pipeline/quantize.py
       - src/qann_pipeline/render.py
       - src/qann_pipeline/reward.py
+      - src/qann_pipeline/seeds.py
       - src/qann_pipeline/stages/__init__.py
       - src/qann_pipeline/stages/common.py
       - src/qann_pipeline/worlds
       - ${paths.train_worlds}
+      - ${paths.validation_worlds}
     params:
+      - seeds
       - env
       - reward
       - quantization
-      - qlearning.seed
       - qlearning.gamma
       - qlearning.episodes
       - qlearning.episodes_per
@@ -78,7 +83,7 @@ stages:
       - qlearning.keep
       - paths
     outs:
-      - ${paths.qtable}
+      - ${paths.qtable_dir}
       - ${paths.metrics}/qlearn.json:
           cache: false
       - ${paths.timings}/qlearn.json:
@@ -114,18 +119,20 @@ stages:
       - src/qann_pipeline/quantize.py
       - src/qann_pipeline/render.py
       - src/qann_pipeline/reward.py
+      - src/qann_pipeline/seeds.py
       - src/qann_pipeline/stages/__init__.py
       - src/qann_pipeline/stages/common.py
       - src/qann_pipeline/worlds
-      - ${paths.qtable}
+      - ${paths.qtable_dir}
       - ${paths.train_worlds}
+      - ${paths.validation_worlds}
     params:
+      - seeds
       - env
       - qlearning.export
       - paths
     outs:
-      - ${paths.tables}
-      - ${paths.samples}
+      - ${paths.export_dir}
       - ${paths.metrics}/export_qtable.json:
           cache: false
       - ${paths.timings}/export_qtable.json:
@@ -154,17 +161,19 @@ stages:
       - src/qann_pipeline/render.py
       - src/qann_pipeline/reproducible.py
       - src/qann_pipeline/reward.py
+      - src/qann_pipeline/seeds.py
       - src/qann_pipeline/stages/__init__.py
       - src/qann_pipeline/stages/common.py
       - src/qann_pipeline/worlds
-      - ${paths.samples}
+      - ${paths.export_dir}
       - ${paths.train_worlds}
     params:
+      - seeds
       - ann
       - env
       - paths
     outs:
-      - ${paths.qann}
+      - ${paths.qann_dir}
       - ${paths.metrics}/train_ann.json:
           cache: false
       - ${paths.timings}/train_ann.json:
@@ -190,22 +199,26 @@ stages:
       - src/qann_pipeline/observation.py
       - src/qann_pipeline/paths.py
       - src/qann_pipeline/planners.py
+      - src/qann_pipeline/progress.py
       - src/qann_pipeline/render.py
       - src/qann_pipeline/reproducible.py
       - src/qann_pipeline/retrain.py
       - src/qann_pipeline/reward.py
+      - src/qann_pipeline/seeds.py
       - src/qann_pipeline/stages/__init__.py
       - src/qann_pipeline/stages/common.py
       - src/qann_pipeline/worlds
-      - ${paths.qann}
+      - ${paths.qann_dir}
       - ${paths.train_worlds}
+      - ${paths.validation_worlds}
     params:
+      - seeds
       - env
       - reward
       - retrain
       - paths
     outs:
-      - ${paths.qann_retrained}
+      - ${paths.qann_retrained_dir}
       - ${paths.metrics}/retrain_ann.json:
           cache: false
       - ${paths.timings}/retrain_ann.json:
@@ -217,7 +230,54 @@ stages:
           y: return
       - ${paths.retrain_ann_evals}:
           cache: false
-          x: episode
+          x: steps
+          y: success_rate
+
+  ann_only:
+    cmd: python -m qann_pipeline.stages.ann_only
+    deps:
+      - src/qann_pipeline/stages/ann_only.py
+      - src/qann_pipeline/__init__.py
+      - src/qann_pipeline/ann.py
+      - src/qann_pipeline/config.py
+      - src/qann_pipeline/controllers.py
+      - src/qann_pipeline/envs
+      - src/qann_pipeline/errors.py
+      - src/qann_pipeline/geometry.py
+      - src/qann_pipeline/io.py
+      - src/qann_pipeline/observation.py
+      - src/qann_pipeline/paths.py
+      - src/qann_pipeline/planners.py
+      - src/qann_pipeline/progress.py
+      - src/qann_pipeline/render.py
+      - src/qann_pipeline/reproducible.py
+      - src/qann_pipeline/retrain.py
+      - src/qann_pipeline/reward.py
+      - src/qann_pipeline/seeds.py
+      - src/qann_pipeline/stages/__init__.py
+      - src/qann_pipeline/stages/common.py
+      - src/qann_pipeline/worlds
+      - ${paths.train_worlds}
+      - ${paths.validation_worlds}
+      - ${paths.metrics}/qlearn.json
+      - ${paths.metrics}/retrain_ann.json
+    params:
+      - seeds
+      - env
+      - reward
+      - ann
+      - retrain
+      - paths
+    outs:
+      - ${paths.ann_only_dir}
+      - ${paths.metrics}/ann_only.json:
+          cache: false
+      - ${paths.timings}/ann_only.json:
+          cache: false
+    plots:
+      - ${paths.ann_only_evals}:
+          cache: false
+          x: steps
           y: success_rate
 
   train_dqn:
@@ -238,17 +298,20 @@ stages:
       - src/qann_pipeline/render.py
       - src/qann_pipeline/reproducible.py
       - src/qann_pipeline/reward.py
+      - src/qann_pipeline/seeds.py
       - src/qann_pipeline/stages/__init__.py
       - src/qann_pipeline/stages/common.py
       - src/qann_pipeline/worlds
       - ${paths.train_worlds}
+      - ${paths.validation_worlds}
     params:
+      - seeds
       - env
       - reward
       - dqn
       - paths
     outs:
-      - ${paths.dqn}
+      - ${paths.dqn_dir}
       - ${paths.metrics}/train_dqn.json:
           cache: false
       - ${paths.timings}/train_dqn.json:
@@ -283,15 +346,18 @@ stages:
       - src/qann_pipeline/render.py
       - src/qann_pipeline/reproducible.py
       - src/qann_pipeline/reward.py
+      - src/qann_pipeline/seeds.py
       - src/qann_pipeline/stages/__init__.py
       - src/qann_pipeline/stages/common.py
       - src/qann_pipeline/worlds
-      - ${paths.unseen_worlds}
-      - ${paths.qtable}
-      - ${paths.qann}
-      - ${paths.qann_retrained}
-      - ${paths.dqn}
+      - ${paths.test_worlds}
+      - ${paths.qtable_dir}
+      - ${paths.qann_dir}
+      - ${paths.qann_retrained_dir}
+      - ${paths.ann_only_dir}
+      - ${paths.dqn_dir}
     params:
+      - seeds
       - env
       - reward
       - evaluate
@@ -314,6 +380,7 @@ stages:
       - src/qann_pipeline/stages/report.py
       - src/qann_pipeline/__init__.py
       - src/qann_pipeline/ann.py
+      - src/qann_pipeline/claims.py
       - src/qann_pipeline/config.py
       - src/qann_pipeline/controllers.py
       - src/qann_pipeline/dqn.py
@@ -336,24 +403,29 @@ stages:
       - src/qann_pipeline/reproducible.py
       - src/qann_pipeline/retrain.py
       - src/qann_pipeline/reward.py
+      - src/qann_pipeline/seeds.py
       - src/qann_pipeline/settings.py
       - src/qann_pipeline/stages/__init__.py
       - src/qann_pipeline/stages/common.py
       - src/qann_pipeline/worlds
       - ${paths.metrics}/generate_worlds.json
       - ${paths.metrics}/qlearn.json
+      - ${paths.metrics}/export_qtable.json
       - ${paths.metrics}/train_ann.json
       - ${paths.metrics}/retrain_ann.json
+      - ${paths.metrics}/ann_only.json
       - ${paths.metrics}/train_dqn.json
       - ${paths.metrics}/evaluate.json
       - ${paths.qlearn_curve}
       - ${paths.qlearn_greedy}
       - ${paths.train_ann_curve}
       - ${paths.retrain_ann_evals}
+      - ${paths.ann_only_evals}
       - ${paths.train_dqn_curve}
       - ${paths.trajectories}
-      - ${paths.unseen_worlds}
+      - ${paths.test_worlds}
     params:
+      - seeds
       - quantization.name
       - env.sonar
       - reward
@@ -368,12 +440,15 @@ stages:
       - retrain.lr
       - retrain.hidden
       - dqn.total_timesteps
+      - dqn.hyperparams
       - evaluate.max_steps
       - paths
     outs:
       - ${paths.report}:
           cache: false
       - ${paths.figures}:
+          cache: false
+      - ${paths.learning_speed}:
           cache: false
       - ${paths.timings}/report.json:
           cache: false

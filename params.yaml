@@ -1,8 +1,13 @@
 paths:
   train_worlds: data/worlds/train
-  unseen_worlds: data/worlds/unseen
+  test_worlds: data/worlds/test
+  validation_worlds: data/worlds/validation
   qtable_dir: data/qtable
-  models: data/models
+  export_dir: data/export
+  qann_dir: data/models/qann
+  qann_retrained_dir: data/models/qann_retrained
+  ann_only_dir: data/models/ann_only
+  dqn_dir: data/models/dqn
   reports: reports
   metrics: reports/metrics
   headline: reports/headline
@@ -11,11 +16,13 @@ paths:
   eval: reports/eval
   figures: reports/figures
   qtable: data/qtable/qtable.npz
-  tables: data/qtable/tables.parquet
-  samples: data/qtable/samples.parquet
-  qann: data/models/qann.pt
-  qann_retrained: data/models/qann_retrained.pt
-  dqn: data/models/dqn.zip
+  tables: data/export/tables.parquet
+  samples: data/export/samples.parquet
+  validation_samples: data/export/validation_samples.parquet
+  qann: data/models/qann/qann.pt
+  qann_retrained: data/models/qann_retrained/qann_retrained.pt
+  ann_only: data/models/ann_only/ann_only.pt
+  dqn: data/models/dqn/dqn.zip
   episodes: reports/eval/episodes.csv
   trajectories: reports/eval/trajectories.csv
   robustness: reports/eval/robustness.csv
@@ -26,6 +33,8 @@ paths:
   retrain_ann_curve: reports/plots/retrain_ann_curve.csv
   retrain_ann_evals: reports/plots/retrain_ann_evals.csv
   train_dqn_curve: reports/plots/train_dqn_curve.csv
+  ann_only_evals: reports/plots/ann_only_evals.csv
+  learning_speed: reports/plots/learning_speed.csv
 env:
   robot:
     radius: 0.25
@@ -93,8 +102,12 @@ worlds:
     n_worlds: 5
     goals_per_world: 1
     starts_per_goal: 10
-  unseen:
+  test:
     n_worlds: 100
+    goals_per_world: 5
+    starts_per_goal: 1
+  validation:
+    n_worlds: 20
     goals_per_world: 5
     starts_per_goal: 1
   generator:
@@ -135,7 +148,6 @@ quantization:
   - 1.5707963267948966
   bearing_signed: false
 qlearning:
-  seed: 0
   gamma: 0.9
   episodes: 1000
   episodes_per: world
@@ -172,7 +184,6 @@ ann:
   patience: 30
   val_share: 0.2
   min_visits: 1
-  seed: 0
 retrain:
   episodes: 500
   lr: 0.001
@@ -180,12 +191,12 @@ retrain:
   lr_hidden: 0.001
   max_steps: 500
   eval_every: 100
+  ann_only_evals: 10
 dqn:
-  total_timesteps: 200000
-  seed: 0
+  total_timesteps: 100000
   max_steps: 500
   eval_freq: 10000
-  eval_tasks: 10
+  eval_tasks: 100
   hyperparams:
     learning_rate: 0.00063
     buffer_size: 50000
@@ -200,13 +211,14 @@ dqn:
     exploration_final_eps: 0.05
     policy_kwargs:
       net_arch:
-      - 256
-      - 256
+      - 64
+      - 64
 evaluate:
   methods:
   - q_only
   - q_ann
   - q_ann_retrained
+  - ann_only
   - dqn
   - straight_to_goal
   - random
@@ -223,3 +235,10 @@ evaluate:
   - noise_std: 0.05
   - noise_std: 0.1
   - dropout: 0.1
+seeds:
+- 0
+- 1
+- 2
+- 3
+- 4
+jobs: 2

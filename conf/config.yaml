@@ -12,5 +12,8 @@ defaults:
   - retrain: default
   - dqn: default
   - evaluate: default
-  - experiment: null   # e.g. experiment=debug: tiny budgets for tests
   - _self_
+  - experiment: null   # e.g. experiment=debug: tiny budgets for tests (after _self_: it may override seeds)
+
+seeds: [0, 1, 2, 3, 4]  # training seeds: every learner is trained once per seed (DESIGN.md section 5)
+jobs: 2                 # seeds trained in parallel within a stage (joblib processes); 1: in-process

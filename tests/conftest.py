@@ -23,26 +23,18 @@ def cluttered_world() -> World:
 @pytest.fixture(scope="session")
 def debug_pipeline(tmp_path_factory):
     """Every stage once on the `debug` experiment (tiny budgets) in a temporary folder."""
+    import importlib
     from pathlib import Path
 
     import yaml
 
     from qann_pipeline.cli import compose_params
-    from qann_pipeline.paths import Paths
-    from qann_pipeline.stages import (
-        evaluate,
-        export_qtable,
-        generate_worlds,
-        qlearn,
-        retrain_ann,
-        train_ann,
-        train_dqn,
-    )
+    from qann_pipeline.paths import STAGES, Paths
 
     root = tmp_path_factory.mktemp("debug_pipeline")
     cfg = yaml.safe_load(compose_params(Path(__file__).resolve().parents[1] / "conf", ["experiment=debug"]))
     paths = Paths(cfg, root)
     metrics = {}
-    for stage in (generate_worlds, qlearn, export_qtable, train_ann, retrain_ann, train_dqn, evaluate):
-        metrics[stage.__name__.rsplit(".", 1)[-1]] = stage.run(cfg, paths, progress=False)
+    for name in STAGES[:-1]:  # every stage but the report
+        metrics[name] = importlib.import_module(f"qann_pipeline.stages.{name}").run(cfg, paths, progress=False)
     return cfg, paths, metrics

@@ -2,6 +2,7 @@ import pickle
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 import torch
 import yaml
@@ -185,14 +186,22 @@ def test_train_and_retrain_stages(tmp_path):
     generate_worlds.run(cfg, paths, progress=False)
     qlearn.run(cfg, paths, progress=False)
     export_qtable.run(cfg, paths, progress=False)
-    m = train_ann_stage.run(cfg, paths, progress=False)
+    s0 = str(cfg["seeds"][0])
+    m = train_ann_stage.run(cfg, paths, progress=False)["seeds"][s0]
     assert m["hidden_size"] == 5 and m["n_train"] > 0 and m["epochs_run"] >= 1
+    assert m["n_val"] > 0  # early stopping on the validation worlds' samples
     assert set(m["val_per_action_recall"]) == {"forward", "left", "right", "rotate", "stop"}
-    assert torch.load(paths.qann, weights_only=True)["arch"]["n_hidden"] == 5
-    r = retrain_ann.run(cfg, paths, progress=False)
+    sp = paths.seed(cfg["seeds"][0])
+    assert torch.load(sp.qann, weights_only=True)["arch"]["n_hidden"] == 5
+    r = retrain_ann.run(cfg, paths, progress=False)["seeds"][s0]
     assert r["episodes"] == 6 and r["updates"] > 0
     for key in ("success_rate", "mean_path_length", "collision_rate"):
         assert key in r["before"] and key in r["after"]
-    model, meta = load_model(paths.qann_retrained)
+    # the kept weights are those of the best validation evaluation, the start included
+    evals = pd.read_csv(paths.retrain_ann_evals)
+    evals = evals[evals["seed"] == int(s0)]
+    assert r["after"]["success_rate"] == evals["success_rate"].max()
+    assert r["kept_episode"] == evals.loc[evals["success_rate"] == evals["success_rate"].max(), "episode"].max()
+    model, meta = load_model(sp.qann_retrained)
     assert model.n_hidden == 5 and meta["retrain"]["episodes"] == 6
-    assert (paths.plots / "train_ann_curve.csv").is_file() and (paths.plots / "retrain_ann_curve.csv").is_file()
+    assert paths.train_ann_curve.is_file() and paths.retrain_ann_curve.is_file()

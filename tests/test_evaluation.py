@@ -52,9 +52,13 @@ def test_evaluate_stage_writes_every_method(debug_pipeline):
     ep = pd.read_csv(paths.episodes)
     assert set(ep["method"]) == set(METHODS)
     assert list(ep.columns) == ["world", "task", "method", "success", "collision", "timeout", "steps", "path_length",
-                                "optimal_length", "unvisited_share"]
-    n_tasks = cfg["worlds"]["unseen"]["n_worlds"] * cfg["worlds"]["unseen"]["goals_per_world"]
-    assert (ep.groupby("method").size() == n_tasks).all()
+                                "optimal_length", "unvisited_share", "seed"]
+    n_tasks = cfg["worlds"]["test"]["n_worlds"] * cfg["worlds"]["test"]["goals_per_world"]
+    seeds = cfg["seeds"]
+    # every learned method once per training seed, the references once (seed -1)
+    for m, g in ep.groupby("method"):
+        expected = [-1] if m in ("straight_to_goal", "random") else seeds
+        assert sorted(set(g["seed"])) == sorted(expected) and len(g) == n_tasks * len(expected), m
     assert ep.loc[ep["method"] == "q_only", "unvisited_share"].notna().all()
     assert ep.loc[ep["method"] != "q_only", "unvisited_share"].isna().all()
     assert (ep["optimal_length"] > 0).all()
@@ -62,7 +66,7 @@ def test_evaluate_stage_writes_every_method(debug_pipeline):
     from qann_pipeline.planners import VisibilityGraphPlanner
     from qann_pipeline.worlds import load_world
 
-    w = load_world(paths.unseen_worlds / "world_000.json")
+    w = load_world(paths.test_worlds / "world_000.json")
     plan = VisibilityGraphPlanner(w, 0.25).plan(w.tasks[0].start, w.tasks[0].goal)
     row = ep[(ep["world"] == "world_000") & (ep["task"] == 0)].iloc[0]
     assert row["optimal_length"] == pytest.approx(plan.length - cfg["env"]["goal_radius"], rel=1e-5)
@@ -70,8 +74,9 @@ def test_evaluate_stage_writes_every_method(debug_pipeline):
     for m in METHODS:
         for key in ("success_rate", "collision_rate", "timeout_rate", "spl", "path_ratio"):
             assert set(summary["methods"][m][key]) >= {"value", "ci95"}
-        assert summary["methods"][m]["n_episodes"] == n_tasks
-    assert "q_ann_vs_q_only" in summary["paired"]
+        assert summary["methods"][m]["n_episodes"] == n_tasks * (1 if m in ("straight_to_goal", "random") else len(seeds))
+    assert {"q_ann_vs_q_only", "q_ann_retrained_vs_ann_only", "q_ann_retrained_vs_q_only"} <= set(summary["paired"])
+    assert summary["seeds"] == seeds
     q = ep[ep["method"] == "q_only"]
     assert summary["methods"]["q_only"]["unvisited_share"] == pytest.approx(
         (q["unvisited_share"] * q["steps"]).sum() / q["steps"].sum(), rel=1e-4)
@@ -84,7 +89,7 @@ def test_dqn_file_loads_without_pickle_and_matches_sb3(debug_pipeline):
     from qann_pipeline.dqn import DQNController
 
     _, paths, _ = debug_pipeline
-    policy, low, high = load_policy(paths.dqn)
+    policy, low, high = load_policy(paths.seed(0).dqn)
     ctl = DQNController(policy, 0.3, low, high)
     import torch
 
@@ -96,7 +101,7 @@ def test_dqn_file_loads_without_pickle_and_matches_sb3(debug_pipeline):
             q = policy.q_net(torch.tensor(x[None]))[0].numpy()
         assert np.allclose(ctl.q_values(obs), q, atol=1e-5)
     broken = paths.root / "broken.zip"
-    broken.write_bytes((paths.dqn).read_bytes()[:100])
+    broken.write_bytes((paths.seed(0).dqn).read_bytes()[:100])
     with pytest.raises(DQNFileError, match="broken.zip: unreadable DQN model file"):
         load_policy(broken)
 
@@ -105,8 +110,8 @@ def test_qann_evaluate_on_user_files(debug_pipeline, tmp_path, capsys):
     _, paths, _ = debug_pipeline
     models = tmp_path / "models"
     models.mkdir()
-    for key in ("qtable", "qann", "qann_retrained", "dqn"):  # a user's folder: the same file names
-        shutil.copy(getattr(paths, key), models / paths.file_name(key))
+    for key in ("qtable", "qann", "qann_retrained", "ann_only", "dqn"):  # a user's folder: the same file names
+        shutil.copy(getattr(paths.seed(0), key), models / paths.file_name(key))
     worlds = tmp_path / "worlds"
     worlds.mkdir()
     shutil.copy("examples/worlds/office.json", worlds / "office.json")

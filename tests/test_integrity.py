@@ -132,7 +132,11 @@ def test_the_debug_pipeline_reruns_byte_for_byte(tmp_path):
     assert timings and set(runs[0]) == set(runs[1])
     differ = sorted(f for f in runs[0] if runs[0][f] != runs[1][f] and f not in timings)
     assert not differ, f"outputs differ between two runs of one config: {differ}"
-    for artefact in ("qtable", "qann", "qann_retrained", "dqn", "episodes", "report"):
+    for artefact in ("qtable", "qann", "qann_retrained", "ann_only", "dqn"):
+        for s in cfg["seeds"]:
+            p = Path(cfg["paths"][artefact])
+            assert (p.parent / f"seed_{s}" / p.name).as_posix() in runs[0]
+    for artefact in ("episodes", "report", "learning_speed"):
         assert cfg["paths"][artefact] in runs[0]
 
 

@@ -143,9 +143,8 @@ FIVE_TASKS = World((10.0, 10.0), (), tuple(Task((1.0 + 1.5 * i, 1.0), 0.5 * i, (
 
 
 def keep_run(seed, keep):
-    cfg = QLearningConfig(seed=seed, episodes=40, max_steps=150, eval_every=5, eval_max_steps=60, record_last=0,
-                          keep=keep)
-    return train([FIVE_TASKS], EnvConfig(), RewardConfig(), cfg, QuantizationConfig())
+    cfg = QLearningConfig(episodes=40, max_steps=150, eval_every=5, eval_max_steps=60, record_last=0, keep=keep)
+    return train([FIVE_TASKS], EnvConfig(), RewardConfig(), cfg, QuantizationConfig(), seed=seed)
 
 
 def test_keep_best_takes_the_later_best_evaluation_and_keep_last_the_last():

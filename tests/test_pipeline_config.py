@@ -62,12 +62,12 @@ def test_dvc_stage_params_exist(params):
                 node = node[part]
 
 
-def tiny(params, n_train=2, n_unseen=3):
+def tiny(params, n_train=2, n_test=3):
     cfg = yaml.safe_load(yaml.safe_dump(params))
     cfg["worlds"]["train"]["n_worlds"] = n_train
     cfg["worlds"]["train"]["starts_per_goal"] = 3
-    cfg["worlds"]["unseen"]["n_worlds"] = n_unseen
-    cfg["worlds"]["unseen"]["goals_per_world"] = 2
+    cfg["worlds"]["test"]["n_worlds"] = n_test
+    cfg["worlds"]["test"]["goals_per_world"] = 2
     return cfg
 
 
@@ -75,18 +75,18 @@ def test_generate_worlds_stage(tmp_path, params):
     cfg = tiny(params)
     m = generate_worlds.run(cfg, Paths(cfg, tmp_path), progress=False)
     train = sorted((tmp_path / "data/worlds/train").glob("*.json"))
-    unseen = sorted((tmp_path / "data/worlds/unseen").glob("*.json"))
+    test = sorted((tmp_path / "data/worlds/test").glob("*.json"))
     assert [p.name for p in train] == ["world_000.json", "world_001.json"]
-    assert len(unseen) == 3
-    assert m["train"]["tasks"] == 6 and m["unseen"]["tasks"] == 6
-    worlds = [load_world(p) for p in train + unseen]
+    assert len(test) == 3
+    assert m["train"]["tasks"] == 6 and m["test"]["tasks"] == 6
+    worlds = [load_world(p) for p in train + test]
     assert all(len({t.goal for t in w.tasks}) == 1 for w in worlds[:2])  # one goal, many starts
     assert len({w.obstacles for w in worlds}) == len(worlds)  # disjoint seed streams
     assert (tmp_path / "reports/metrics/generate_worlds.json").is_file()
     # Same config and seed, same bytes.
     again = tmp_path / "again"
     generate_worlds.run(cfg, Paths(cfg, again), progress=False)
-    for p in train + unseen:
+    for p in train + test:
         assert p.read_bytes() == (again / p.relative_to(tmp_path)).read_bytes()
 
 
@@ -96,7 +96,7 @@ def test_generate_worlds_writes_nothing_when_a_split_fails(tmp_path, params, mon
     real = generate_worlds.generate_split
 
     def failing(cfg, split, radius, progress=False):
-        if split == "unseen":
+        if split == "test":
             raise GenerationError("no valid world (test)")
         return real(cfg, split, radius, progress)
 

@@ -76,8 +76,8 @@ def test_learning_in_an_open_world_reaches_90_percent():
 
 
 def tiny_run(seed, progress=False):
-    cfg = QLearningConfig(seed=seed, episodes=60, max_steps=200, eval_every=10, eval_max_steps=50, record_last=5)
-    return train([open_world()], EnvConfig(), RewardConfig(), cfg, QuantizationConfig(), progress=progress)
+    cfg = QLearningConfig(episodes=60, max_steps=200, eval_every=10, eval_max_steps=50, record_last=5)
+    return train([open_world()], EnvConfig(), RewardConfig(), cfg, QuantizationConfig(), progress=progress, seed=seed)
 
 
 def test_progress_bar_changes_nothing():
@@ -154,12 +154,21 @@ def debug_run(tmp_path_factory):
 
 def test_qlearn_and_export_stages(debug_run):
     cfg, paths, m_q, m_e = debug_run
-    assert (paths.qtable).is_file()
-    assert m_q["episodes_run"] == 2 * cfg["qlearning"]["episodes"]
-    assert 0 < m_q["states_visited"] <= 2304
-    curve = pd.read_csv(paths.plots / "qlearn_curve.csv")
-    assert list(curve.columns[:5]) == ["episode", "world", "task", "return", "steps"]
-    assert {"success", "max_dq"} <= set(curve.columns) and len(curve) == m_q["episodes_run"]
+    seeds = cfg["seeds"]
+    assert len(seeds) >= 2 and all(paths.seed(s).qtable.is_file() for s in seeds)
+    assert sorted(m_q["seeds"]) == sorted(map(str, seeds))
+    m0 = m_q["seeds"][str(seeds[0])]
+    assert m0["episodes_run"] == 2 * cfg["qlearning"]["episodes"]
+    assert 0 < m0["states_visited"] <= 2304
+    assert m0["validation_tasks"] == cfg["worlds"]["validation"]["n_worlds"] * cfg["worlds"]["validation"]["goals_per_world"]
+    curve = pd.read_csv(paths.qlearn_curve)
+    assert list(curve.columns[:6]) == ["seed", "episode", "world", "task", "return", "steps"]
+    assert {"success", "max_dq"} <= set(curve.columns) and len(curve[curve["seed"] == seeds[0]]) == m0["episodes_run"]
+    # the seeds are different runs
+    a, b = (load_qtable(paths.seed(s).qtable) for s in seeds[:2])
+    assert not np.array_equal(a.q, b.q)
+    paths = paths.seed(seeds[0])
+    m_e = m_e["seeds"][str(seeds[0])]
     tables = pd.read_parquet(paths.tables)
     assert len(tables) == 2304 and tables["state_id"].tolist() == list(range(2304))
     assert {"q_forward", "q_left", "q_right", "q_rotate", "visits", "greedy_action", "l_sonar0", "l_goal_bearing"} <= set(tables.columns)
@@ -172,6 +181,8 @@ def test_qlearn_and_export_stages(debug_run):
     merged = samples[~stop].merge(tables[["state_id", "greedy_action"]], on="state_id")
     assert (merged["label_name"].astype(str) == merged["greedy_action"].astype(str)).all()
     assert (paths.metrics / "export_qtable.json").is_file()
+    val = pd.read_parquet(paths.validation_samples)  # the teacher's labels on the validation worlds
+    assert len(val) == m_e["validation_samples"]["rows"] > 0 and set(val["source"].astype(str)) == {"greedy"}
 
 
 def test_signed_preset_changes_state_count(tmp_path, debug_run):
@@ -181,6 +192,7 @@ def test_signed_preset_changes_state_count(tmp_path, debug_run):
     import shutil
 
     shutil.copytree(paths.train_worlds, spaths.train_worlds)
+    shutil.copytree(paths.validation_worlds, spaths.validation_worlds)
     qlearn.run(signed, spaths, progress=False)
     export_qtable.run(signed, spaths, progress=False)
-    assert len(pd.read_parquet(spaths.tables)) == 2**8 * 3 * 5
+    assert len(pd.read_parquet(spaths.seed(signed["seeds"][0]).tables)) == 2**8 * 3 * 5

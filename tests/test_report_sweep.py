@@ -16,33 +16,38 @@ from qann_pipeline.stages import report as report_stage
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def pair(diff, lo, hi, n=40):
-    return {"both_solved": n, "tasks": 100,
-            "path_length_diff_m": {"value": diff, "ci95": [lo, hi]},
-            "path_length_ratio": {"value": 1 + diff / 10,
-                                  "ci95": [None if lo is None else 1 + lo / 10, None if hi is None else 1 + hi / 10]},
-            "a_shorter_share": {"value": 0.5, "ci95": [0.4, 0.6]},
-            "success_rate_diff": {"value": 0.0, "ci95": [-0.1, 0.1]}}
-
-
 def test_report_from_the_debug_pipeline(debug_pipeline):
     cfg, paths, _ = debug_pipeline
     out = report_stage.run(cfg, paths)
-    text = (paths.reports / "report.md").read_text()
-    for label in ("Q-learning only", "Q-ANN (supervised)", "Q-ANN (retrained)", "DQN (SB3)", "straight-to-goal", "random"):
+    text = paths.report.read_text()
+    for label in ("Q-learning only", "Q-ANN (supervised)", "Q-ANN (retrained)", "ANN only", "DQN (SB3)",
+                  "straight-to-goal", "random"):
         assert f"| {label} |" in text
-    assert out["verdict"] in ("holds", "does not hold", "not shown")
-    assert f"**{out['verdict']}**" in text
-    for f in ("summary.png", "learning_curves.png"):
-        assert (paths.reports / "figures" / f).read_bytes()[:4] == b"\x89PNG"
+    assert set(out["claims"]) == {"C1", "C2", "C3"}
+    head = text.split("## Test worlds")[0]
+    for claim, v in out["claims"].items():  # the report opens with one line per claim
+        assert v in ("holds", "does not hold", "not shown") and f"- **{claim}**" in head and f"**{v}**" in head
+    assert "Rule: a claim holds when" in head and f"{len(cfg['seeds'])} training seeds" in head
+    for f in ("summary.png", "learning_curves.png", "learning_speed.png"):
+        assert (paths.figures / f).read_bytes()[:4] == b"\x89PNG"
     assert out["figures"] and all(Path(f).is_file() for f in out["figures"])
     assert "Package versions:" in text and "| stage | wall time" not in text  # timings live apart
     assert "## Robustness: sensor perturbations" in text and "| nominal | noise=0.02 |" in text
     assert (paths.figures / "robustness.png").read_bytes()[:4] == b"\x89PNG"
+    assert "Per training seed" in text and all(f"seed {s}" in text for s in cfg["seeds"])
+    speed = pd.read_csv(paths.learning_speed)
+    assert {"q_only", "q_ann_retrained", "ann_only", "dqn"} <= set(speed["method"])
+    assert (speed["seeds"] == len(cfg["seeds"])).any()
+    heads = {f.stem: json.loads(f.read_text()) for f in paths.headline.glob("*.json")}
+    assert heads["q_ann_retrained"]["C1"] == out["claims"]["C1"] and set(heads["dqn"]) == {"success", "spl", "path_ratio"}
+
+
+def _interval(value, lo, hi):
+    return {"value": value, "ci95": [lo, hi]}
 
 
 def test_report_changes_with_the_metrics(debug_pipeline, tmp_path):
-    """The verdict is computed: rewrite the paired figures, the sentence follows."""
+    """The verdicts are computed: rewrite the paired figures, the claims follow."""
     cfg, paths, _ = debug_pipeline
     from qann_pipeline.paths import Paths
 
@@ -50,13 +55,18 @@ def test_report_changes_with_the_metrics(debug_pipeline, tmp_path):
     shutil.copytree(paths.root, copy)
     p = Paths(cfg, copy)
     ev = json.loads(p.metrics_file("evaluate").read_text())
-    ev["paired"]["q_ann_retrained_vs_q_only"] = pair(-2.0, -3.0, -1.0)
+    for key in ("q_ann_retrained_vs_q_only", "q_ann_retrained_vs_ann_only"):
+        ev["paired"][key].update(success_rate_diff=_interval(0.2, 0.1, 0.3), spl_diff=_interval(0.1, 0.05, 0.15),
+                                 path_length_ratio=_interval(0.9, 0.85, 0.95))
     p.metrics_file("evaluate").write_text(json.dumps(ev))
-    assert build_report(cfg, p)["verdict"] == "holds"
-    ev["paired"]["q_ann_retrained_vs_q_only"] = pair(2.0, 1.0, 3.0)
+    out = build_report(cfg, p)["claims"]
+    assert out["C1"] == "holds" and out["C2"] == "holds"
+    ev["paired"]["q_ann_retrained_vs_ann_only"]["spl_diff"] = _interval(-0.1, -0.15, -0.05)
+    ev["paired"]["q_ann_retrained_vs_q_only"]["path_length_ratio"] = _interval(1.1, 1.05, 1.2)
     p.metrics_file("evaluate").write_text(json.dumps(ev))
-    assert build_report(cfg, p)["verdict"] == "does not hold"
-    assert "**does not hold**" in (p.reports / "report.md").read_text()
+    out = build_report(cfg, p)["claims"]
+    assert out["C1"] == "does not hold" and out["C2"] == "does not hold"
+    assert "- **C1** (Q-ANN (retrained) is better than either part alone): **does not hold**" in p.report.read_text()
 
 
 def _copy_repo(dst: Path) -> None:
@@ -94,7 +104,7 @@ def test_tiny_dvc_repro_end_to_end(tmp_path):
     report = (repo / "reports" / "report.md").read_text()
     assert "| Q-ANN (retrained) |" in report and "| DQN (SB3) |" in report
     ep = pd.read_csv(repo / "reports" / "eval" / "episodes.csv")
-    assert ep["method"].nunique() == 6
+    assert ep["method"].nunique() == 7
     r = _run(["dvc", "status"], repo)
     assert r.returncode == 0 and "up to date" in r.stdout, r.stdout
 
@@ -108,7 +118,8 @@ def test_two_job_joblib_sweep_and_sweep_report(tmp_path):
     assert "Launching 2 jobs locally" in r.stdout + r.stderr or "Joblib" in r.stdout + r.stderr
     metrics = sorted(sweep_dir.glob("*/reports/metrics/evaluate.json"))
     assert len(metrics) == 2
-    hidden = sorted(json.loads(p.read_text())["hidden_size"] for p in sweep_dir.glob("*/reports/metrics/train_ann.json"))
+    hidden = sorted(json.loads(p.read_text())["seeds"]["0"]["hidden_size"]
+                    for p in sweep_dir.glob("*/reports/metrics/train_ann.json"))
     assert hidden == [5, 8]
     r = _run([sys.executable, "-m", "qann_pipeline.cli", "sweep-report", str(sweep_dir)], ROOT)
     assert r.returncode == 0, r.stderr

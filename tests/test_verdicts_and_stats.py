@@ -7,7 +7,6 @@ import pytest
 from scipy import stats
 
 from qann_pipeline.metrics import bootstrap_mean, paired
-from qann_pipeline.report import verdict
 
 COLUMNS = ["world", "task", "method", "success", "collision", "timeout", "path_length", "optimal_length"]
 
@@ -30,36 +29,52 @@ def qann_vs_q_only(delta: float, noise: float, seed: int, q_only_solves: bool = 
     return episodes(rows)
 
 
-def test_verdict_holds_does_not_hold_and_not_shown_from_paired_episodes():
-    """The rule of DESIGN.md section 5 on the 95 % interval of the paired path difference."""
-    shorter = paired(qann_vs_q_only(-1.0, 0.3, seed=0), "q_ann_retrained", "q_only", n_boot=1000)
-    assert shorter["path_length_diff_m"]["ci95"][1] < 0
-    label, sentence = verdict(shorter)
-    assert label == "holds" and "**holds**" in sentence
-    assert f"{shorter['path_length_diff_m']['value']:+.2f} m" in sentence
+def seeded_episodes(success_gap: float, path_factor: float, seeds=(0, 1, 2), n_worlds: int = 20, n_tasks: int = 3,
+                    seed: int = 0) -> pd.DataFrame:
+    """Q-only, ANN-only and the retrained Q-ANN on the same tasks of several seeds: Q-only and
+    ANN-only succeed with probability 0.5; the Q-ANN with 0.5 + ``success_gap``, on paths
+    ``path_factor`` times Q-only's; Q-only meets an unvisited state on every other task."""
+    rng = np.random.default_rng(seed)
+    rows = []
+    for s in seeds:
+        for w in range(n_worlds):
+            for t in range(n_tasks):
+                base = float(rng.uniform(8.0, 14.0))
+                for m, p, length in (("q_only", 0.5, base), ("ann_only", 0.5, base),
+                                     ("q_ann_retrained", 0.5 + success_gap, base * path_factor)):
+                    ok = int(rng.random() < p)
+                    rows.append({"seed": s, "world": f"w{w:02d}", "task": t, "method": m, "success": ok,
+                                 "collision": 1 - ok, "timeout": 0, "steps": 40, "path_length": length,
+                                 "optimal_length": 7.5,
+                                 "unvisited_share": (0.1 if t % 2 else 0.0) if m == "q_only" else None})
+    return pd.DataFrame(rows)
 
-    longer = paired(qann_vs_q_only(+1.0, 0.3, seed=1), "q_ann_retrained", "q_only", n_boot=1000)
-    assert longer["path_length_diff_m"]["ci95"][0] > 0
-    label, sentence = verdict(longer)
-    assert label == "does not hold" and "**does not hold**" in sentence
 
-    # Shorter on average, but the interval straddles 0: a sign test on the value would say "holds".
-    noisy = paired(qann_vs_q_only(-0.1, 2.0, seed=2), "q_ann_retrained", "q_only", n_boot=1000)
-    d = noisy["path_length_diff_m"]
-    assert d["value"] < 0 and d["ci95"][0] < 0 < d["ci95"][1]
-    label, sentence = verdict(noisy)
-    assert label == "not shown" and "contains 0" in sentence
+def verdicts(ep: pd.DataFrame) -> dict:
+    from qann_pipeline.claims import claims
+    from qann_pipeline.evaluation import EvaluateConfig, summarize
 
-    # No task solved by both: nothing to compare.
-    none_both = paired(qann_vs_q_only(-1.0, 0.3, seed=3, q_only_solves=False), "q_ann_retrained", "q_only", n_boot=1000)
-    assert none_both["both_solved"] == 0 and none_both["tasks"] == 60
-    assert verdict(none_both)[0] == "not shown"
-    assert verdict(None)[0] == "not shown"
+    ev = summarize(ep, EvaluateConfig(bootstrap_samples=1000))
+    ev["seeds"] = sorted(set(ep["seed"]))
+    return {k: c["verdict"] for k, c in claims(ev).items()}
 
-    # Solved by both, but without an interval: not shown either.
-    no_ci = {**shorter, "path_length_diff_m": {"value": -1.0, "ci95": [None, None]}}
-    label, sentence = verdict(no_ci)
-    assert label == "not shown" and "no interval" in sentence
+
+def test_claims_hold_do_not_hold_and_are_not_shown_by_the_rule():
+    """DESIGN.md section 5: every interval on the claimed side, one wholly on the other, or neither."""
+    assert verdicts(seeded_episodes(+0.4, 0.8)) == {"C1": "holds", "C2": "holds", "C3": "holds"}
+    assert verdicts(seeded_episodes(-0.4, 1.25)) == {"C1": "does not hold", "C2": "does not hold",
+                                                    "C3": "does not hold"}
+    assert set(verdicts(seeded_episodes(0.0, 1.0)).values()) == {"not shown"}
+
+
+def test_judge_rule_on_intervals():
+    from qann_pipeline.claims import judge
+
+    assert judge([(0.1, 0.3, +1, 0.0), (0.05, 0.2, +1, 0.0)]) == "holds"
+    assert judge([(0.1, 0.3, +1, 0.0), (-0.3, -0.1, +1, 0.0)]) == "does not hold"  # one wholly on the other side
+    assert judge([(0.1, 0.3, +1, 0.0), (-0.1, 0.2, +1, 0.0)]) == "not shown"
+    assert judge([(0.8, 0.95, -1, 1.0)]) == "holds" and judge([(1.05, 1.2, -1, 1.0)]) == "does not hold"
+    assert judge([(None, None, +1, 0.0)]) == "not shown" and judge([]) == "not shown"
 
 
 def test_bootstrap_with_one_row_per_world_matches_scipy_percentile_bootstrap():

@@ -12,7 +12,6 @@ score_scale: 5.0     # beta in y_m = exp(-beta d_m): with h in (0, 1)^n the dist
 epochs: 150
 batch_size: 32
 patience: 30         # early stopping on the held-out states' accuracy
-val_share: 0.2       # a fifth of the visited states (all their samples) held out: accuracy on them
-                     # measures generalisation to states the training set never showed
+val_share: 0.2       # only without validation samples (library use): a fifth of the states held out.
+                     # The pipeline early-stops on the teacher's labels on the validation worlds
 min_visits: 1        # drop samples whose state the table never updated (their label is a tie-break)
-seed: 0

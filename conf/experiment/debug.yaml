@@ -2,7 +2,8 @@
 # Tiny budgets for tests and smoke runs: `qann params experiment=debug`, `dvc exp run -S experiment=debug`.
 worlds:
   train: {n_worlds: 2, goals_per_world: 1, starts_per_goal: 3}
-  unseen: {n_worlds: 3, goals_per_world: 2, starts_per_goal: 1}
+  test: {n_worlds: 3, goals_per_world: 2, starts_per_goal: 1}
+  validation: {n_worlds: 2, goals_per_world: 2, starts_per_goal: 1}
 qlearning:
   episodes: 40
   max_steps: 300
@@ -30,3 +31,5 @@ evaluate:
   bootstrap_samples: 200
   trajectory_worlds: 1
   max_steps: 100
+seeds: [0, 1]
+jobs: 1

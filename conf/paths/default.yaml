@@ -3,9 +3,15 @@
 # (${paths.*}) and the code reads them through qann_pipeline.paths.Paths.
 # Folders
 train_worlds: data/worlds/train
-unseen_worlds: data/worlds/unseen
+test_worlds: data/worlds/test
+validation_worlds: data/worlds/validation
+# each learner's stage writes one folder, with one subfolder per training seed (seed_<s>/)
 qtable_dir: data/qtable
-models: data/models
+export_dir: data/export
+qann_dir: data/models/qann
+qann_retrained_dir: data/models/qann_retrained
+ann_only_dir: data/models/ann_only
+dqn_dir: data/models/dqn
 reports: reports
 metrics: reports/metrics          # one JSON per stage (committed)
 headline: reports/headline        # one JSON per method: what `dvc metrics show` shows
@@ -13,13 +19,16 @@ timings: reports/timings          # wall times per stage: the only outputs that 
 plots: reports/plots
 eval: reports/eval
 figures: ${.reports}/figures
-# Files
+# Files. A training seed's file lives in its folder's seed_<s>/ (data/qtable/seed_0/qtable.npz);
+# a user's folder of models (qann evaluate --models DIR) holds them under these names.
 qtable: ${.qtable_dir}/qtable.npz
-tables: ${.qtable_dir}/tables.parquet
-samples: ${.qtable_dir}/samples.parquet
-qann: ${.models}/qann.pt
-qann_retrained: ${.models}/qann_retrained.pt
-dqn: ${.models}/dqn.zip
+tables: ${.export_dir}/tables.parquet
+samples: ${.export_dir}/samples.parquet
+validation_samples: ${.export_dir}/validation_samples.parquet
+qann: ${.qann_dir}/qann.pt
+qann_retrained: ${.qann_retrained_dir}/qann_retrained.pt
+ann_only: ${.ann_only_dir}/ann_only.pt
+dqn: ${.dqn_dir}/dqn.zip
 episodes: ${.eval}/episodes.csv
 trajectories: ${.eval}/trajectories.csv
 robustness: ${.eval}/robustness.csv
@@ -30,3 +39,5 @@ train_ann_curve: ${.plots}/train_ann_curve.csv
 retrain_ann_curve: ${.plots}/retrain_ann_curve.csv
 retrain_ann_evals: ${.plots}/retrain_ann_evals.csv
 train_dqn_curve: ${.plots}/train_dqn_curve.csv
+ann_only_evals: ${.plots}/ann_only_evals.csv
+learning_speed: ${.plots}/learning_speed.csv

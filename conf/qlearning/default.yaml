@@ -1,5 +1,4 @@
 # Tabular Q-learning, eq. (2)-(3), with the paper's protocol (section VI).
-seed: 0
 gamma: 0.9                 # the paper's discount
 episodes: 1000             # per training world ("1000 groups of training")
 episodes_per: world        # world: 1000 per world cycling over its 10 starts; start: 1000 per start

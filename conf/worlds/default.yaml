@@ -1,12 +1,16 @@
 # World generation (DESIGN.md section 4). Training and unseen worlds draw from disjoint seed
-# streams: world i of split k uses numpy's generator seeded with [seed, k, i] (k = 0 train, 1 unseen).
+# streams: world i of split k uses numpy's generator seeded with [seed, k, i] (k = 0 train, 1 test, 2 validation).
 seed: 0
 train:                 # the paper: per environment, one goal and 10 random start points
   n_worlds: 5
   goals_per_world: 1
   starts_per_goal: 10
-unseen:                # evaluation worlds, never seen in training
+test:                  # the unseen worlds of the evaluation: read by evaluate and report only
   n_worlds: 100
+  goals_per_world: 5
+  starts_per_goal: 1
+validation:            # every selection (kept Q-table, early stopping, DQN checkpoint, kept retrained
+  n_worlds: 20         # weights) is made on these, never on the test worlds
   goals_per_world: 5
   starts_per_goal: 1
 generator:

@@ -73,9 +73,8 @@ class ANNConfig:
     epochs: int = 150  # at most; early stopping on validation accuracy
     batch_size: int = 32
     patience: int = 30  # epochs without a better validation accuracy before stopping
-    val_share: float = 0.2  # share of the visited states held out (all their samples) for validation
+    val_share: float = 0.2  # without validation samples (library use): share of the states held out
     min_visits: int = 1  # samples from states with fewer table visits are dropped
-    seed: int = 0
 
     def check(self, prefix: str) -> None:
         require(1 <= self.a <= 10, f"{prefix}.a", f"must be in [1, 10] (eq. 1), got {self.a}")
@@ -87,7 +86,6 @@ class ANNConfig:
         require(self.patience >= 1, f"{prefix}.patience", "must be >= 1")
         require(0 <= self.val_share < 1, f"{prefix}.val_share", "must be in [0, 1)")
         require(self.min_visits >= 0, f"{prefix}.min_visits", "must be >= 0")
-        require(self.seed >= 0, f"{prefix}.seed", "must be >= 0")
 
 
 class QANN(nn.Module):
@@ -168,8 +166,8 @@ def split_by_state(state_ids: np.ndarray, val_share: float, seed: int) -> np.nda
     return np.isin(state_ids, val_states)
 
 
-def _init_model(cfg: ANNConfig, x: np.ndarray, y: np.ndarray, input_low, input_high) -> QANN:
-    torch.manual_seed(cfg.seed)
+def _init_model(cfg: ANNConfig, x: np.ndarray, y: np.ndarray, input_low, input_high, seed: int) -> QANN:
+    torch.manual_seed(seed)
     model = QANN(hidden_size(cfg.a), input_low, input_high, cfg.score_scale)
     # LVQ initialisation: each row starts at the mean hidden activation of its action's samples
     # (rows of absent actions stay at 0.5, the middle of the sigmoid's range).
@@ -186,19 +184,25 @@ def accuracy(model: QANN, x: np.ndarray, y: np.ndarray) -> float:
 
 
 def train_ann(x: np.ndarray, y: np.ndarray, state_ids: np.ndarray, cfg: ANNConfig, input_low, input_high,
-              action_names=None, progress: bool = False) -> TrainResult:
+              action_names=None, progress: bool = False, validation=None, seed: int = 0) -> TrainResult:
     """Supervised training of the Q-ANN (eq. 6-7, or the `modern` ablation), early-stopped on
-    the accuracy over held-out states. Deterministic for ``cfg.seed``."""
+    the accuracy over ``validation`` = (x, y) (the pipeline: the teacher's labels on the
+    validation worlds), or, when None, over the held-out ``cfg.val_share`` of the states.
+    Deterministic for ``seed``."""
     deterministic_torch()
-    x = np.asarray(x, dtype=np.float32)
-    y = np.asarray(y, dtype=np.int64)
-    val = split_by_state(state_ids, cfg.val_share, cfg.seed) if cfg.val_share > 0 else np.zeros(len(y), bool)
-    xt, yt, xv, yv = x[~val], y[~val], x[val], y[val]
+    x = np.array(x, dtype=np.float32)  # copies: torch needs writable arrays (parquet's are read-only)
+    y = np.array(y, dtype=np.int64)
+    if validation is not None:
+        xt, yt = x, y
+        xv, yv = np.array(validation[0], dtype=np.float32), np.array(validation[1], dtype=np.int64)
+    else:
+        val = split_by_state(state_ids, cfg.val_share, seed) if cfg.val_share > 0 else np.zeros(len(y), bool)
+        xt, yt, xv, yv = x[~val], y[~val], x[val], y[val]
     if len(yt) == 0:
         raise ValueError("no training samples left after the validation split")
-    model = _init_model(cfg, xt, yt, input_low, input_high)
+    model = _init_model(cfg, xt, yt, input_low, input_high, seed)
     xt_t, yt_t = torch.as_tensor(xt), torch.as_tensor(yt)
-    gen = torch.Generator().manual_seed(cfg.seed)
+    gen = torch.Generator().manual_seed(seed)
     if cfg.trainer == "paper":
         opt = torch.optim.SGD(model.hidden.parameters(), lr=cfg.lr_hidden)  # steepest descent, eq. (6)
     else:

@@ -166,7 +166,12 @@ def cmd_evaluate(args) -> int:
     # on a user's maps the perturbations run only when asked for
     e_cfg = replace(e_cfg, perturbations=tuple(PerturbationConfig.from_text(t) for t in args.perturb or ()))
     paths = Paths(params)
-    files = model_files(paths, args.models)
+    from .seeds import seeds_of
+
+    if args.models:  # a user's folder: one set of files
+        files = {0: model_files(paths, args.models)}
+    else:  # the pipeline's, every training seed
+        files = {s: model_files(paths.seed(s)) for s in seeds_of(params)}
     outputs = EvalOutputs.in_dir(paths, args.out)
     try:
         worlds, bad = load_worlds_for_eval(args.worlds, cfg.env.robot.radius, e_cfg.on_invalid_world)

@@ -40,16 +40,15 @@ def _zoo_hyperparams() -> dict[str, Any]:
     return {"learning_rate": 0.00063, "buffer_size": 50000, "learning_starts": 1000, "batch_size": 128,
             "gamma": 0.99, "train_freq": 4, "gradient_steps": 1, "target_update_interval": 250,
             "exploration_fraction": 0.12, "exploration_initial_eps": 1.0, "exploration_final_eps": 0.05,
-            "policy_kwargs": {"net_arch": [256, 256]}}
+            "policy_kwargs": {"net_arch": [64, 64]}}
 
 
 @dataclass(frozen=True)
 class DQNConfig:
-    total_timesteps: int = 200_000  # env steps of training (see conf/dqn/default.yaml)
-    seed: int = 0
+    total_timesteps: int = 100_000  # env steps of training per seed (see conf/dqn/default.yaml)
     max_steps: int = 500  # per training episode (time-outs bootstrap: SB3 handles truncation)
     eval_freq: int = 10_000  # env steps between EvalCallback evaluations
-    eval_tasks: int = 10  # training tasks the EvalCallback runs (first of each world, cycling)
+    eval_tasks: int = 100  # validation tasks the EvalCallback runs (worlds interleaved); the best is kept
     hyperparams: dict[str, Any] = field(default_factory=_zoo_hyperparams)  # SB3's DQN(...) keyword arguments
 
     def check(self, prefix: str) -> None:
@@ -108,34 +107,54 @@ class TrainingTasksEnv(gym.Env):
         return self._scale(obs), r, term, trunc, info
 
 
-def train_dqn(worlds, env_cfg, reward_cfg, cfg: DQNConfig, progress: bool = False):
-    """Train SB3's DQN; returns the model, the EvalCallback's curve and the wall time."""
+def train_dqn(worlds, env_cfg, reward_cfg, cfg: DQNConfig, progress: bool = False, validation=None, seed: int = 0):
+    """Train SB3's DQN; an EvalCallback every ``cfg.eval_freq`` steps runs the greedy policy on
+    (at most ``cfg.eval_tasks`` of) the ``validation`` worlds' tasks (the training worlds' when
+    None), and the policy of the best success rate (ties: the later) is the one kept. Returns the
+    model (the kept weights in its policy), the evaluation curve, the kept step and the wall time."""
+    import copy
+
     from stable_baselines3 import DQN
-    from stable_baselines3.common.callbacks import EvalCallback
+    from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
     from stable_baselines3.common.monitor import Monitor
 
     deterministic_torch()
     ecfg = replace(env_cfg, max_steps=cfg.max_steps)
     env = Monitor(TrainingTasksEnv(worlds, ecfg, reward_cfg))
-    eval_tasks = task_cycle(worlds)[: cfg.eval_tasks]
-    eval_env = Monitor(TrainingTasksEnv(worlds, ecfg, reward_cfg, tasks=eval_tasks))
-    eval_env.reset(seed=cfg.seed + 1)  # seeds the eval worlds' generators (sonar noise, if any)
+    selection = validation or worlds
+    eval_tasks = task_cycle(selection)[: cfg.eval_tasks]
+    eval_env = Monitor(TrainingTasksEnv(selection, ecfg, reward_cfg, tasks=eval_tasks))
+    eval_env.reset(seed=seed + 1)  # seeds the eval worlds' generators (sonar noise, if any)
     hp = dict(cfg.hyperparams)
     hp["policy_kwargs"] = {"net_arch": net_arch(cfg)}
-    model = DQN("MlpPolicy", env, device="cpu", seed=cfg.seed, verbose=0, **hp)
+    model = DQN("MlpPolicy", env, device="cpu", seed=seed, verbose=0, **hp)
+    kept = {"success": -1.0, "timestep": cfg.total_timesteps, "state": None}  # no evaluation: the final weights
+
+    class KeepBest(BaseCallback):
+        def _on_step(self) -> bool:
+            succ = self.parent.evaluations_successes[-1] if self.parent.evaluations_successes else []
+            rate = float(np.mean(succ)) if len(succ) else -1.0
+            if rate >= kept["success"]:
+                kept.update(success=rate, timestep=int(self.num_timesteps),
+                            state=copy.deepcopy(self.model.policy.state_dict()))
+            return True
+
     with tempfile.TemporaryDirectory() as log_dir:  # EvalCallback keeps its history only with a log path
         callback = EvalCallback(eval_env, n_eval_episodes=len(eval_tasks), eval_freq=cfg.eval_freq,
-                                deterministic=True, log_path=log_dir, best_model_save_path=None, verbose=0)
+                                deterministic=True, log_path=log_dir, best_model_save_path=None, verbose=0,
+                                callback_after_eval=KeepBest())
         start = time.perf_counter()
         model.learn(total_timesteps=cfg.total_timesteps, callback=callback, progress_bar=progress)
         wall = time.perf_counter() - start
+    if kept["state"] is not None:
+        model.policy.load_state_dict(kept["state"])
     curve = []
     for k, ts in enumerate(callback.evaluations_timesteps):
         succ = callback.evaluations_successes[k] if k < len(callback.evaluations_successes) else []
         curve.append({"timestep": int(ts), "mean_reward": float(np.mean(callback.evaluations_results[k])),
                       "mean_length": float(np.mean(callback.evaluations_length[k])),
                       "success_rate": float(np.mean(succ)) if len(succ) else None})
-    return model, curve, wall
+    return model, curve, kept["timestep"], wall
 
 
 META_NAME = "qann_meta.json"

@@ -19,7 +19,16 @@ import pandas as pd
 from .config import require
 from .controllers import run_episode
 from .errors import QannError
-from .methods import BASELINE, BY_NAME, METHOD_NAMES, METHODS, PAIRED
+from .methods import (
+    BASELINE,
+    BY_NAME,
+    MAIN,
+    METHOD_NAMES,
+    METHODS,
+    OPTIMAL,
+    PAIRS,
+    REFERENCE_SEED,
+)
 
 
 @dataclass(frozen=True)
@@ -117,13 +126,17 @@ class EvaluationError(QannError, ValueError):
     """A model file a requested method needs is missing or broken, or no world is usable."""
 
 
-def load_controllers(methods, files: dict[str, Path], env_cfg, cfg: EvaluateConfig) -> dict:
-    """Every requested controller, or an :class:`EvaluationError` before any episode runs."""
+def check_files(methods, files: dict[str, Path]) -> None:
     missing = [str(files[m]) for m in methods if BY_NAME[m].artefact is not None and not files[m].is_file()]
     if missing:
         names = ", ".join(sorted({f.name for f in files.values()}))
         raise EvaluationError(f"model files not found: {', '.join(missing)} (a models folder holds {names}; "
                               "or leave those methods out)")
+
+
+def load_controllers(methods, files: dict[str, Path], env_cfg, cfg: EvaluateConfig) -> dict:
+    """Every requested controller, or an :class:`EvaluationError` before any episode runs."""
+    check_files(methods, files)
     try:
         return {m: BY_NAME[m].load(files.get(m), env_cfg, cfg) for m in methods}
     except QannError as exc:
@@ -203,49 +216,92 @@ class EvalOutputs:
                    out / paths.file_name("robustness"), out / paths.metrics_file("evaluate").name)
 
 
-def run_evaluation(worlds, files: dict[str, Path], env_cfg, reward_cfg, cfg: EvaluateConfig, outputs: EvalOutputs,
-                   progress: bool = False, extra: dict | None = None) -> dict:
-    """Controllers from ``files``, every task of ``worlds``, the summary (plus ``extra``); the
-    files written only once everything has run."""
-    controllers = load_controllers(cfg.methods, files, env_cfg, cfg)
-    episodes, traj, perturbed = evaluate_worlds(worlds, controllers, env_cfg, reward_cfg, cfg, progress=progress)
+def run_evaluation(worlds, files_by_seed: dict[int, dict[str, Path]], env_cfg, reward_cfg, cfg: EvaluateConfig,
+                   outputs: EvalOutputs, progress: bool = False, extra: dict | None = None, jobs: int = 1) -> dict:
+    """Every method on every task of ``worlds``: each learned one once per training seed (its
+    files in ``files_by_seed[seed]``), the references once (seed column -1); the summary over
+    seeds (plus ``extra``). Every model file is checked before any episode runs; the files are
+    written only once everything has run."""
+    from .seeds import per_seed
+
+    learned = [m for m in cfg.methods if BY_NAME[m].artefact is not None]
+    refs = [m for m in cfg.methods if BY_NAME[m].artefact is None]
+    seeds = list(files_by_seed)
+    if learned:
+        for files in files_by_seed.values():
+            check_files(learned, files)
+    keys = ([REFERENCE_SEED] if refs else []) + (seeds if learned else [])
+
+    def one(key: int):
+        methods, files = (refs, {}) if key == REFERENCE_SEED else (learned, files_by_seed[key])
+        controllers = load_controllers(methods, files, env_cfg, cfg)
+        # trajectories: the references and the first training seed
+        c = cfg if key == keys[0] or (learned and key == seeds[0]) else replace(cfg, trajectory_worlds=0)
+        ep, tr, pe = evaluate_worlds(worlds, controllers, env_cfg, reward_cfg, c, progress=progress and jobs == 1)
+        if key != keys[0]:
+            tr = tr[tr["method"] != OPTIMAL.name]
+        return ep.assign(seed=key), tr.assign(seed=key), pe.assign(seed=key)
+
+    results = per_seed(one, keys, jobs, "evaluate", progress)
+    episodes, traj, perturbed = (pd.concat([r[k] for r in results], ignore_index=True) for k in range(3))
     summary = summarize(episodes, cfg)
     summary["worlds"] = len(worlds)
+    summary["seeds"] = seeds
     summary["robustness"] = robustness(episodes, perturbed, cfg)
     summary.update(extra or {})
     write_results(outputs, episodes, traj, perturbed, summary)
     return summary
 
 
-def summarize(episodes: pd.DataFrame, cfg: EvaluateConfig) -> dict:
-    from .metrics import method_metrics, paired
+def unvisited_tasks(episodes: pd.DataFrame) -> pd.DataFrame:
+    """The episodes of the (seed, world, task)s where Q-learning only met a state its table
+    never visited (any method's rows of those tasks; the references' rows of any seed)."""
+    q = episodes[(episodes["method"] == BASELINE) & (episodes["unvisited_share"].astype(float) > 0)]
+    keys = set(zip(q["seed"], q["world"], q["task"]))
+    tasks = set(zip(q["world"], q["task"]))
+    seeded = [(s, w, t) in keys for s, w, t in zip(episodes["seed"], episodes["world"], episodes["task"])]
+    ref = [(s == REFERENCE_SEED and (w, t) in tasks) for s, w, t in zip(episodes["seed"], episodes["world"], episodes["task"])]
+    return episodes[np.array(seeded) | np.array(ref)]
 
-    out = {"methods": {}, "paired": {}}
+
+def summarize(episodes: pd.DataFrame, cfg: EvaluateConfig) -> dict:
+    """Per method the figures over seeds x worlds; every pair of :data:`PAIRS`, paired by task
+    within each seed; the same pair of the paper's main claim on the tasks where Q-learning only
+    met unvisited states (C3)."""
+    from .metrics import method_metrics_over_seeds, paired_over_seeds
+
+    out = {"methods": {}, "paired": {}, "unvisited_tasks": {}}
     present = set(episodes["method"])
     for m in [m for m in METHOD_NAMES if m in present]:
         d = episodes[episodes["method"] == m]
-        out["methods"][m] = method_metrics(d, cfg.bootstrap_samples, cfg.seed)
+        out["methods"][m] = method_metrics_over_seeds(d, cfg.bootstrap_samples, cfg.seed)
         if m == BASELINE:  # share of all its steps (not a mean of per-episode shares)
             unvisited = (d["unvisited_share"].astype(float) * d["steps"]).sum()
             out["methods"][m]["unvisited_share"] = float(unvisited / d["steps"].sum())
-    for a in PAIRED:
-        p = paired(episodes, a, BASELINE, cfg.bootstrap_samples, cfg.seed)
-        if p is not None:
-            out["paired"][f"{a}_vs_{BASELINE}"] = p
+    for a, b in PAIRS:
+        if a in present and b in present:
+            out["paired"][f"{a}_vs_{b}"] = paired_over_seeds(episodes, a, b, cfg.bootstrap_samples, cfg.seed)
+    if BASELINE in present:
+        sub = unvisited_tasks(episodes)
+        out["unvisited_tasks"]["episodes"] = int((sub["method"] == BASELINE).sum())
+        for a in [m for m in (MAIN, "ann_only", "dqn") if m in present]:
+            if len(sub):
+                out["unvisited_tasks"][f"{a}_vs_{BASELINE}"] = paired_over_seeds(sub, a, BASELINE, cfg.bootstrap_samples,
+                                                                                cfg.seed)
     return out
 
 
 def robustness(episodes: pd.DataFrame, perturbed: pd.DataFrame, cfg: EvaluateConfig) -> dict:
     """Per sensor condition (nominal first) and method: success and collision rates, SPL, each
     with its bootstrap interval over worlds."""
-    from .metrics import method_metrics
+    from .metrics import method_metrics_over_seeds
 
     out = {}
     frames = [(NOMINAL, episodes)] + [(p.name, perturbed[perturbed["perturbation"] == p.name]) for p in cfg.perturbations]
     for cname, df in frames:
         out[cname] = {}
         for m in [m for m in METHOD_NAMES if m in set(df["method"])]:
-            mm = method_metrics(df[df["method"] == m], cfg.bootstrap_samples, cfg.seed)
+            mm = method_metrics_over_seeds(df[df["method"] == m], cfg.bootstrap_samples, cfg.seed)
             out[cname][m] = {k: mm[k] for k in ("success_rate", "collision_rate", "spl")}
     return out
 

@@ -46,14 +46,22 @@ def tables_frame(table: QTable, quantizer: Quantizer) -> pd.DataFrame:
     return df
 
 
-def gather_samples(table: QTable, worlds, env_cfg: EnvConfig, cfg: ExportConfig, quantizer: Quantizer) -> pd.DataFrame:
+def _label(obs: np.ndarray, table: QTable, quantizer: Quantizer, goal_radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """State ids and labels: the state's greedy action, or stop where the stop rule holds."""
+    ids = quantizer.state_ids(obs)
+    label = greedy_actions(table.q)[ids].copy()
+    label[obs[:, 8] < goal_radius] = STOP  # the stop rule
+    return ids, label
+
+
+def greedy_samples(table: QTable, worlds, env_cfg: EnvConfig, cfg: ExportConfig, quantizer: Quantizer):
+    """The observations of the greedy table's rollouts on every task of ``worlds`` (each state at
+    most ``cfg.max_state_repeats`` times per rollout): (obs (n, 10), meta (n, 3): world, task, 0)."""
     from .envs import PioneerNavEnv
     from .qlearning import greedy_rollout
 
-    greedy = greedy_actions(table.q)
-    visits = table.visits.sum(axis=1)
     rows_obs: list[np.ndarray] = []
-    rows_meta: list[tuple[int, int, int]] = []  # world, task, source (0 greedy, 1 training)
+    rows_meta: list[tuple[int, int, int]] = []
     rollout_env_cfg = replace(env_cfg, max_steps=cfg.greedy_max_steps)
     for w, world in enumerate(worlds):
         env = PioneerNavEnv(world=world, config=rollout_env_cfg)
@@ -69,22 +77,37 @@ def gather_samples(table: QTable, worlds, env_cfg: EnvConfig, cfg: ExportConfig,
                     rows_meta.append((w, t, 0))
 
             greedy_rollout(env, table.q, table.visits, quantizer, t, record=record)
-    greedy_obs = np.array(rows_obs, dtype=np.float32).reshape(-1, 10)
-    obs = np.concatenate([greedy_obs, table.recent_obs.astype(np.float32)])
-    meta = np.concatenate([np.array(rows_meta, dtype=np.int64).reshape(-1, 3),
-                           np.column_stack([table.recent_meta[:, :2], np.ones(len(table.recent_meta), np.int64)])])
-    ids = quantizer.state_ids(obs)
-    label = greedy[ids].copy()
-    label[obs[:, 8] < env_cfg.goal_radius] = STOP  # the stop rule
+    return np.array(rows_obs, dtype=np.float32).reshape(-1, 10), np.array(rows_meta, dtype=np.int64).reshape(-1, 3)
+
+
+def _frame(obs, meta, table: QTable, quantizer: Quantizer, goal_radius: float, sources: list[str]) -> pd.DataFrame:
+    ids, label = _label(obs, table, quantizer, goal_radius)
     df = pd.DataFrame(obs, columns=OBS_COLUMNS)
     df["state_id"] = ids
-    df["visits"] = visits[ids].astype(np.int64)
+    df["visits"] = table.visits.sum(axis=1)[ids].astype(np.int64)
     df["label"] = label.astype(np.int8)
     df["label_name"] = pd.Categorical.from_codes(label, categories=list(ACTION_NAMES))
-    df["source"] = pd.Categorical.from_codes(meta[:, 2], categories=["greedy", "training"])
+    df["source"] = pd.Categorical.from_codes(meta[:, 2], categories=sources)
     df["world"] = meta[:, 0].astype(np.int16)
     df["task"] = meta[:, 1].astype(np.int16)
     return df.drop_duplicates(subset=OBS_COLUMNS).reset_index(drop=True)
+
+
+def gather_samples(table: QTable, worlds, env_cfg: EnvConfig, cfg: ExportConfig, quantizer: Quantizer) -> pd.DataFrame:
+    """The ANN's training set: the greedy rollouts on the training worlds and the observations
+    of the last training episodes, each labelled by the table."""
+    greedy_obs, greedy_meta = greedy_samples(table, worlds, env_cfg, cfg, quantizer)
+    obs = np.concatenate([greedy_obs, table.recent_obs.astype(np.float32)])
+    meta = np.concatenate([greedy_meta,
+                           np.column_stack([table.recent_meta[:, :2], np.ones(len(table.recent_meta), np.int64)])])
+    return _frame(obs, meta, table, quantizer, env_cfg.goal_radius, ["greedy", "training"])
+
+
+def validation_samples(table: QTable, worlds, env_cfg: EnvConfig, cfg: ExportConfig, quantizer: Quantizer) -> pd.DataFrame:
+    """The table's greedy rollouts on the validation worlds, labelled by it: what the ANN's early
+    stopping measures (how well it copies its teacher where neither was trained)."""
+    obs, meta = greedy_samples(table, worlds, env_cfg, cfg, quantizer)
+    return _frame(obs, meta, table, quantizer, env_cfg.goal_radius, ["greedy"])
 
 
 def samples_summary(df: pd.DataFrame) -> dict:

@@ -63,6 +63,7 @@ METHODS = (
     Method("q_only", "Q-learning only", "#d62728", "qtable", _q_only),
     Method("q_ann", "Q-ANN (supervised)", "#9467bd", "qann", _ann),
     Method("q_ann_retrained", "Q-ANN (retrained)", "#1f77b4", "qann_retrained", _ann),
+    Method("ann_only", "ANN only", "#17becf", "ann_only", _ann),
     Method("dqn", "DQN (SB3)", "#ff7f0e", "dqn", _dqn),
     Method("straight_to_goal", "straight-to-goal", "#8c564b", None, _straight),
     Method("random", "random", "#7f7f7f", None, _random),
@@ -70,9 +71,11 @@ METHODS = (
 OPTIMAL = Method("optimal", "optimal (planner)", "#2ca02c", None, None)  # in trajectories and figures only
 METHOD_NAMES = tuple(m.name for m in METHODS)
 BY_NAME = {m.name: m for m in (*METHODS, OPTIMAL)}
-# the comparisons of the paper's claim: each against Q-learning only, paired by task
-PAIRED = ("q_ann", "q_ann_retrained", "dqn")
 BASELINE = "q_only"
+# the paired comparisons (a, b), by task within each seed: the claims' and their context
+PAIRS = (("q_ann", BASELINE), ("q_ann_retrained", BASELINE), ("q_ann_retrained", "ann_only"), ("ann_only", BASELINE),
+         ("dqn", BASELINE))
+REFERENCE_SEED = -1  # the seed column of the methods that are not trained
 MAIN = "q_ann_retrained"  # the paper's method: the verdict's subject and a sweep's objective
 LEARNED = tuple(m.name for m in METHODS if m.artefact is not None)
 

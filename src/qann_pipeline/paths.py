@@ -14,7 +14,10 @@ from typing import Any
 from .config import from_mapping
 
 # The pipeline's stages in run order; dvc.yaml lists them in this order (a test checks it).
-STAGES = ("generate_worlds", "qlearn", "export_qtable", "train_ann", "retrain_ann", "train_dqn", "evaluate", "report")
+STAGES = ("generate_worlds", "qlearn", "export_qtable", "train_ann", "retrain_ann", "ann_only", "train_dqn", "evaluate",
+          "report")
+# The artefacts of one training seed: each in its folder's seed_<s>/
+PER_SEED = ("qtable", "tables", "samples", "validation_samples", "qann", "qann_retrained", "ann_only", "dqn")
 
 
 @dataclass(frozen=True)
@@ -22,9 +25,14 @@ class PathsConfig:
     """Relative paths; folders first, then the files inside them (see conf/paths/default.yaml)."""
 
     train_worlds: str  # folder of the training worlds (qann-world/1 files)
-    unseen_worlds: str  # folder of the unseen (test) worlds
-    qtable_dir: str  # Q-table and its export
-    models: str  # torch state_dicts (weights only) and the DQN zip
+    test_worlds: str  # folder of the unseen (test) worlds: read by evaluate and report only
+    validation_worlds: str  # folder of the validation worlds: every selection is made on them
+    qtable_dir: str  # qlearn: the Q-tables, one seed_<s>/ each
+    export_dir: str  # export_qtable: the lookup tables and the ANN's samples
+    qann_dir: str  # train_ann: the supervised Q-ANNs (torch state_dicts, weights only)
+    qann_retrained_dir: str  # retrain_ann: the retrained Q-ANNs
+    ann_only_dir: str  # ann_only: the ANN-only arm
+    dqn_dir: str  # train_dqn: SB3's DQN zips
     reports: str  # report.md and figures/ (committed)
     metrics: str  # one JSON per stage (committed)
     headline: str  # one small JSON per method: what `dvc metrics show` shows
@@ -35,8 +43,10 @@ class PathsConfig:
     qtable: str  # the Q-table (npz, no pickle)
     tables: str  # the four lookup tables (parquet)
     samples: str  # the ANN's training samples (parquet)
+    validation_samples: str  # the table's labels on the validation worlds: the ANN's early stopping
     qann: str  # the supervised Q-ANN
     qann_retrained: str  # the retrained Q-ANN
+    ann_only: str  # the ANN-only arm (the Q-ANN's network trained by the reward rule alone)
     dqn: str  # SB3's DQN zip
     episodes: str  # evaluation: one row per episode (CSV)
     trajectories: str  # evaluation: (x, y) per step on the first worlds (CSV)
@@ -48,10 +58,10 @@ class PathsConfig:
     retrain_ann_curve: str  # retraining: one row per episode
     retrain_ann_evals: str  # retraining: one row per greedy evaluation
     train_dqn_curve: str  # DQN: one row per EvalCallback evaluation
+    ann_only_evals: str  # ANN-only: one row per validation evaluation
+    learning_speed: str  # every learner's validation success against env steps, per seed
 
 
-FOLDERS = ("train_worlds", "unseen_worlds", "qtable_dir", "models", "reports", "metrics", "headline", "timings",
-           "plots", "eval", "figures")
 
 
 class Paths:
@@ -63,6 +73,14 @@ class Paths:
         self.root = Path(root)
         for f in fields(PathsConfig):
             setattr(self, f.name, self.root / getattr(self.cfg, f.name))
+
+    def seed(self, s: int) -> "Paths":
+        """The same paths with every per-seed artefact in its folder's ``seed_<s>/``."""
+        out = Paths({"paths": self.cfg}, self.root)
+        for key in PER_SEED:
+            p = Path(getattr(self.cfg, key))
+            setattr(out, key, self.root / p.parent / f"seed_{s}" / p.name)
+        return out
 
     def metrics_file(self, stage: str) -> Path:
         """The stage's metrics (``metrics``/<stage>.json)."""

@@ -93,7 +93,6 @@ class ExportConfig:
 
 @dataclass(frozen=True)
 class QLearningConfig:
-    seed: int = 0  # seeds exploration and the envs' noise
     gamma: float = 0.9  # discount, eq. (2); the paper's value
     episodes: int = 1000  # per world (or per start point, see episodes_per)
     episodes_per: Literal["world", "start"] = "world"  # the unit that gets `episodes` episodes
@@ -116,7 +115,6 @@ class QLearningConfig:
         require(self.eval_every >= 1, f"{prefix}.eval_every", "must be >= 1")
         require(self.eval_max_steps >= 1, f"{prefix}.eval_max_steps", "must be >= 1")
         require(self.record_last >= 0, f"{prefix}.record_last", "must be >= 0")
-        require(self.seed >= 0, f"{prefix}.seed", "must be >= 0")
 
 
 def bellman_update(q: list[float], q_next: list[float] | None, action: int, reward: float, gamma: float,
@@ -268,6 +266,7 @@ class QLearningRun:
     kept_episode: int  # the episode after which the kept table was taken
     wall_time_s: float
     eval_time_s: float  # of wall_time_s, the greedy evaluations
+    kept_on_training: dict  # the kept table's greedy rates on the training tasks
 
     @property
     def q(self) -> np.ndarray:
@@ -279,8 +278,12 @@ class QLearningRun:
 
 
 def train(worlds: list, env_cfg: EnvConfig, reward_cfg: RewardConfig, q_cfg: QLearningConfig,
-          quant_cfg: QuantizationConfig, progress: bool = False) -> QLearningRun:
-    """Q-learning on the training worlds' tasks; deterministic for ``q_cfg.seed``."""
+          quant_cfg: QuantizationConfig, progress: bool = False, validation: list | None = None,
+          seed: int = 0) -> QLearningRun:
+    """Q-learning on the training worlds' tasks; deterministic for ``seed`` (exploration and the
+    envs' noise). The greedy
+    evaluations that choose the kept table run on the ``validation`` worlds' tasks (the
+    training worlds' when None); the kept table is also scored on the training tasks."""
     from .envs import PioneerNavEnv
 
     if not worlds or any(not w.tasks for w in worlds):
@@ -288,11 +291,12 @@ def train(worlds: list, env_cfg: EnvConfig, reward_cfg: RewardConfig, q_cfg: QLe
     train_env_cfg = replace(env_cfg, max_steps=q_cfg.max_steps)
     eval_env_cfg = replace(env_cfg, max_steps=q_cfg.eval_max_steps)
     envs = [PioneerNavEnv(world=w, config=train_env_cfg, reward=reward_cfg) for w in worlds]
-    eval_envs = [PioneerNavEnv(world=w, config=eval_env_cfg, reward=reward_cfg) for w in worlds]
-    ss = np.random.SeedSequence([q_cfg.seed, 7])
-    for env, child in zip(envs + eval_envs, ss.spawn(len(envs) + len(eval_envs))):
+    eval_envs = [PioneerNavEnv(world=w, config=eval_env_cfg, reward=reward_cfg) for w in (validation or worlds)]
+    train_eval_envs = [PioneerNavEnv(world=w, config=eval_env_cfg, reward=reward_cfg) for w in worlds]
+    ss = np.random.SeedSequence([seed, 7])
+    for env, child in zip(envs + eval_envs + train_eval_envs, ss.spawn(len(envs) + len(eval_envs) + len(worlds))):
         env.reset(seed=int(child.generate_state(1)[0]))
-    rnd = random.Random(q_cfg.seed)
+    rnd = random.Random(seed)
     quantizer = Quantizer(quant_cfg, (env_cfg.sonar.min_range, env_cfg.sonar.max_range), max_goal_distance(worlds))
     q = [[q_cfg.init_q] * N_MOTION_ACTIONS for _ in range(quantizer.n_states)]
     visits = [[0] * N_MOTION_ACTIONS for _ in range(quantizer.n_states)]
@@ -338,8 +342,9 @@ def train(worlds: list, env_cfg: EnvConfig, reward_cfg: RewardConfig, q_cfg: QLe
     recent_obs, recent_meta = recorder.arrays()
     table = QTable(np.array(keeper.q, dtype=np.float64), np.array(keeper.visits, dtype=np.int64), quant_cfg,
                    recent_obs, recent_meta)
+    on_training = GreedyEvaluator(train_eval_envs, quantizer, env_cfg.goal_radius)(keeper.q, keeper.visits)
     return QLearningRun(table, curve, greedy_curve, len(curve), converged_at, total_steps, keeper.episode,
-                        time.perf_counter() - start, evaluate.seconds)
+                        time.perf_counter() - start, evaluate.seconds, on_training)
 
 
 def summary(run: QLearningRun) -> dict:
@@ -357,11 +362,14 @@ def summary(run: QLearningRun) -> dict:
         "states_visited": visited,
         "states_visited_share": visited / n_states,
         "kept_episode": run.kept_episode,
-        # the kept table on the training tasks (selected on them: an optimistic figure)
+        # the kept table, greedy, on the tasks it was selected on (validation, or training if none)
         "greedy_success_rate": kept["success_rate"],
         "greedy_collision_rate": kept["collision_rate"],
         "greedy_timeout_rate": kept["timeout_rate"],
-        # the table after the last episode
+        # the kept table on the training tasks
+        "train_greedy_success_rate": run.kept_on_training["success_rate"],
+        "train_greedy_collision_rate": run.kept_on_training["collision_rate"],
+        # the table after the last episode (on the selection tasks)
         "last_greedy_success_rate": last["success_rate"],
         "last_greedy_collision_rate": last["collision_rate"],
         "last_greedy_timeout_rate": last["timeout_rate"],

@@ -14,37 +14,11 @@ import numpy as np
 import pandas as pd
 
 from .errors import MissingInputError, QannError
-from .methods import BASELINE, METHOD_NAMES, OPTIMAL, color, label
+from .methods import BASELINE, BY_NAME, METHOD_NAMES, OPTIMAL, color, label
 from .paths import STAGES
 
 PACKAGES = ("numpy", "pymunk", "gymnasium", "torch", "stable-baselines3", "hydra-core", "dvc", "pandas", "matplotlib")
 HEADLINE = {"success": "success_rate", "spl": "spl", "path_ratio": "path_ratio"}  # headline key: metric
-
-
-def verdict(pair: dict | None, name: str = "Q-ANN") -> tuple[str, str]:
-    """``holds`` / ``does not hold`` / ``not shown`` for "``name`` finds shorter paths than
-    Q-learning alone", from the paired path-length difference (``name`` - Q-only) on the tasks
-    both solved: its 95 % interval wholly below 0, wholly above 0, or containing 0."""
-    if not pair or pair.get("both_solved", 0) == 0 or pair["path_length_diff_m"]["value"] is None:
-        return "not shown", (f"The claim that {name} finds shorter paths than Q-learning alone is **not shown**: "
-                             "no unseen task was solved by both methods.")
-    d = pair["path_length_diff_m"]
-    lo, hi = d["ci95"]
-    n = pair["both_solved"]
-    ratio = pair["path_length_ratio"]["value"]
-    if lo is None or hi is None:
-        return "not shown", (f"The claim that {name} finds shorter paths than Q-learning alone is **not shown**: on "
-                             f"the {n} unseen tasks both solved its path is {d['value']:+.2f} m against Q-learning "
-                             "alone, with no interval.")
-    figures = (f"on the {n} unseen tasks both solved, {name}'s path is {d['value']:+.2f} m "
-               f"(95 % CI {lo:+.2f} to {hi:+.2f} m; ratio {ratio:.3f}) against Q-learning alone")
-    if hi < 0:
-        return "holds", f"The claim that {name} finds shorter paths than Q-learning alone **holds** here: {figures}."
-    if lo > 0:
-        return "does not hold", (f"The claim that {name} finds shorter paths than Q-learning alone **does not hold** "
-                                 f"here: {figures}.")
-    return "not shown", (f"The claim that {name} finds shorter paths than Q-learning alone is **not shown**: "
-                         f"{figures}; the interval contains 0.")
 
 
 def _fmt(m: dict | None, pct: bool = False, digits: int = 3) -> str:
@@ -67,13 +41,13 @@ def summary_table(ev: dict) -> str:
 
 
 def paired_table(ev: dict) -> str:
-    lines = ["| comparison | tasks both solved | path difference [m] | path ratio | shorter on | success difference |",
-             "|---|---|---|---|---|---|"]
+    lines = ["| comparison (a vs b) | success difference | SPL difference | tasks both solved | path ratio a/b | "
+             "a shorter on |", "|---|---|---|---|---|---|"]
     for key, p in ev.get("paired", {}).items():
-        a = key.removesuffix(f"_vs_{BASELINE}")
-        lines.append(f"| {label(a)} vs Q-learning only | {p['both_solved']} of {p['tasks']} | "
-                     f"{_fmt(p['path_length_diff_m'], digits=2)} | {_fmt(p['path_length_ratio'])} | "
-                     f"{_fmt(p['a_shorter_share'], True)} | {_fmt(p['success_rate_diff'], True)} |")
+        a, b = key.split("_vs_")
+        lines.append(f"| {label(a)} vs {label(b)} | {_fmt(p['success_rate_diff'], True)} | {_fmt(p['spl_diff'])} | "
+                     f"{p['both_solved']} of {p['tasks']} | {_fmt(p['path_length_ratio'])} | "
+                     f"{_fmt(p['a_shorter_share'], True)} |")
     return "\n".join(lines)
 
 
@@ -120,51 +94,93 @@ def trajectory_figure(world, traj: pd.DataFrame, task: int, title: str, path: Pa
     _save(fig, path)
 
 
+def _by_seed(path: Path):
+    """(seed, rows) of a per-seed curve CSV, or nothing when it is absent."""
+    if not Path(path).is_file():
+        return []
+    c = pd.read_csv(path)
+    return list(c.groupby("seed")) if "seed" in c.columns else [(0, c)]
+
+
 def curves_figure(paths, path: Path) -> None:
+    """Each learner's training curve, one line per training seed."""
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(11, 7.5))
     axes = fig.subplots(2, 2)
-    ax = axes[0, 0]
-    f = paths.qlearn_curve
-    if f.is_file():
-        c = pd.read_csv(f)
-        w = max(1, len(c) // 50)
-        ax.plot(c["episode"], c["success"].rolling(w, min_periods=1).mean(), label=f"training episodes (mean of {w})",
-                color="#999999")
-    f = paths.qlearn_greedy
-    if f.is_file():
-        g = pd.read_csv(f)
-        ax.plot(g["episode"], g["success_rate"], "o-", label="greedy table, success", color="#d62728")
-        ax.plot(g["episode"], g["timeout_rate"], "s--", label="greedy table, time-outs", color="#d62728", alpha=0.5)
-    ax.set(title="Q-learning (training tasks)", xlabel="episode", ylabel="rate", ylim=(0, 1))
-    ax.legend(fontsize=7)
-    ax = axes[0, 1]
-    f = paths.train_ann_curve
-    if f.is_file():
-        c = pd.read_csv(f)
-        ax.plot(c["epoch"], c["train_accuracy"], label="train")
-        if c["val_accuracy"].notna().any():
-            ax.plot(c["epoch"], c["val_accuracy"], label="held-out states")
-    ax.set(title="Q-ANN supervised training", xlabel="epoch", ylabel="accuracy")
-    ax.legend(fontsize=7)
-    ax = axes[1, 0]
-    f = paths.retrain_ann_evals
-    if f.is_file():
-        c = pd.read_csv(f)
-        ax.plot(c["episode"], c["success_rate"], "o-", label="success")
-        ax.plot(c["episode"], c["collision_rate"], "s--", label="collisions")
-        ax.plot(c["episode"], c["timeout_rate"], "^:", label="time-outs")
-    ax.set(title="Q-ANN retraining (training tasks)", xlabel="retraining episode", ylabel="rate", ylim=(0, 1))
-    ax.legend(fontsize=7)
-    ax = axes[1, 1]
-    f = paths.train_dqn_curve
-    if f.is_file():
-        c = pd.read_csv(f)
-        if c["success_rate"].notna().any():
-            ax.plot(c["timestep"], c["success_rate"], "o-", color="#ff7f0e", label="EvalCallback success")
-    ax.set(title="DQN (EvalCallback on training tasks)", xlabel="env step", ylabel="success rate", ylim=(0, 1))
-    ax.legend(fontsize=7)
+    panels = [
+        (axes[0, 0], paths.qlearn_greedy, "episode", "success_rate", color("q_only"),
+         "Q-learning: greedy table on the validation tasks", "episode"),
+        (axes[0, 1], paths.train_ann_curve, "epoch", "val_accuracy", color("q_ann"),
+         "Q-ANN supervised: accuracy on the validation samples", "epoch"),
+        (axes[1, 0], paths.retrain_ann_evals, "episode", "success_rate", color("q_ann_retrained"),
+         "Q-ANN retraining: validation success", "retraining episode"),
+        (axes[1, 1], paths.train_dqn_curve, "timestep", "success_rate", color("dqn"),
+         "DQN: EvalCallback on the validation tasks", "env step"),
+    ]
+    for ax, f, x, y, col, title, xlabel in panels:
+        for k, (s, c) in enumerate(_by_seed(f)):
+            if y in c and c[y].notna().any():
+                ax.plot(c[x], c[y], "o-", ms=3, lw=1, color=col, alpha=0.7, label="one line per seed" if k == 0 else None)
+        ax.set(title=title, xlabel=xlabel, ylim=(0, 1))
+        ax.title.set_fontsize(9)
+        if ax.lines:
+            ax.legend(fontsize=7)
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def learning_speed(paths, grid_points: int = 60) -> pd.DataFrame:
+    """Validation success against env steps for every learner, each seed's curve interpolated
+    onto one grid (held flat after its last evaluation), then the mean and a 95 % t-interval
+    over seeds. Q-learning: the greedy table's evaluations; Q-ANN: the supervised network at its
+    table's step count, then along retraining; ANN-only and DQN: their own evaluations."""
+    from scipy import stats
+
+    curves: dict[str, dict[int, tuple[np.ndarray, np.ndarray]]] = {}
+    steps_at: dict[int, pd.DataFrame] = {}
+    for s, c in _by_seed(paths.qlearn_curve):
+        steps_at[s] = pd.DataFrame({"episode": c["episode"] + 1, "steps": c["steps"].cumsum()})
+    for s, g in _by_seed(paths.qlearn_greedy):
+        if s in steps_at:
+            x = np.interp(g["episode"], steps_at[s]["episode"], steps_at[s]["steps"])
+            curves.setdefault("q_only", {})[s] = (x, g["success_rate"].to_numpy(float))
+    for s, g in _by_seed(paths.retrain_ann_evals):
+        if s in steps_at and "steps" in g:
+            base = float(steps_at[s]["steps"].iloc[-1])
+            curves.setdefault("q_ann_retrained", {})[s] = (base + g["steps"].to_numpy(float), g["success_rate"].to_numpy(float))
+    for s, g in _by_seed(paths.ann_only_evals):
+        curves.setdefault("ann_only", {})[s] = (g["steps"].to_numpy(float), g["success_rate"].to_numpy(float))
+    for s, g in _by_seed(paths.train_dqn_curve):
+        g = g.dropna(subset=["success_rate"])
+        if len(g):
+            curves.setdefault("dqn", {})[s] = (g["timestep"].to_numpy(float), g["success_rate"].to_numpy(float))
+    rows = []
+    for m, per in curves.items():
+        top = max(float(x.max()) for x, _ in per.values())
+        grid = np.linspace(0.0, top, grid_points)
+        ys = np.array([np.where(grid < x.min(), np.nan, np.interp(grid, x, y)) for x, y in per.values()])
+        for k, g in enumerate(grid):
+            col = ys[:, k][~np.isnan(ys[:, k])]
+            if not len(col):
+                continue
+            half = float(stats.t.ppf(0.975, len(col) - 1) * col.std(ddof=1) / np.sqrt(len(col))) if len(col) > 1 else 0.0
+            rows.append({"method": m, "steps": float(g), "mean": float(col.mean()), "lo": float(col.mean() - half),
+                         "hi": float(col.mean() + half), "seeds": int(len(col))})
+    return pd.DataFrame(rows, columns=["method", "steps", "mean", "lo", "hi", "seeds"])
+
+
+def learning_speed_figure(speed: pd.DataFrame, path: Path) -> None:
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(8, 4.5))
+    ax = fig.add_subplot()
+    for m, g in speed.groupby("method", sort=False):
+        ax.plot(g["steps"], g["mean"], color=color(m), label=label(m))
+        ax.fill_between(g["steps"], g["lo"], g["hi"], color=color(m), alpha=0.2)
+    ax.set(xlabel="env steps of training", ylabel="validation success", ylim=(0, 1),
+           title="Learning speed: mean over seeds, 95 % t-interval")
+    ax.legend(fontsize=8)
     fig.tight_layout()
     _save(fig, path)
 
@@ -173,7 +189,7 @@ def summary_figure(ev: dict, path: Path) -> None:
     from matplotlib.figure import Figure
 
     methods = list(ev["methods"])
-    fig = Figure(figsize=(10, 3.6))
+    fig = Figure(figsize=(10, 3.8))
     axes = fig.subplots(1, 3)
     for ax, key, title in zip(axes, ("success_rate", "spl", "path_ratio"), ("success rate", "SPL", "path ratio (successes)")):
         vals, los, his = [], [], []
@@ -184,11 +200,28 @@ def summary_figure(ev: dict, path: Path) -> None:
             vals.append(val)
             los.append(val - lo)
             his.append(hi - val)
-        ax.bar(range(len(methods)), vals, yerr=[los, his], color=[color(m) for m in methods], capsize=3)
+        ax.bar(range(len(methods)), vals, yerr=[los, his], color=[color(m) for m in methods], capsize=3, alpha=0.85)
+        for i, m in enumerate(methods):  # each training seed's figure as a dot
+            per = [p for p in (ev["methods"][m][key].get("per_seed") or {}).values() if p is not None]
+            ax.plot([i] * len(per), per, "o", color="black", ms=3, alpha=0.7)
         ax.set_xticks(range(len(methods)), [label(m) for m in methods], rotation=40, ha="right", fontsize=7)
-        ax.set_title(title + " (95 % CI over worlds)", fontsize=9)
+        ax.set_title(title + " (95 % CI, seeds x worlds)", fontsize=9)
     fig.tight_layout()
     _save(fig, path)
+
+
+def per_seed_table(ev: dict) -> str:
+    """Success and SPL of every learned method per training seed."""
+    seeds = [str(s) for s in ev.get("seeds", [])]
+    learned = [m for m in ev["methods"] if m in BY_NAME and BY_NAME[m].artefact is not None]
+    if not seeds or not learned:
+        return ""
+    lines = ["| method | " + " | ".join(f"seed {s}" for s in seeds) + " |", "|---|" + "---|" * len(seeds)]
+    for m in learned:
+        sr, spl = ev["methods"][m]["success_rate"]["per_seed"], ev["methods"][m]["spl"]["per_seed"]
+        cells = [f"{100 * sr[s]:.1f} % / {spl[s]:.3f}" if sr.get(s) is not None else "n/a" for s in seeds]
+        lines.append(f"| {label(m)} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
 
 
 def robustness_table(ev: dict) -> str:
@@ -246,28 +279,55 @@ def _read(path: Path) -> dict:
         raise ReportError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") from None
 
 
-def headline(ev: dict, verdicts: dict[str, str]) -> dict[str, dict]:
-    """Per method: success, SPL, path ratio, and the verdict on its paired claim where it has
-    one; what `dvc metrics show` prints, one row per method."""
+def headline(ev: dict, claims: dict) -> dict[str, dict]:
+    """Per method: success, SPL, path ratio (means over seeds); the paper's method also carries
+    the claims' verdicts. What `dvc metrics show` prints, one row per method."""
+    from .methods import MAIN
+
     out = {}
     for m, v in ev["methods"].items():
         out[m] = {k: (None if v[metric]["value"] is None else round(v[metric]["value"], 4)) for k, metric in HEADLINE.items()}
-        if m in verdicts:
-            out[m]["shorter_paths"] = verdicts[m]
+        if m == MAIN:
+            out[m].update({k: c["verdict"] for k, c in claims.items()})
     return out
 
 
+def _seeds_table(metrics: dict, rows: list[tuple[str, str, callable]]) -> str:
+    """One row per (label, stage, figure of a seed's metrics), one column per seed."""
+    seeds = sorted({s for m in metrics.values() for s in (m.get("seeds") or {})}, key=int)
+    lines = ["| | " + " | ".join(f"seed {s}" for s in seeds) + " |", "|---|" + "---|" * len(seeds)]
+    for text, stage, fig in rows:
+        per = metrics.get(stage, {}).get("seeds") or {}
+        cells = []
+        for s in seeds:
+            try:
+                cells.append(fig(per[s]))
+            except (KeyError, TypeError):
+                cells.append("n/a")
+        lines.append(f"| {text} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def _pct(x) -> str:
+    return "n/a" if x is None else f"{100 * x:.0f} %"
+
+
 def build_report(cfg, paths, n_trajectory_figures: int = 3) -> dict:
-    """Write the report, its figures and the headline metrics; returns the verdicts. ``cfg``: a
-    composed config mapping or a PipelineConfig."""
+    """Write the report, its figures, the learning-speed curves and the headline metrics;
+    returns the claims' verdicts. ``cfg``: a composed config mapping or a PipelineConfig."""
     import os
 
-    from .io import atomic_write_dir, atomic_write_json, atomic_write_text
+    from .claims import RULE, claim_lines, claims
+    from .io import (
+        atomic_write_csv,
+        atomic_write_dir,
+        atomic_write_json,
+        atomic_write_text,
+    )
     from .settings import load_config
     from .worlds import load_world
 
     cfg = load_config(cfg)
-
     metrics = {s: _read(paths.metrics_file(s)) for s in STAGES if s != "report"}
     ev = metrics["evaluate"]
     if not ev:
@@ -278,10 +338,13 @@ def build_report(cfg, paths, n_trajectory_figures: int = 3) -> dict:
     fig_link = Path(os.path.relpath(figures, paths.report.parent))
     summary_figure(ev, figures / "summary.png")
     curves_figure(paths, figures / "learning_curves.png")
+    speed = learning_speed(paths)
+    atomic_write_csv(paths.learning_speed, speed)
+    learning_speed_figure(speed, figures / "learning_speed.png")
     traj = pd.read_csv(paths.trajectories)
     traj_figs = []
     for name in list(dict.fromkeys(traj["world"]))[:n_trajectory_figures]:
-        wpath = paths.unseen_worlds / f"{name}.json"
+        wpath = paths.test_worlds / f"{name}.json"
         if not wpath.is_file():
             continue
         world = load_world(wpath, check_reachable=False)
@@ -291,97 +354,96 @@ def build_report(cfg, paths, n_trajectory_figures: int = 3) -> dict:
             lambda g: float(np.hypot(np.diff(g["x"]), np.diff(g["y"])).sum()), include_groups=False)
         task = int(opt.idxmax()) if len(opt) else 0
         f = figures / f"trajectories_{name}.png"
-        trajectory_figure(world, d, task, f"unseen {name}, task {task}", f)
+        trajectory_figure(world, d, task, f"test {name}, task {task} (first training seed)", f)
         traj_figs.append(f)
-    pairs = ev.get("paired", {})
-    main_label, main_sentence = verdict(pairs.get(f"q_ann_retrained_vs_{BASELINE}"), "the retrained Q-ANN")
-    sup_label, sup_sentence = verdict(pairs.get(f"q_ann_vs_{BASELINE}"), "the supervised Q-ANN")
-    q, a, r, dq, gw = metrics["qlearn"], metrics["train_ann"], metrics["retrain_ann"], metrics["train_dqn"], metrics["generate_worlds"]
+    verdicts = claims(ev)
+    seeds = ev.get("seeds", [])
+    n_worlds = ev["methods"][next(iter(ev["methods"]))]["n_worlds"]
     lines = [
         "# Q-ANN reproduction: report",
         "",
         f"Generated by `dvc repro` (stage `report`) from the metrics in `{paths.cfg.metrics}/`; do not edit by hand.",
         "Paper: Xiao, Liao, Zhou, \"Mobile Robot Path Planning Based on Q-ANN\".",
         "",
-        "## Verdict",
+        "## The paper's claims",
         "",
-        main_sentence,
+        *claim_lines(ev),
         "",
-        sup_sentence,
+        f"Rule: a claim {RULE}. {len(seeds)} training seeds ({', '.join(map(str, seeds))}) x {n_worlds} test worlds; "
+        "every selection (kept table, early stopping, checkpoints, kept weights) was made on the validation worlds.",
         "",
-        "Path lengths are compared on the tasks both methods solved; the success columns below say how many "
-        "that is. Intervals are 95 % percentile bootstraps over unseen worlds "
-        f"({ev['methods'][next(iter(ev['methods']))]['n_worlds']} worlds, one training seed).",
-        "",
-        "## Unseen worlds: every method",
+        "## Test worlds: every method",
         "",
         summary_table(ev),
         "",
-        "SPL: success weighted by optimal / actual path length (Anderson et al. 2018). Path ratio: path length over "
-        "the optimal (planner, robot radius inflated) on successful episodes.",
+        "Each figure is the mean over training seeds of the per-seed figure; intervals: stratified two-level "
+        "bootstrap (seeds, then worlds within each; Agarwal et al. 2021). SPL: success weighted by optimal / actual "
+        "path length (Anderson et al. 2018). Path ratio: path length over the optimal (planner, robot radius "
+        "inflated) on successful episodes. The references (straight-to-goal, random) are not trained: one seed.",
     ]
     if BASELINE in ev["methods"] and "unvisited_share" in ev["methods"][BASELINE]:
+        u = ev.get("unvisited_tasks", {})
         lines += ["", f"Q-learning only spent {100 * ev['methods'][BASELINE]['unvisited_share']:.1f} % of its steps "
-                      "in states its table never visited (their greedy action is a tie-break)."]
-    lines += ["", f"![summary]({fig_link / 'summary.png'})", "", "## Paired against Q-learning only", "", paired_table(ev), ""]
+                      f"in states its table never visited; {u.get('episodes', 0)} of its test episodes met one (C3's "
+                      "tasks)."]
+    lines += ["", f"![summary]({fig_link / 'summary.png'})", "", "Per training seed (success / SPL):", "",
+              per_seed_table(ev), "", "## Paired comparisons", "", paired_table(ev), ""]
+    lines += ["## Learning speed", "", "Validation success against env steps of training, every learner on one axis "
+              "(Q-ANN: the supervised network at its table's step count, then along retraining).", "",
+              f"![learning speed]({fig_link / 'learning_speed.png'})", ""]
     rob_table = robustness_table(ev)
     if rob_table:
         robustness_figure(ev, figures / "robustness.png")
         lines += ["## Robustness: sensor perturbations", "",
-                  "Every method again on the same unseen tasks with the sonar readings perturbed (Gaussian noise "
+                  "Every method again on the same test tasks with the sonar readings perturbed (Gaussian noise "
                   "of the given standard deviation [m], or each reading lost, reading max range, with the given "
                   "probability); the controllers are the same, trained on the nominal sensor. Cells: success / "
-                  "collisions, 95 % intervals over worlds.", "", rob_table, "",
+                  "collisions, 95 % intervals over seeds x worlds.", "", rob_table, "",
                   f"![robustness]({fig_link / 'robustness.png'})", ""]
-    lines += ["## Trajectories", "", "In the manner of the paper's Fig. 4 and 5: one unseen world, each method's path "
+    lines += ["## Trajectories", "", "In the manner of the paper's Fig. 4 and 5: one test world, each method's path "
               "(a cross marks where it ended), the optimal path, start and goal.", ""]
     lines += [f"![{f.stem}]({fig_link / f.name})" for f in traj_figs]
-    lines += ["", "## Learning", "", f"![learning curves]({fig_link / 'learning_curves.png'})", ""]
-    if q:
-        lines += [f"- Q-learning [{q.get('quantization')}, {q.get('n_states')} states]: {q.get('episodes_run')} episodes, "
-                  f"{q.get('steps')} steps; converged: {q.get('converged_at') or 'no (budget ran out)'}; "
-                  f"{q.get('states_visited')} states visited ({100 * q.get('states_visited_share', 0):.1f} %). Kept table "
-                  f"(episode {q.get('kept_episode')}): greedy success {100 * q.get('greedy_success_rate', 0):.0f} % on the "
-                  f"{q.get('training_tasks')} training tasks (collisions {100 * q.get('greedy_collision_rate', 0):.0f} %, "
-                  f"time-outs {100 * q.get('greedy_timeout_rate', 0):.0f} %); last table "
-                  f"{100 * q.get('last_greedy_success_rate', 0):.0f} %."]
-    if a:
-        va = a.get("val_accuracy")
-        lines += [f"- Q-ANN [{a.get('trainer')}, n = {a.get('hidden_size')} hidden]: accuracy {a.get('train_accuracy', 0):.3f} "
-                  f"on training samples, {'n/a' if va is None else f'{va:.3f}'} on held-out states, best epoch "
-                  f"{a.get('best_epoch')} of {a.get('epochs_run')}."]
-    if r:
-        b, af = r["before"], r["after"]
-        lines += [f"- Retraining ({r.get('episodes')} episodes): greedy success on the training tasks "
-                  f"{100 * b['success_rate']:.0f} % -> {100 * af['success_rate']:.0f} %, collisions "
-                  f"{100 * b['collision_rate']:.0f} % -> {100 * af['collision_rate']:.0f} %."]
-    if dq:
-        fs = dq.get("final_eval_success_rate")
-        lines += [f"- DQN: {dq.get('total_timesteps')} steps; last EvalCallback success on training tasks "
-                  f"{'n/a' if fs is None else f'{100 * fs:.0f} %'}."]
-    lines += ["", "## Set-up", ""]
+    lines += ["", "## Training", "", f"![learning curves]({fig_link / 'learning_curves.png'})", "",
+              _seeds_table(metrics, [
+                  ("Q-learning: env steps", "qlearn", lambda m: f"{m['steps']:,}"),
+                  ("Q-learning: kept episode", "qlearn", lambda m: str(m["kept_episode"])),
+                  ("Q-learning: kept table, validation success", "qlearn", lambda m: _pct(m["greedy_success_rate"])),
+                  ("Q-learning: kept table, training success", "qlearn", lambda m: _pct(m["train_greedy_success_rate"])),
+                  ("Q-ANN: validation accuracy (teacher's labels)", "train_ann", lambda m: f"{m['val_accuracy']:.3f}"),
+                  ("Q-ANN: epochs (best)", "train_ann", lambda m: f"{m['epochs_run']} ({m['best_epoch']})"),
+                  ("retraining: validation success before -> kept", "retrain_ann",
+                   lambda m: f"{_pct(m['before']['success_rate'])} -> {_pct(m['after']['success_rate'])}"),
+                  ("retraining: kept episode", "retrain_ann", lambda m: str(m["kept_episode"])),
+                  ("ANN-only: env steps", "ann_only", lambda m: f"{m['steps']:,}"),
+                  ("ANN-only: validation success start -> kept", "ann_only",
+                   lambda m: f"{_pct(m['before']['success_rate'])} -> {_pct(m['after']['success_rate'])}"),
+                  ("DQN: kept step (validation success)", "train_dqn",
+                   lambda m: f"{m['kept_timestep']:,} ({_pct(m['kept_eval_success_rate'])})"),
+              ]), ""]
+    lines += ["## Set-up", ""]
+    gw = metrics["generate_worlds"]
     if gw:
         lines += [f"- Worlds: {gw['train']['worlds']} training worlds ({gw['train']['tasks']} tasks), "
-                  f"{gw['unseen']['worlds']} unseen worlds ({gw['unseen']['tasks']} tasks), seed {gw.get('seed')}; "
-                  f"{100 * gw['unseen'].get('blocked_share', 0):.0f} % of unseen tasks have no straight path."]
+                  f"{gw['validation']['worlds']} validation worlds ({gw['validation']['tasks']} tasks), "
+                  f"{gw['test']['worlds']} test worlds ({gw['test']['tasks']} tasks), seed {gw.get('seed')}; "
+                  f"{100 * gw['test'].get('blocked_share', 0):.0f} % of test tasks have no straight path."]
     key = {
+        "seeds": list(cfg.seeds),
         "quantization": cfg.quantization.name,
-        "env.sonar (model, cone_deg, noise_std)": [cfg.env.sonar.model, cfg.env.sonar.cone_deg,
-                                                   cfg.env.sonar.noise_std],
+        "env.sonar (model, cone_deg, noise_std)": [cfg.env.sonar.model, cfg.env.sonar.cone_deg, cfg.env.sonar.noise_std],
         "reward.w": list(cfg.reward.w),
         "reward.collision / goal / time_cost": [cfg.reward.collision, cfg.reward.goal, cfg.reward.time_cost],
         "qlearning (gamma, episodes per world, max steps)": [cfg.qlearning.gamma, cfg.qlearning.episodes,
                                                              cfg.qlearning.max_steps],
         "ann (a, trainer, lr_hidden, lr_kohonen)": [cfg.ann.a, cfg.ann.trainer, cfg.ann.lr_hidden, cfg.ann.lr_kohonen],
         "retrain (episodes, lr, hidden)": [cfg.retrain.episodes, cfg.retrain.lr, cfg.retrain.hidden],
-        "dqn.total_timesteps": cfg.dqn.total_timesteps,
+        "dqn (total_timesteps, net_arch)": [cfg.dqn.total_timesteps, (cfg.dqn.hyperparams.get("policy_kwargs") or {}).get("net_arch")],
         "evaluate.max_steps": cfg.evaluate.max_steps,
     }
     lines += [f"- `{k}`: {v}" for k, v in key.items()]
-    lines += ["", f"Stage wall times are in `{paths.cfg.timings}/` (kept out of the results, so that reruns compare "
-              "byte for byte).", "",
+    lines += ["", f"Stage wall times: [{paths.cfg.timings}/]({os.path.relpath(paths.timings, paths.report.parent)}/) "
+              "(kept apart, so that reruns compare byte for byte).", "",
               "Package versions: " + ", ".join(f"{k} {v}" for k, v in _versions().items()), ""]
-    verdicts = {"q_ann_retrained": main_label, "q_ann": sup_label}
     heads = headline(ev, verdicts)
 
     def fill_headline(tmp: Path) -> None:
@@ -390,5 +452,5 @@ def build_report(cfg, paths, n_trajectory_figures: int = 3) -> dict:
 
     atomic_write_dir(paths.headline, fill_headline)
     atomic_write_text(paths.report, "\n".join(lines))
-    return {"report": str(paths.report), "verdict": main_label, "verdict_supervised": sup_label,
+    return {"report": str(paths.report), "claims": {k: c["verdict"] for k, c in verdicts.items()},
             "figures": [str(f) for f in traj_figs]}

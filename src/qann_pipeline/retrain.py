@@ -25,6 +25,7 @@ import numpy as np
 from .config import require
 from .controllers import ANNController, run_episode
 from .envs.config import N_MOTION_ACTIONS
+from .progress import progress_bar
 from .worlds import task_cycle
 
 
@@ -35,7 +36,8 @@ class RetrainConfig:
     hidden: Literal["frozen", "reward_gradient"] = "frozen"  # whether W_ij moves too
     lr_hidden: float = 0.001  # W_ij's rate for hidden = reward_gradient
     max_steps: int = 500  # per retraining and evaluation episode
-    eval_every: int = 100  # episodes between greedy evaluations on all training tasks
+    eval_every: int = 100  # episodes between greedy evaluations on the validation tasks
+    ann_only_evals: int = 10  # validation evaluations along the ANN-only arm's step budget
 
     def check(self, prefix: str) -> None:
         require(self.episodes >= 0, f"{prefix}.episodes", "must be >= 0")
@@ -43,6 +45,7 @@ class RetrainConfig:
         require(self.lr_hidden > 0, f"{prefix}.lr_hidden", "must be > 0")
         require(self.max_steps >= 1, f"{prefix}.max_steps", "must be >= 1")
         require(self.eval_every >= 1, f"{prefix}.eval_every", "must be >= 1")
+        require(self.ann_only_evals >= 1, f"{prefix}.ann_only_evals", "must be >= 1")
 
 
 class RetrainingController(ANNController):
@@ -91,34 +94,101 @@ def evaluate_tasks(envs, controller) -> dict:
     }
 
 
-def retrain(model, worlds, env_cfg, reward_cfg, cfg: RetrainConfig, progress: bool = False) -> dict:
-    """Retrain ``model`` in place; returns before/after figures and the curves."""
+def _envs(worlds, env_cfg, reward_cfg, seed: int) -> list:
     from .envs import PioneerNavEnv
 
-    ecfg = replace(env_cfg, max_steps=cfg.max_steps)
-    envs = [PioneerNavEnv(world=w, config=ecfg, reward=reward_cfg) for w in worlds]
+    envs = [PioneerNavEnv(world=w, config=env_cfg, reward=reward_cfg) for w in worlds]
     for k, env in enumerate(envs):
-        env.reset(seed=k)
+        env.reset(seed=seed * 1000 + k)
+    return envs
+
+
+def reward_learning(model, worlds, env_cfg, reward_cfg, cfg: RetrainConfig, validation=None, episodes: int | None = None,
+                    step_budget: int | None = None, n_evals: int = 10, seed: int = 0, progress: bool = False,
+                    desc: str = "retrain_ann") -> dict:
+    """The reward-driven rule on ``model`` (in place), episodes cycling over the training tasks:
+    ``episodes`` of them (an evaluation every ``cfg.eval_every``), or as many as fit in
+    ``step_budget`` env steps (``n_evals`` evaluations evenly spaced in steps). Each evaluation
+    runs the greedy network on the ``validation`` worlds' tasks (the training worlds' when None);
+    the model ends with the weights of the best evaluation (ties: the later), the starting ones
+    included."""
+    ecfg = replace(env_cfg, max_steps=cfg.max_steps)
+    envs = _envs(worlds, ecfg, reward_cfg, seed)
+    eval_envs = _envs(validation or worlds, ecfg, reward_cfg, seed) if validation else envs
     cycle = task_cycle(worlds)
-    schedule = [cycle[i % len(cycle)] for i in range(cfg.episodes)]
     learner = RetrainingController(model, env_cfg.goal_radius, cfg)
     start = time.perf_counter()
-    before = evaluate_tasks(envs, ANNController(model, env_cfg.goal_radius))
-    curve, evals = [], [{"episode": 0, **before}]
-    it = schedule
-    if progress:
-        from tqdm import tqdm
 
-        it = tqdm(schedule, desc="retrain_ann", unit="ep", mininterval=1.0)
-    for episode, (w, t) in enumerate(it, start=1):
+    def evaluate(episode: int, steps: int) -> dict:
+        learner.to_model(model)
+        return {"episode": episode, "steps": steps, **evaluate_tasks(eval_envs, ANNController(model, env_cfg.goal_radius))}
+
+    evals = [evaluate(0, 0)]
+    kept = (evals[0]["success_rate"], 0, {k: v.clone() for k, v in model.state_dict().items()})
+    curve: list[dict] = []
+    bar = progress_bar(progress, total=episodes if episodes is not None else step_budget, desc=desc,
+                       unit="ep" if episodes is not None else "step")
+    steps, episode, next_eval = 0, 0, 1
+    while (episodes is not None and episode < episodes) or (episodes is None and steps < step_budget):
+        w, t = cycle[episode % len(cycle)]
         r = run_episode(envs[w], learner, t)
-        curve.append({"episode": episode, "world": w, "task": t, "return": r.reward, "steps": r.steps,
-                      "success": int(r.success), "collision": int(r.collision), "path_length": r.path_length})
-        if episode % cfg.eval_every == 0 or episode == len(schedule):
-            learner.to_model(model)
-            evals.append({"episode": episode, **evaluate_tasks(envs, ANNController(model, env_cfg.goal_radius))})
-    learner.to_model(model)
-    after = evals[-1] if len(evals) > 1 else before
-    return {"before": before, "after": {k: v for k, v in after.items() if k != "episode"}, "curve": curve,
-            "evals": evals, "updates": learner.updates, "episodes": len(schedule),
-            "wall_time_s": time.perf_counter() - start}
+        episode += 1
+        steps += r.steps
+        curve.append({"episode": episode, "steps": steps, "world": w, "task": t, "return": r.reward,
+                      "episode_steps": r.steps, "success": int(r.success), "collision": int(r.collision),
+                      "path_length": r.path_length})
+        if bar is not None:
+            bar.update(1 if episodes is not None else r.steps)
+        if episodes is not None:
+            due = episode % cfg.eval_every == 0 or episode == episodes
+        else:
+            due = steps >= next_eval * step_budget / n_evals
+            while steps >= next_eval * step_budget / n_evals:
+                next_eval += 1
+        if due:
+            evals.append(evaluate(episode, steps))
+            if evals[-1]["success_rate"] >= kept[0]:
+                kept = (evals[-1]["success_rate"], episode, {k: v.clone() for k, v in model.state_dict().items()})
+    if bar is not None:
+        bar.close()
+    model.load_state_dict(kept[2])
+    after = next(e for e in evals if e["episode"] == kept[1])
+    return {"before": {k: v for k, v in evals[0].items() if k not in ("episode", "steps")},
+            "after": {k: v for k, v in after.items() if k not in ("episode", "steps")},
+            "kept_episode": kept[1], "curve": curve, "evals": evals, "updates": learner.updates,
+            "episodes": episode, "steps": steps, "wall_time_s": time.perf_counter() - start}
+
+
+def retrain(model, worlds, env_cfg, reward_cfg, cfg: RetrainConfig, progress: bool = False, validation=None,
+            seed: int = 0) -> dict:
+    """Retrain ``model`` in place for ``cfg.episodes`` episodes; returns the figures before and
+    of the kept weights (best on ``validation``), and the curves."""
+    return reward_learning(model, worlds, env_cfg, reward_cfg, cfg, validation=validation, episodes=cfg.episodes,
+                           seed=seed, progress=progress)
+
+
+def random_qann(n_hidden: int, input_low, input_high, score_scale: float, seed: int):
+    """The ANN-only arm's start: the Q-ANN's architecture from random weights (torch's default
+    initialisation of W_ij and b; each output row W_m uniform in the hidden layer's range (0, 1)^n)."""
+    import torch
+
+    from .ann import QANN
+
+    torch.manual_seed(seed)
+    model = QANN(n_hidden, input_low, input_high, score_scale)
+    gen = torch.Generator().manual_seed(seed)
+    with torch.no_grad():
+        model.prototypes.copy_(torch.rand(model.prototypes.shape, generator=gen))
+    return model
+
+
+def ann_only(worlds, env_cfg, reward_cfg, cfg: RetrainConfig, n_hidden: int, input_low, input_high,
+             score_scale: float, step_budget: int, seed: int = 0, validation=None, progress: bool = False):
+    """DESIGN.md section 2, "ANN only": the same 10-n-5 network from random weights, trained by
+    the retraining rule alone for ``step_budget`` env steps (that seed's Q-learning plus
+    retraining steps). Returns the model (the weights of its best validation evaluation) and the
+    figures of :func:`reward_learning`."""
+    model = random_qann(n_hidden, input_low, input_high, score_scale, seed)
+    res = reward_learning(model, worlds, env_cfg, reward_cfg, cfg, validation=validation, step_budget=step_budget,
+                          n_evals=cfg.ann_only_evals, seed=seed, progress=progress, desc="ann_only")
+    return model, res

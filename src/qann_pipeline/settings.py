@@ -24,6 +24,7 @@ from .qlearning import QLearningConfig
 from .quantize import QuantizationConfig
 from .retrain import RetrainConfig
 from .reward import RewardConfig
+from .seeds import jobs_of, seeds_of
 from .worlds import WorldsConfig
 
 
@@ -39,6 +40,12 @@ class PipelineConfig:
     retrain: RetrainConfig = RetrainConfig()
     dqn: DQNConfig = DQNConfig()
     evaluate: EvaluateConfig = EvaluateConfig()
+    seeds: tuple[int, ...] = (0, 1, 2, 3, 4)  # training seeds: every learner once per seed
+    jobs: int = 2  # seeds trained in parallel within a stage (joblib processes)
+
+    def check(self, prefix: str) -> None:
+        seeds_of(self)
+        jobs_of(self)
 
 
 SECTIONS = tuple(f.name for f in fields(PipelineConfig))

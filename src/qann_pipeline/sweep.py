@@ -49,32 +49,42 @@ def run_pipeline(cfg: dict[str, Any], root: Path, progress: bool = False, stages
     return summary
 
 
+def _seed_mean(stage: dict, *keys: str) -> float | None:
+    """The mean over seeds of a stage's per-seed figure (``keys`` into each seed's metrics)."""
+    vals = []
+    for m in (stage.get("seeds") or {}).values():
+        for k in keys:
+            m = m.get(k) if isinstance(m, dict) else None
+        if isinstance(m, (int, float)):
+            vals.append(float(m))
+    return sum(vals) / len(vals) if vals else None
+
+
 def job_summary(metrics: dict[str, Any]) -> dict[str, Any]:
-    """The headline figures of one pipeline run, flat."""
+    """The headline figures of one pipeline run, flat (training figures: means over seeds)."""
     out: dict[str, Any] = {}
     q = metrics.get("qlearn", {})
-    out["qlearn.greedy_success"] = q.get("greedy_success_rate")
-    out["qlearn.states_visited_share"] = q.get("states_visited_share")
-    out["qlearn.n_states"] = q.get("n_states")
+    out["qlearn.validation_success"] = _seed_mean(q, "greedy_success_rate")
+    out["qlearn.states_visited_share"] = _seed_mean(q, "states_visited_share")
+    out["qlearn.n_states"] = _seed_mean(q, "n_states")
     a = metrics.get("train_ann", {})
-    out["ann.hidden_size"] = a.get("hidden_size")
-    out["ann.val_accuracy"] = a.get("val_accuracy")
+    out["ann.hidden_size"] = _seed_mean(a, "hidden_size")
+    out["ann.val_accuracy"] = _seed_mean(a, "val_accuracy")
     r = metrics.get("retrain_ann", {})
-    if r:
-        out["retrain.success_before"] = r["before"]["success_rate"]
-        out["retrain.success_after"] = r["after"]["success_rate"]
+    out["retrain.success_before"] = _seed_mean(r, "before", "success_rate")
+    out["retrain.success_after"] = _seed_mean(r, "after", "success_rate")
     ev = metrics.get("evaluate", {})
+    out["seeds"] = len(ev.get("seeds", []))
     for m, v in ev.get("methods", {}).items():
         for k in ("success_rate", "collision_rate", "spl", "path_ratio"):
             out[f"{m}.{k}"] = v[k]["value"]
     for k, p in ev.get("paired", {}).items():
-        out[f"{k}.path_diff_m"] = p["path_length_diff_m"]["value"]
-        out[f"{k}.path_diff_lo"] = p["path_length_diff_m"]["ci95"][0]
-        out[f"{k}.path_diff_hi"] = p["path_length_diff_m"]["ci95"][1]
+        for fig in ("success_rate_diff", "spl_diff", "path_length_ratio"):
+            out[f"{k}.{fig}"] = p[fig]["value"]
+            out[f"{k}.{fig}_lo"], out[f"{k}.{fig}_hi"] = p[fig]["ci95"]
         out[f"{k}.both_solved"] = p["both_solved"]
-    rep = metrics.get("report", {})
-    if rep:
-        out["verdict"] = rep.get("verdict")
+    for claim, v in (metrics.get("report", {}).get("claims") or {}).items():
+        out[f"verdict.{claim}"] = v
     return out
 
 
@@ -102,7 +112,8 @@ def hydra_sweep(argv: list[str], config_dir: str | Path = "conf") -> int:
         out = Path(HydraConfig.get().runtime.output_dir)
         data = OmegaConf.to_container(cfg, resolve=True)
         summary = run_pipeline(data, out, progress=False)
-        print(f"[{out}] done: verdict {summary.get('verdict')}", flush=True)
+        print(f"[{out}] done: " + ", ".join(f"{k} {v}" for k, v in summary.items() if k.startswith("verdict.")),
+              flush=True)
         return summary.get(f"{MAIN}.success_rate")
 
     saved = sys.argv
@@ -184,7 +195,7 @@ def aggregate(df: pd.DataFrame, keys: list[str]) -> pd.DataFrame:
 
 
 HEADLINE = (*(f"{m}.success_rate" for m in LEARNED), f"{BASELINE}.path_ratio", f"{MAIN}.path_ratio",
-            f"{MAIN}_vs_{BASELINE}.path_diff_m")
+            f"{MAIN}_vs_{BASELINE}.path_length_ratio")
 
 
 def sweep_report(sweep_dir: str | Path, out_dir: str | Path | None = None) -> dict:
@@ -216,9 +227,9 @@ def sweep_report(sweep_dir: str | Path, out_dir: str | Path | None = None) -> di
           "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for _, row in agg.iterrows():
         md.append("| " + " | ".join(cell(row, c) for c in cols) + " |")
-    if "verdict" in df.columns:
-        md += ["", "Verdicts (retrained Q-ANN vs Q-only, per job): " +
-               ", ".join(f"{k}: {v}" for k, v in df["verdict"].value_counts().items())]
+    for col in [c for c in df.columns if c.startswith("verdict.")]:
+        md += ["", f"Verdicts on {col.removeprefix('verdict.')} (per job): " +
+               ", ".join(f"{k}: {v}" for k, v in df[col].value_counts().items())]
     figures = []
     methods = [m for m in METHOD_NAMES if f"{m}.success_rate" in agg.columns]
     for key in [k for k in group if agg[k].nunique() > 1]:

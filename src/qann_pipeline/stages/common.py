@@ -44,7 +44,11 @@ class Timer:
         self.seconds = time.perf_counter() - self.start
 
 
+def with_seed(seed: int, rows: list[dict]) -> list[dict]:
+    """Curve rows tagged with their training seed (the curves of all seeds share one CSV)."""
+    return [{"seed": seed, **r} for r in rows]
+
+
 def write_timings(paths: Paths, stage: str, seconds: float, **extra: Any) -> None:
     """``timings``/<stage>.json: the wall time [s] and any rates derived from it."""
-    atomic_write_json(paths.timings_file(stage), {"wall_time_s": round(seconds, 3),
-                                                  **{k: round(float(v), 3) for k, v in extra.items()}})
+    atomic_write_json(paths.timings_file(stage), {"wall_time_s": round(seconds, 3), **extra})

@@ -1,8 +1,9 @@
 """DVC stage ``evaluate``: every method on the unseen worlds.
 
-Reads the unseen worlds, every learned method's file (``paths.qtable``, ``paths.qann``,
-``paths.qann_retrained``, ``paths.dqn``), ``env``, ``reward``, ``evaluate``; writes
-``paths.episodes``, ``paths.trajectories`` and ``paths.metrics``/evaluate.json.
+Reads the test worlds (the only stage besides ``report`` that does), every learned method's file
+per seed (``paths.qtable``, ``paths.qann``, ``paths.qann_retrained``, ``paths.ann_only``,
+``paths.dqn``), ``env``, ``reward``, ``evaluate``, ``seeds``; writes ``paths.episodes``,
+``paths.trajectories``, ``paths.robustness`` and ``paths.metrics``/evaluate.json.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from ..evaluation import (
 )
 from ..paths import Paths
 from ..reward import RewardConfig
+from ..seeds import jobs_of, seeds_of
 from .common import Timer, stage_main, write_timings
 
 
@@ -28,10 +30,11 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
     env = section(cfg, "env", EnvConfig)
     reward = section(cfg, "reward", RewardConfig)
     evaluate = section(cfg, "evaluate", EvaluateConfig)
-    worlds, _ = load_worlds_for_eval([paths.unseen_worlds], env.robot.radius, "refuse")
+    worlds, _ = load_worlds_for_eval([paths.test_worlds], env.robot.radius, "refuse")
     outputs = EvalOutputs(paths.episodes, paths.trajectories, paths.robustness, paths.metrics_file("evaluate"))
     with Timer() as t:
-        summary = run_evaluation(worlds, model_files(paths), env, reward, evaluate, outputs, progress=progress)
+        files = {s: model_files(paths.seed(s)) for s in seeds_of(cfg)}
+        summary = run_evaluation(worlds, files, env, reward, evaluate, outputs, progress=progress, jobs=jobs_of(cfg))
     write_timings(paths, "evaluate", t.seconds)
     return summary
 

@@ -1,7 +1,9 @@
-"""DVC stage ``export_qtable``: the Q-table as four lookup tables and the ANN's training set.
+"""DVC stage ``export_qtable``: each seed's Q-table as four lookup tables and the ANN's samples.
 
-Reads ``paths.qtable``, the training worlds, ``env`` and ``qlearning.export``; writes
-``paths.tables``, ``paths.samples`` and ``paths.metrics``/export_qtable.json.
+Reads ``paths.qtable`` per seed, the training and validation worlds, ``env``,
+``qlearning.export``, ``seeds``; writes ``paths.tables``, ``paths.samples`` (training worlds) and
+``paths.validation_samples`` (the table's labels on the validation worlds) per seed, and
+``paths.metrics``/export_qtable.json.
 """
 
 from __future__ import annotations
@@ -11,46 +13,63 @@ from typing import Any
 
 from ..config import section
 from ..envs.config import EnvConfig
-from ..export import gather_samples, quantizer_for, samples_summary, tables_frame
+from ..export import (
+    gather_samples,
+    quantizer_for,
+    samples_summary,
+    tables_frame,
+    validation_samples,
+)
 from ..io import atomic_path, atomic_write_json
 from ..paths import Paths
 from ..qlearning import QLearningConfig
 from ..qtable import load_qtable
+from ..seeds import jobs_of, per_seed, seeds_of
 from ..worlds import load_split
 from .common import Timer, stage_main, write_timings
 
 
 def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, Any]:
     env = section(cfg, "env", EnvConfig)
-    qlearning = section(cfg, "qlearning", QLearningConfig)
-    with Timer() as timer:
-        table = load_qtable(paths.qtable)
-        worlds = load_split(paths.train_worlds, env.robot.radius)
+    export = section(cfg, "qlearning", QLearningConfig).export
+    seeds, jobs = seeds_of(cfg), jobs_of(cfg)
+    worlds = load_split(paths.train_worlds, env.robot.radius)
+    validation = load_split(paths.validation_worlds, env.robot.radius)
+
+    def one(seed: int) -> dict:
+        p = paths.seed(seed)
+        table = load_qtable(p.qtable)
         quantizer = quantizer_for(table, env, worlds)
         tables = tables_frame(table, quantizer)
-        samples = gather_samples(table, worlds, env, qlearning.export, quantizer)
-    for path, df in ((paths.tables, tables), (paths.samples, samples)):
-        with atomic_path(path) as tmp:
-            df.to_parquet(tmp, index=False)
-    visited = tables["visits"] > 0
-    metrics = {
-        "quantization": table.quantization.name,
-        "states": int(len(tables)),
-        "states_visited": int(visited.sum()),
-        "greedy_action_counts_visited": {
-            str(k): int(v) for k, v in tables.loc[visited, "greedy_action"].value_counts().sort_index().items()
-        },
-        "samples": samples_summary(samples),
-    }
+        frames = ((p.tables, tables), (p.samples, gather_samples(table, worlds, env, export, quantizer)),
+                  (p.validation_samples, validation_samples(table, validation, env, export, quantizer)))
+        for path, df in frames:
+            with atomic_path(path) as tmp:
+                df.to_parquet(tmp, index=False)
+        visited = tables["visits"] > 0
+        return {
+            "quantization": table.quantization.name,
+            "states": int(len(tables)),
+            "states_visited": int(visited.sum()),
+            "greedy_action_counts_visited": {
+                str(k): int(v) for k, v in tables.loc[visited, "greedy_action"].value_counts().sort_index().items()
+            },
+            "samples": samples_summary(frames[1][1]),
+            "validation_samples": samples_summary(frames[2][1]),
+        }
+
+    with Timer() as timer:
+        results = per_seed(one, seeds, jobs, "export_qtable", progress)
+    metrics = {"seeds": {str(s): m for s, m in zip(seeds, results)}}
     atomic_write_json(paths.metrics_file("export_qtable"), metrics)
     write_timings(paths, "export_qtable", timer.seconds)
     return metrics
 
 
 def describe(m: dict) -> str:
-    s = m["samples"]
-    return (f"export_qtable [{m['quantization']}]: {m['states']} states ({m['states_visited']} visited); "
-            f"{s['rows']} samples over {s['states_covered']} states; labels {s['label_counts']}")
+    return "\n".join(f"export_qtable seed {s}: {v['states_visited']} of {v['states']} states visited; "
+                     f"{v['samples']['rows']} training samples, {v['validation_samples']['rows']} validation samples"
+                     for s, v in m["seeds"].items())
 
 
 main = stage_main(run, describe)

@@ -1,7 +1,7 @@
 """DVC stage ``generate_worlds``: the training and the unseen worlds, from disjoint seeds.
 
 Reads ``worlds.*`` and ``env.robot.radius`` (clearance and reachability depend on it); writes
-``paths.train_worlds``/``world_NNN.json``, ``paths.unseen_worlds``/``world_NNN.json`` and
+``paths.train_worlds``/``world_NNN.json``, ``paths.test_worlds``/``world_NNN.json`` and
 ``paths.metrics``/generate_worlds.json.
 """
 

@@ -1,5 +1,6 @@
-"""DVC stage ``report``: ``paths.report``, ``paths.figures`` and the headline metrics
-(``paths.headline``/<method>.json) from the metrics, curves and trajectories of the other stages."""
+"""DVC stage ``report``: ``paths.report``, ``paths.figures``, ``paths.learning_speed`` and the
+headline metrics (``paths.headline``/<method>.json) from the metrics, curves and trajectories of
+the other stages."""
 
 from __future__ import annotations
 
@@ -20,7 +21,7 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
 
 
 def describe(m: dict) -> str:
-    return f"report: {m['report']}; verdict on the paper's claim (retrained Q-ANN): {m['verdict']}"
+    return f"report: {m['report']}; the paper's claims: " + ", ".join(f"{k} {v}" for k, v in m["claims"].items())
 
 
 main = stage_main(run, describe)

@@ -1,8 +1,9 @@
-"""DVC stage ``train_ann``: the Q-ANN trained on the Q-table's samples (eq. 1, 6, 7).
+"""DVC stage ``train_ann``: the Q-ANN trained on each seed's samples (eq. 1, 6, 7).
 
-Reads ``paths.samples``, the training worlds (their size bounds d_rg at the input),
-``env.sonar``, ``ann``; writes ``paths.qann``, ``paths.metrics``/train_ann.json and
-``paths.train_ann_curve``.
+Reads ``paths.samples`` and ``paths.validation_samples`` per seed, the training worlds (their size
+bounds d_rg at the input), ``env.sonar``, ``ann``, ``seeds``; writes ``paths.qann`` per seed,
+``paths.metrics``/train_ann.json and ``paths.train_ann_curve``. Early stopping reads the
+accuracy on the validation samples (the teacher's labels on the validation worlds).
 """
 
 from __future__ import annotations
@@ -20,48 +21,65 @@ from ..export import OBS_COLUMNS
 from ..io import atomic_write_csv, atomic_write_json
 from ..observation import obs_bounds
 from ..paths import Paths
+from ..seeds import jobs_of, per_seed, seeds_of
 from ..worlds import load_split
-from .common import Timer, stage_main, write_timings
+from .common import Timer, stage_main, with_seed, write_timings
+
+
+def _read(path) -> pd.DataFrame:
+    if not path.is_file():
+        raise MissingInputError(path, "no samples")
+    return pd.read_parquet(path)
 
 
 def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, Any]:
     env = section(cfg, "env", EnvConfig)
-    ann = section(cfg, "ann", ANNConfig)
-    a_cfg = ann
-    if not paths.samples.is_file():
-        raise MissingInputError(paths.samples, "no samples")
-    df = pd.read_parquet(paths.samples)
-    df = df[df["visits"] >= a_cfg.min_visits]
-    if df.empty:
-        raise ConfigError(f"ann.min_visits: {a_cfg.min_visits} leaves no samples in {paths.samples}")
+    a_cfg = section(cfg, "ann", ANNConfig)
+    seeds, jobs = seeds_of(cfg), jobs_of(cfg)
     worlds = load_split(paths.train_worlds, env.robot.radius)
     low, high = obs_bounds(env.sonar, worlds)
+
+    def one(seed: int):
+        p = paths.seed(seed)
+        df = _read(p.samples)
+        df = df[df["visits"] >= a_cfg.min_visits]
+        if df.empty:
+            raise ConfigError(f"ann.min_visits: {a_cfg.min_visits} leaves no samples in {p.samples}")
+        val = _read(p.validation_samples)
+        validation = (val[OBS_COLUMNS].to_numpy(), val["label"].to_numpy()) if len(val) else None
+        res = train_ann(df[OBS_COLUMNS].to_numpy(), df["label"].to_numpy(), df["state_id"].to_numpy(), a_cfg, low,
+                        high, action_names=ACTION_NAMES, progress=progress and jobs == 1, validation=validation,
+                        seed=seed)
+        save_model(res.model, p.qann, extra={"ann": to_dict(a_cfg), "seed": seed})
+        return {
+            "trainer": a_cfg.trainer,
+            "a": a_cfg.a,
+            "hidden_size": hidden_size(a_cfg.a),
+            "epochs_run": len(res.curve),
+            "best_epoch": res.best_epoch,
+            "train_accuracy": res.train_accuracy,
+            "val_accuracy": res.val_accuracy,
+            "val_per_action_recall": res.per_action_recall,
+            "n_train": res.n_train,
+            "n_val": res.n_val,
+        }, with_seed(seed, res.curve)
+
     with Timer() as t:
-        res = train_ann(df[OBS_COLUMNS].to_numpy(), df["label"].to_numpy(), df["state_id"].to_numpy(), a_cfg,
-                        low, high, action_names=ACTION_NAMES, progress=progress)
-    save_model(res.model, paths.qann, extra={"ann": to_dict(a_cfg)})
-    atomic_write_csv(paths.train_ann_curve, res.curve)
-    metrics = {
-        "trainer": a_cfg.trainer,
-        "a": a_cfg.a,
-        "hidden_size": hidden_size(a_cfg.a),
-        "epochs_run": len(res.curve),
-        "best_epoch": res.best_epoch,
-        "train_accuracy": res.train_accuracy,
-        "val_accuracy": res.val_accuracy,
-        "val_per_action_recall": res.per_action_recall,
-        "n_train": res.n_train,
-        "n_val": res.n_val,
-    }
+        results = per_seed(one, seeds, jobs, "train_ann", progress)
+    metrics = {"seeds": {str(s): r[0] for s, r in zip(seeds, results)}}
+    atomic_write_csv(paths.train_ann_curve, [row for r in results for row in r[1]])
     atomic_write_json(paths.metrics_file("train_ann"), metrics)
     write_timings(paths, "train_ann", t.seconds)
     return metrics
 
 
 def describe(m: dict) -> str:
-    va = "n/a" if m["val_accuracy"] is None else f"{m['val_accuracy']:.3f}"
-    return (f"train_ann [{m['trainer']}, n = {m['hidden_size']}]: {m['epochs_run']} epochs (best {m['best_epoch']}); "
-            f"accuracy train {m['train_accuracy']:.3f}, held-out states {va}")
+    def acc(v):
+        return "n/a" if v is None else f"{v:.3f}"
+
+    return "\n".join(f"train_ann seed {s} [{v['trainer']}, n = {v['hidden_size']}]: {v['epochs_run']} epochs (best "
+                     f"{v['best_epoch']}); accuracy train {acc(v['train_accuracy'])}, validation {acc(v['val_accuracy'])}"
+                     for s, v in m["seeds"].items())
 
 
 main = stage_main(run, describe)

@@ -1,7 +1,8 @@
-"""DVC stage ``train_dqn``: the SB3 DQN baseline on the training worlds' tasks.
+"""DVC stage ``train_dqn``: the SB3 DQN baseline on the training worlds' tasks, once per seed.
 
-Reads the training worlds, ``env``, ``reward``, ``dqn``; writes ``paths.dqn``,
-``paths.metrics``/train_dqn.json and ``paths.train_dqn_curve``.
+Reads the training and validation worlds, ``env``, ``reward``, ``dqn``, ``seeds``; writes
+``paths.dqn`` per seed (the policy of the best validation evaluation), ``paths.metrics``/
+train_dqn.json and ``paths.train_dqn_curve``.
 """
 
 from __future__ import annotations
@@ -16,8 +17,9 @@ from ..io import atomic_write_csv, atomic_write_json
 from ..observation import obs_bounds
 from ..paths import Paths
 from ..reward import RewardConfig
+from ..seeds import jobs_of, per_seed, seeds_of
 from ..worlds import load_split
-from .common import stage_main, write_timings
+from .common import Timer, stage_main, with_seed, write_timings
 
 EMPTY_CURVE = [{"timestep": 0, "mean_reward": None, "mean_length": None, "success_rate": None}]
 
@@ -25,30 +27,35 @@ EMPTY_CURVE = [{"timestep": 0, "mean_reward": None, "mean_length": None, "succes
 def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, Any]:
     env = section(cfg, "env", EnvConfig)
     reward = section(cfg, "reward", RewardConfig)
-    dqn = section(cfg, "dqn", DQNConfig)
-    d_cfg = dqn
+    d_cfg = section(cfg, "dqn", DQNConfig)
+    seeds, jobs = seeds_of(cfg), jobs_of(cfg)
     worlds = load_split(paths.train_worlds, env.robot.radius)
-    model, curve, wall = train_dqn(worlds, env, reward, d_cfg, progress=progress)
+    validation = load_split(paths.validation_worlds, env.robot.radius)
     low, high = obs_bounds(env.sonar, worlds)
-    save_dqn(model, paths.dqn, low, high, net_arch(d_cfg))
-    atomic_write_csv(paths.train_dqn_curve, curve or EMPTY_CURVE)
-    final = curve[-1] if curve else {}
-    metrics = {
-        "total_timesteps": d_cfg.total_timesteps,
-        "evaluations": len(curve),
-        "final_eval_success_rate": final.get("success_rate"),
-        "final_eval_mean_reward": final.get("mean_reward"),
-        "best_eval_success_rate": max((c["success_rate"] or 0.0 for c in curve), default=None),
-        "net_arch": net_arch(d_cfg),
-    }
+
+    def one(seed: int):
+        model, curve, kept_step, wall = train_dqn(worlds, env, reward, d_cfg, progress=progress and jobs == 1,
+                                                  validation=validation, seed=seed)
+        save_dqn(model, paths.seed(seed).dqn, low, high, net_arch(d_cfg))
+        final = curve[-1] if curve else {}
+        best = max((c["success_rate"] for c in curve if c["success_rate"] is not None), default=None)
+        m = {"total_timesteps": d_cfg.total_timesteps, "evaluations": len(curve), "kept_timestep": kept_step,
+             "kept_eval_success_rate": best, "final_eval_success_rate": final.get("success_rate"),
+             "net_arch": net_arch(d_cfg)}
+        return m, with_seed(seed, curve or EMPTY_CURVE), {"wall_time_s": wall, "steps_per_s": d_cfg.total_timesteps / wall}
+
+    with Timer() as t:
+        results = per_seed(one, seeds, jobs, "train_dqn", progress)
+    metrics = {"seeds": {str(s): r[0] for s, r in zip(seeds, results)}}
+    atomic_write_csv(paths.train_dqn_curve, [row for r in results for row in r[1]])
     atomic_write_json(paths.metrics_file("train_dqn"), metrics)
-    write_timings(paths, "train_dqn", wall, steps_per_s=d_cfg.total_timesteps / wall)
+    write_timings(paths, "train_dqn", t.seconds, seeds={str(s): r[2] for s, r in zip(seeds, results)})
     return metrics
 
 
 def describe(m: dict) -> str:
-    return (f"train_dqn: {m['total_timesteps']} steps, {m['evaluations']} evaluations; "
-            f"final EvalCallback success {m['final_eval_success_rate']}")
+    return "\n".join(f"train_dqn seed {s}: {v['total_timesteps']} steps; kept step {v['kept_timestep']} (validation "
+                     f"success {v['kept_eval_success_rate']})" for s, v in m["seeds"].items())
 
 
 main = stage_main(run, describe)

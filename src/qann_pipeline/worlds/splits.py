@@ -35,14 +35,15 @@ class WorldsConfig:
 
     seed: int = 0  # base seed; split k, world i uses default_rng([seed, k, i])
     train: SplitConfig = SplitConfig(5, 1, 10)
-    unseen: SplitConfig = SplitConfig(100, 5, 1)
+    test: SplitConfig = SplitConfig(100, 5, 1)  # the unseen worlds: read by evaluate and report only
+    validation: SplitConfig = SplitConfig(20, 5, 1)  # every selection: kept tables, early stopping, checkpoints
     generator: GeneratorConfig = GeneratorConfig()
 
     def check(self, prefix: str) -> None:
         require(self.seed >= 0, f"{prefix}.seed", "must be >= 0")
 
 
-SPLITS = ("train", "unseen")
+SPLITS = ("train", "test", "validation")  # k = 0, 1, 2 in the seed stream
 
 
 def split_rng(seed: int, split: str, index: int) -> np.random.Generator:

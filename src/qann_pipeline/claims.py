@@ -1,0 +1,112 @@
+"""The paper's claims (DESIGN.md section 5), each with a verdict computed from the evaluation.
+
+Rule: a claim **holds** when the 95 % interval of every paired figure it rests on lies wholly on
+the claimed side, **does not hold** when the interval of at least one lies wholly on the other
+side, and is **not shown** otherwise (an interval that straddles the line, or no data). The
+intervals come from the two-level bootstrap over training seeds and test worlds, paired by task.
+
+- C1, better than either part alone: the retrained Q-ANN against Q-learning only and against
+  ANN-only, on success rate and on SPL (differences > 0).
+- C2, shorter paths than Q-learning only: the paired path-length ratio (retrained Q-ANN / Q-only)
+  on the tasks both solved (< 1); SPL's difference beside it.
+- C3, the ANN compensates what the table cannot learn: on the test tasks where Q-learning only
+  met states its table never visited, the retrained Q-ANN's success against Q-only's (> 0); the
+  learning-speed figure (validation success against env steps) beside it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .methods import BASELINE, MAIN, label
+
+RULE = ("holds when the 95 % interval of every paired figure lies wholly on the claimed side, does not hold when "
+        "one lies wholly on the other side, not shown otherwise; intervals from a two-level bootstrap over training "
+        "seeds and test worlds, paired by task")
+
+
+@dataclass(frozen=True)
+class Test:
+    """One paired figure of a claim: ``figure`` of ``pair`` is claimed to be above (side +1) or
+    below (side -1) ``line``."""
+
+    pair: str
+    figure: str
+    side: int
+    line: float
+    text: str
+
+
+def judge(intervals: list[tuple[float | None, float | None, int, float]]) -> str:
+    """The rule on [(lo, hi, side, line)]."""
+    if not intervals or any(lo is None or hi is None for lo, hi, _, _ in intervals):
+        return "not shown"
+    if any((hi < line) if side > 0 else (lo > line) for lo, hi, side, line in intervals):
+        return "does not hold"
+    if all((lo > line) if side > 0 else (hi < line) for lo, hi, side, line in intervals):
+        return "holds"
+    return "not shown"
+
+
+def _tests() -> dict[str, tuple[str, list[Test]]]:
+    a = MAIN
+    return {
+        "C1": (f"{label(a)} is better than either part alone", [
+            Test(f"{a}_vs_{BASELINE}", "success_rate_diff", +1, 0.0, "success vs Q-learning only"),
+            Test(f"{a}_vs_{BASELINE}", "spl_diff", +1, 0.0, "SPL vs Q-learning only"),
+            Test(f"{a}_vs_ann_only", "success_rate_diff", +1, 0.0, "success vs ANN-only"),
+            Test(f"{a}_vs_ann_only", "spl_diff", +1, 0.0, "SPL vs ANN-only"),
+        ]),
+        "C2": (f"{label(a)} finds shorter paths than Q-learning only", [
+            Test(f"{a}_vs_{BASELINE}", "path_length_ratio", -1, 1.0, "path ratio on the tasks both solved"),
+        ]),
+        "C3": (f"{label(a)} compensates what the table cannot learn", [
+            Test(f"unvisited:{a}_vs_{BASELINE}", "success_rate_diff", +1, 0.0,
+                 "success vs Q-learning only where Q-only met unvisited states"),
+        ]),
+    }
+
+
+def _pair(ev: dict, key: str) -> dict | None:
+    if key.startswith("unvisited:"):
+        return (ev.get("unvisited_tasks") or {}).get(key.split(":", 1)[1])
+    return (ev.get("paired") or {}).get(key)
+
+
+def _fmt(v: dict, pct: bool) -> str:
+    if v.get("value") is None:
+        return "n/a"
+    lo, hi = v["ci95"]
+    if pct:
+        return (f"{100 * v['value']:+.1f} points [{100 * lo:+.1f}, {100 * hi:+.1f}]" if lo is not None
+                else f"{100 * v['value']:+.1f} points")
+    return f"{v['value']:.3f} [{lo:.3f}, {hi:.3f}]" if lo is not None else f"{v['value']:.3f}"
+
+
+def claims(ev: dict) -> dict[str, dict]:
+    """Per claim: its verdict, its statement, and each figure with its interval and counts."""
+    n_seeds = len(ev.get("seeds", []))
+    out = {}
+    for name, (statement, tests) in _tests().items():
+        parts, intervals = [], []
+        for t in tests:
+            p = _pair(ev, t.pair)
+            if p is None:
+                intervals.append((None, None, t.side, t.line))
+                parts.append(f"{t.text}: n/a")
+                continue
+            v = p[t.figure]
+            intervals.append((*v["ci95"], t.side, t.line))
+            n = p["both_solved"] if t.figure == "path_length_ratio" else p["tasks"]
+            what = "tasks both solved" if t.figure == "path_length_ratio" else "task-seed pairs"
+            parts.append(f"{t.text}: {_fmt(v, t.figure != 'path_length_ratio')} ({n} {what})")
+            if name == "C2":
+                parts.append(f"SPL difference beside it: {_fmt(p['spl_diff'], True)}")
+        out[name] = {"verdict": judge(intervals), "statement": statement, "figures": parts, "seeds": n_seeds}
+    return out
+
+
+def claim_lines(ev: dict) -> list[str]:
+    """One line per claim, for the top of the report."""
+    return [f"- **{k}** ({c['statement']}): **{c['verdict']}**. " + "; ".join(c["figures"]) +
+            f". {c['seeds']} seeds." for k, c in claims(ev).items()]

@@ -1,0 +1,49 @@
+"""Training seeds: every learner is trained once per seed (DESIGN.md section 5), the seeds of a
+stage in parallel on joblib's worker processes.
+
+``seeds`` (a list of ints >= 0, no repeats) and ``jobs`` (worker processes, 1 = in-process) are
+top-level config keys. Each seed's run is a pure function of the config and the seed, so the
+outputs do not depend on ``jobs``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Sequence
+from typing import Any
+
+from .config import ConfigError
+
+
+def seeds_of(cfg: Any) -> tuple[int, ...]:
+    data = cfg.seeds if dataclasses.is_dataclass(cfg) else (cfg or {}).get("seeds", (0,))
+    if not isinstance(data, (list, tuple)) or not data:
+        raise ConfigError(f"seeds: expected a non-empty list of integers, got {data!r}")
+    if any(isinstance(s, bool) or not isinstance(s, int) or s < 0 for s in data):
+        raise ConfigError(f"seeds: every seed must be an integer >= 0, got {list(data)}")
+    if len(set(data)) != len(data):
+        raise ConfigError(f"seeds: repeats a seed: {list(data)}")
+    return tuple(int(s) for s in data)
+
+
+def jobs_of(cfg: Any) -> int:
+    data = cfg.jobs if dataclasses.is_dataclass(cfg) else (cfg or {}).get("jobs", 1)
+    if isinstance(data, bool) or not isinstance(data, int) or data < 1:
+        raise ConfigError(f"jobs: must be an integer >= 1, got {data!r}")
+    return data
+
+
+def per_seed(fn: Callable[[int], Any], seeds: Sequence[int], jobs: int, desc: str = "", progress: bool = False) -> list:
+    """``[fn(s) for s in seeds]``, on ``min(jobs, len(seeds))`` worker processes (a line per
+    finished seed when ``progress``)."""
+    n = min(jobs, len(seeds))
+    if n <= 1:
+        out = []
+        for s in seeds:
+            out.append(fn(s))
+            if progress:
+                print(f"{desc}: seed {s} done", flush=True)
+        return out
+    from joblib import Parallel, delayed
+
+    return Parallel(n_jobs=n, backend="loky", verbose=10 if progress else 0)(delayed(fn)(s) for s in seeds)
