@@ -100,3 +100,15 @@ def test_stages_run_in_one_order():
     from qann_pipeline.paths import STAGES
 
     assert tuple(stages()) == STAGES
+
+
+def test_only_evaluate_and_report_read_the_test_worlds():
+    readers = {name for name, st in stages().items() if "${paths.test_worlds}" in st.get("deps", [])}
+    assert readers == {"evaluate", "report"}
+    writers = {name for name, st in stages().items() if "${paths.test_worlds}" in str(st.get("outs", []))}
+    assert writers == {"generate_worlds"}
+
+
+def test_selection_stages_read_the_validation_worlds():
+    for name in ("qlearn", "export_qtable", "retrain_ann", "ann_only", "train_dqn"):
+        assert "${paths.validation_worlds}" in stages()[name]["deps"], name

@@ -1,0 +1,113 @@
+"""Training seeds, the validation split's selections and the ANN-only arm."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+from qann_pipeline.cli import compose_params
+from qann_pipeline.config import ConfigError
+from qann_pipeline.seeds import jobs_of, per_seed, seeds_of
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_seeds_and_jobs_are_checked():
+    assert seeds_of({"seeds": [3, 1]}) == (3, 1) and jobs_of({"jobs": 2}) == 2
+    for bad, pattern in (([], "non-empty"), ([1, 1], "repeats"), ([-1], ">= 0"), ("0", "non-empty list")):
+        with pytest.raises(ConfigError, match=f"seeds: .*{pattern}"):
+            seeds_of({"seeds": bad})
+    with pytest.raises(ConfigError, match="jobs: must be an integer >= 1"):
+        jobs_of({"jobs": 0})
+
+
+def _square(s):
+    return s * s
+
+
+def test_per_seed_is_the_same_in_processes():
+    assert per_seed(_square, [3, 1, 2], jobs=2) == per_seed(_square, [3, 1, 2], jobs=1) == [9, 1, 4]
+
+
+def test_a_seed_trains_the_same_alone_or_beside_others_in_parallel(tmp_path):
+    """A seed's run is a pure function of the config and the seed: the same bytes whether it runs
+    alone in-process or with another seed on two worker processes."""
+    from qann_pipeline.paths import Paths
+    from qann_pipeline.stages import generate_worlds, qlearn
+
+    base = yaml.safe_load(compose_params(ROOT / "conf", ["experiment=debug"]))
+    alone = dict(base, seeds=[1], jobs=1)
+    both = dict(base, seeds=[0, 1], jobs=2)
+    pa, pb = Paths(alone, tmp_path / "a"), Paths(both, tmp_path / "b")
+    for cfg, p in ((alone, pa), (both, pb)):
+        generate_worlds.run(cfg, p, progress=False)
+        qlearn.run(cfg, p, progress=False)
+    assert pa.seed(1).qtable.read_bytes() == pb.seed(1).qtable.read_bytes()
+    assert pa.seed(1).qtable.read_bytes() != pb.seed(0).qtable.read_bytes()
+
+
+def test_the_kept_table_is_the_best_on_the_validation_tasks(debug_pipeline):
+    cfg, paths, metrics = debug_pipeline
+    greedy = pd.read_csv(paths.qlearn_greedy)
+    for s in cfg["seeds"]:
+        g = greedy[greedy["seed"] == s]
+        m = metrics["qlearn"]["seeds"][str(s)]
+        best = g["success_rate"].max()
+        assert m["greedy_success_rate"] == best
+        assert m["kept_episode"] == g.loc[g["success_rate"] == best, "episode"].max()  # ties: the later
+        assert 0 <= m["train_greedy_success_rate"] <= 1
+
+
+def test_dqn_keeps_the_checkpoint_of_its_best_validation_evaluation(debug_pipeline):
+    cfg, paths, metrics = debug_pipeline
+    curve = pd.read_csv(paths.train_dqn_curve)
+    for s in cfg["seeds"]:
+        c = curve[curve["seed"] == s].dropna(subset=["success_rate"])
+        m = metrics["train_dqn"]["seeds"][str(s)]
+        assert len(c) == m["evaluations"] >= 1
+        best = c["success_rate"].max()
+        assert m["kept_eval_success_rate"] == best
+        assert m["kept_timestep"] == c.loc[c["success_rate"] == best, "timestep"].max()
+
+
+def test_ann_only_gets_the_step_budget_of_q_learning_plus_retraining(debug_pipeline):
+    from qann_pipeline.ann import load_model
+
+    cfg, paths, metrics = debug_pipeline
+    for s in cfg["seeds"]:
+        k = str(s)
+        budget = metrics["qlearn"]["seeds"][k]["steps"] + metrics["retrain_ann"]["seeds"][k]["steps"]
+        m = metrics["ann_only"]["seeds"][k]
+        assert m["step_budget"] == budget and budget <= m["steps"] < budget + cfg["retrain"]["max_steps"]
+        model, meta = load_model(paths.seed(s).ann_only)
+        supervised, _ = load_model(paths.seed(s).qann)
+        assert model.n_hidden == supervised.n_hidden and meta["seed"] == s
+        # it starts from random weights, not from the Q-table's network
+        assert not np.allclose(model.hidden.weight.detach().numpy(), supervised.hidden.weight.detach().numpy())
+    evals = pd.read_csv(paths.ann_only_evals)
+    assert set(evals["seed"]) == set(cfg["seeds"]) and (evals.groupby("seed").size() >= 2).all()
+
+
+def test_random_qann_is_seeded():
+    from qann_pipeline.retrain import random_qann
+
+    a, b, c = (random_qann(8, [0.0] * 10, [1.0] * 10, 5.0, s) for s in (3, 3, 4))
+    sa, sb, sc = (m.state_dict() for m in (a, b, c))
+    assert all(np.array_equal(sa[k].numpy(), sb[k].numpy()) for k in sa)
+    assert not np.array_equal(sa["prototypes"].numpy(), sc["prototypes"].numpy())
+    assert 0 <= float(sa["prototypes"].min()) and float(sa["prototypes"].max()) <= 1
+
+
+def test_the_evaluation_reports_every_seed(debug_pipeline):
+    cfg, paths, metrics = debug_pipeline
+    ev = json.loads(paths.metrics_file("evaluate").read_text())
+    assert ev["seeds"] == cfg["seeds"]
+    for m in ("q_only", "q_ann_retrained", "ann_only", "dqn"):
+        assert sorted(ev["methods"][m]["success_rate"]["per_seed"], key=int) == [str(s) for s in cfg["seeds"]]
+        assert ev["methods"][m]["n_seeds"] == len(cfg["seeds"])
+    assert ev["methods"]["random"]["n_seeds"] == 1
