@@ -193,9 +193,9 @@ retrain:
   eval_every: 100
   ann_only_evals: 10
 dqn:
-  total_timesteps: 100000
+  total_timesteps: 50000
   max_steps: 500
-  eval_freq: 10000
+  eval_freq: 5000
   eval_tasks: 100
   hyperparams:
     learning_rate: 0.00063

@@ -2,16 +2,17 @@
 # keyword arguments, in the manner of rl-baselines3-zoo's hyperparameter files (these follow its
 # LunarLander-v2 entry, a task of similar size: small continuous observation, few actions).
 #
-# Budget and network, per seed: 100,000 env steps with net [64, 64]. With one seed, [256, 256] at
-# 200,000 steps reached 72.8 % test success (ray sensor) while a 50,000-step [64, 64] sweep job
-# reached 77.6 %: the bigger budget and net bought nothing here, and [64, 64] trains at ~2,100
-# steps/s against ~1,400 on one thread. 100,000 steps is a quarter of Q-learning's ~400,000; the
-# EvalCallback on the validation tasks every 10,000 steps keeps the best policy, so the budget only
-# caps the search: the validation curves over seeds (reports/plots/train_dqn_curve.csv, the
-# report's learning-speed figure) show where it levels off.
-total_timesteps: 100000
+# Budget and network, per seed: 50,000 env steps with net [64, 64], chosen from the validation
+# learning curve over 5 seeds (seeds 0-4, exact cone, 100,000 steps, EvalCallback on the 100
+# validation tasks every 10,000 steps): mean validation success 0.55, 0.73, 0.77, 0.77 at 10k-40k
+# steps, then 0.72, 0.68, 0.65, 0.68, 0.66, 0.66 up to 100k: it peaks at 30k-40k and never gets
+# better after. [64, 64] trains at ~2,100 steps/s against ~1,400 for [256, 256] on one thread,
+# and with one seed [256, 256] at 200k steps reached 72.8 % test success (ray sensor) against
+# 77.6 % for a 50k-step [64, 64] sweep job. The EvalCallback (every 5,000 steps) keeps the best
+# policy, so the budget only caps the search.
+total_timesteps: 50000
 max_steps: 500          # per training episode, as the env's default (the evaluation's limit too)
-eval_freq: 10000        # EvalCallback every 10,000 steps
+eval_freq: 5000         # EvalCallback every 5,000 steps
 eval_tasks: 100         # on the 100 validation tasks; the policy of the best success rate is kept
 hyperparams:
   learning_rate: 0.00063

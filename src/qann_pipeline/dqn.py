@@ -45,9 +45,9 @@ def _zoo_hyperparams() -> dict[str, Any]:
 
 @dataclass(frozen=True)
 class DQNConfig:
-    total_timesteps: int = 100_000  # env steps of training per seed (see conf/dqn/default.yaml)
+    total_timesteps: int = 50_000  # env steps of training per seed (see conf/dqn/default.yaml)
     max_steps: int = 500  # per training episode (time-outs bootstrap: SB3 handles truncation)
-    eval_freq: int = 10_000  # env steps between EvalCallback evaluations
+    eval_freq: int = 5_000  # env steps between EvalCallback evaluations
     eval_tasks: int = 100  # validation tasks the EvalCallback runs (worlds interleaved); the best is kept
     hyperparams: dict[str, Any] = field(default_factory=_zoo_hyperparams)  # SB3's DQN(...) keyword arguments
 
