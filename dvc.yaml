@@ -21,6 +21,7 @@ stages:
       - src/qann_pipeline/planners.py
       - src/qann_pipeline/render.py
       - src/qann_pipeline/reward.py
+      - src/qann_pipeline/seeds.py
       - src/qann_pipeline/stages/__init__.py
       - src/qann_pipeline/stages/common.py
       - src/qann_pipeline/worlds

@@ -17,14 +17,13 @@ from ..ann import ANNConfig, hidden_size, save_model
 from ..config import section, to_dict
 from ..envs.config import EnvConfig
 from ..errors import MissingInputError
-from ..io import atomic_write_csv, atomic_write_json
 from ..observation import obs_bounds
 from ..paths import Paths
 from ..retrain import RetrainConfig, ann_only
 from ..reward import RewardConfig
-from ..seeds import jobs_of, per_seed, seeds_of
+from ..seeds import seeds_of
 from ..worlds import load_split
-from .common import Timer, stage_main, with_seed, write_timings
+from .common import inline_progress, run_seeds, stage_main, with_seed
 
 
 def step_budgets(paths: Paths, seeds) -> dict[int, int]:
@@ -48,7 +47,7 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
     reward = section(cfg, "reward", RewardConfig)
     a_cfg = section(cfg, "ann", ANNConfig)
     r_cfg = section(cfg, "retrain", RetrainConfig)
-    seeds, jobs = seeds_of(cfg), jobs_of(cfg)
+    seeds, bars = seeds_of(cfg), inline_progress(cfg, progress)
     worlds = load_split(paths.train_worlds, env.robot.radius)
     validation = load_split(paths.validation_worlds, env.robot.radius)
     low, high = obs_bounds(env.sonar, worlds)
@@ -56,19 +55,13 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
 
     def one(seed: int):
         model, res = ann_only(worlds, env, reward, r_cfg, hidden_size(a_cfg.a), low, high, a_cfg.score_scale,
-                              budgets[seed], seed=seed, validation=validation, progress=progress and jobs == 1)
+                              budgets[seed], seed=seed, validation=validation, progress=bars)
         save_model(model, paths.seed(seed).ann_only, extra={"ann_only": to_dict(r_cfg), "seed": seed})
         m = {k: res[k] for k in ("episodes", "steps", "updates", "kept_episode", "before", "after")}
         m["step_budget"] = budgets[seed]
         return m, with_seed(seed, res["evals"])
 
-    with Timer() as t:
-        results = per_seed(one, seeds, jobs, "ann_only", progress)
-    metrics = {"seeds": {str(s): r[0] for s, r in zip(seeds, results)}}
-    atomic_write_csv(paths.ann_only_evals, [row for r in results for row in r[1]])
-    atomic_write_json(paths.metrics_file("ann_only"), metrics)
-    write_timings(paths, "ann_only", t.seconds)
-    return metrics
+    return run_seeds("ann_only", cfg, paths, one, progress, curves=(paths.ann_only_evals,))
 
 
 def describe(m: dict) -> str:

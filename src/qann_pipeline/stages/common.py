@@ -10,8 +10,9 @@ from collections.abc import Callable
 from typing import Any
 
 from ..errors import MissingInputError, QannError
-from ..io import atomic_write_json
+from ..io import atomic_write_csv, atomic_write_json
 from ..paths import Paths
+from ..seeds import jobs_of, per_seed, seeds_of
 
 
 def stage_main(run: Callable[..., dict], describe: Callable[[dict], str]) -> Callable[[], int]:
@@ -42,6 +43,29 @@ class Timer:
 
     def __exit__(self, *exc):
         self.seconds = time.perf_counter() - self.start
+
+
+def run_seeds(stage: str, cfg: Any, paths: Paths, one: Callable[[int], tuple], progress: bool, curves=(),
+              timing: int | None = None) -> dict:
+    """A learner's stage: ``one(seed)`` for every training seed, on ``jobs`` processes. ``one``
+    returns (the seed's metrics, then one list of curve rows per path of ``curves``, then
+    optionally a timings dict at index ``timing``). Writes ``metrics``/<stage>.json as
+    ``{"seeds": {seed: metrics}}``, every curve (all seeds in one CSV) and the stage's timings."""
+    seeds, jobs = seeds_of(cfg), jobs_of(cfg)
+    with Timer() as t:
+        results = per_seed(one, seeds, jobs, stage, progress)
+    metrics = {"seeds": {str(s): r[0] for s, r in zip(seeds, results)}}
+    for k, path in enumerate(curves, start=1):
+        atomic_write_csv(path, [row for r in results for row in r[k]])
+    atomic_write_json(paths.metrics_file(stage), metrics)
+    extra = {} if timing is None else {"seeds": {str(s): r[timing] for s, r in zip(seeds, results)}}
+    write_timings(paths, stage, t.seconds, **extra)
+    return metrics
+
+
+def inline_progress(cfg: Any, progress: bool) -> bool:
+    """Progress bars inside a seed's run only when the seeds run in this process."""
+    return progress and jobs_of(cfg) == 1
 
 
 def with_seed(seed: int, rows: list[dict]) -> list[dict]:

@@ -20,23 +20,21 @@ from ..export import (
     tables_frame,
     validation_samples,
 )
-from ..io import atomic_path, atomic_write_json
+from ..io import atomic_path
 from ..paths import Paths
 from ..qlearning import QLearningConfig
 from ..qtable import load_qtable
-from ..seeds import jobs_of, per_seed, seeds_of
 from ..worlds import load_split
-from .common import Timer, stage_main, write_timings
+from .common import run_seeds, stage_main
 
 
 def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, Any]:
     env = section(cfg, "env", EnvConfig)
     export = section(cfg, "qlearning", QLearningConfig).export
-    seeds, jobs = seeds_of(cfg), jobs_of(cfg)
     worlds = load_split(paths.train_worlds, env.robot.radius)
     validation = load_split(paths.validation_worlds, env.robot.radius)
 
-    def one(seed: int) -> dict:
+    def one(seed: int) -> tuple[dict]:
         p = paths.seed(seed)
         table = load_qtable(p.qtable)
         quantizer = quantizer_for(table, env, worlds)
@@ -47,7 +45,7 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
             with atomic_path(path) as tmp:
                 df.to_parquet(tmp, index=False)
         visited = tables["visits"] > 0
-        return {
+        return ({
             "quantization": table.quantization.name,
             "states": int(len(tables)),
             "states_visited": int(visited.sum()),
@@ -56,14 +54,9 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
             },
             "samples": samples_summary(frames[1][1]),
             "validation_samples": samples_summary(frames[2][1]),
-        }
+        },)
 
-    with Timer() as timer:
-        results = per_seed(one, seeds, jobs, "export_qtable", progress)
-    metrics = {"seeds": {str(s): m for s, m in zip(seeds, results)}}
-    atomic_write_json(paths.metrics_file("export_qtable"), metrics)
-    write_timings(paths, "export_qtable", timer.seconds)
-    return metrics
+    return run_seeds("export_qtable", cfg, paths, one, progress)
 
 
 def describe(m: dict) -> str:

@@ -13,14 +13,12 @@ from typing import Any
 
 from ..config import section
 from ..envs.config import EnvConfig
-from ..io import atomic_write_csv, atomic_write_json
 from ..paths import Paths
 from ..qlearning import QLearningConfig, summary, timings, train
 from ..quantize import QuantizationConfig
 from ..reward import RewardConfig
-from ..seeds import jobs_of, per_seed, seeds_of
 from ..worlds import load_split
-from .common import Timer, stage_main, with_seed, write_timings
+from .common import inline_progress, run_seeds, stage_main, with_seed
 
 
 def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, Any]:
@@ -28,12 +26,12 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
     reward = section(cfg, "reward", RewardConfig)
     qlearning = section(cfg, "qlearning", QLearningConfig)
     quantization = section(cfg, "quantization", QuantizationConfig)
-    seeds, jobs = seeds_of(cfg), jobs_of(cfg)
+    bars = inline_progress(cfg, progress)
     worlds = load_split(paths.train_worlds, env.robot.radius)
     validation = load_split(paths.validation_worlds, env.robot.radius)
 
     def one(seed: int):
-        result = train(worlds, env, reward, qlearning, quantization, progress=progress and jobs == 1,
+        result = train(worlds, env, reward, qlearning, quantization, progress=bars,
                        validation=validation, seed=seed)
         result.table.save(paths.seed(seed).qtable)
         m = summary(result)
@@ -41,14 +39,7 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
         m["validation_tasks"] = sum(len(w.tasks) for w in validation)
         return m, with_seed(seed, result.curve), with_seed(seed, result.greedy_curve), timings(result)
 
-    with Timer() as t:
-        results = per_seed(one, seeds, jobs, "qlearn", progress)
-    metrics = {"seeds": {str(s): r[0] for s, r in zip(seeds, results)}}
-    atomic_write_csv(paths.qlearn_curve, [row for r in results for row in r[1]])
-    atomic_write_csv(paths.qlearn_greedy, [row for r in results for row in r[2]])
-    atomic_write_json(paths.metrics_file("qlearn"), metrics)
-    write_timings(paths, "qlearn", t.seconds, seeds={str(s): r[3] for s, r in zip(seeds, results)})
-    return metrics
+    return run_seeds("qlearn", cfg, paths, one, progress, curves=(paths.qlearn_curve, paths.qlearn_greedy), timing=3)
 
 
 def describe(m: dict) -> str:

@@ -18,12 +18,10 @@ from ..config import ConfigError, section, to_dict
 from ..envs.config import ACTION_NAMES, EnvConfig
 from ..errors import MissingInputError
 from ..export import OBS_COLUMNS
-from ..io import atomic_write_csv, atomic_write_json
 from ..observation import obs_bounds
 from ..paths import Paths
-from ..seeds import jobs_of, per_seed, seeds_of
 from ..worlds import load_split
-from .common import Timer, stage_main, with_seed, write_timings
+from .common import inline_progress, run_seeds, stage_main, with_seed
 
 
 def _read(path) -> pd.DataFrame:
@@ -35,7 +33,7 @@ def _read(path) -> pd.DataFrame:
 def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, Any]:
     env = section(cfg, "env", EnvConfig)
     a_cfg = section(cfg, "ann", ANNConfig)
-    seeds, jobs = seeds_of(cfg), jobs_of(cfg)
+    bars = inline_progress(cfg, progress)
     worlds = load_split(paths.train_worlds, env.robot.radius)
     low, high = obs_bounds(env.sonar, worlds)
 
@@ -48,7 +46,7 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
         val = _read(p.validation_samples)
         validation = (val[OBS_COLUMNS].to_numpy(), val["label"].to_numpy()) if len(val) else None
         res = train_ann(df[OBS_COLUMNS].to_numpy(), df["label"].to_numpy(), df["state_id"].to_numpy(), a_cfg, low,
-                        high, action_names=ACTION_NAMES, progress=progress and jobs == 1, validation=validation,
+                        high, action_names=ACTION_NAMES, progress=bars, validation=validation,
                         seed=seed)
         save_model(res.model, p.qann, extra={"ann": to_dict(a_cfg), "seed": seed})
         return {
@@ -64,13 +62,7 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
             "n_val": res.n_val,
         }, with_seed(seed, res.curve)
 
-    with Timer() as t:
-        results = per_seed(one, seeds, jobs, "train_ann", progress)
-    metrics = {"seeds": {str(s): r[0] for s, r in zip(seeds, results)}}
-    atomic_write_csv(paths.train_ann_curve, [row for r in results for row in r[1]])
-    atomic_write_json(paths.metrics_file("train_ann"), metrics)
-    write_timings(paths, "train_ann", t.seconds)
-    return metrics
+    return run_seeds("train_ann", cfg, paths, one, progress, curves=(paths.train_ann_curve,))
 
 
 def describe(m: dict) -> str:

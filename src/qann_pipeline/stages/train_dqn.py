@@ -13,13 +13,11 @@ from typing import Any
 from ..config import section
 from ..dqn import DQNConfig, net_arch, save_dqn, train_dqn
 from ..envs.config import EnvConfig
-from ..io import atomic_write_csv, atomic_write_json
 from ..observation import obs_bounds
 from ..paths import Paths
 from ..reward import RewardConfig
-from ..seeds import jobs_of, per_seed, seeds_of
 from ..worlds import load_split
-from .common import Timer, stage_main, with_seed, write_timings
+from .common import inline_progress, run_seeds, stage_main, with_seed
 
 EMPTY_CURVE = [{"timestep": 0, "mean_reward": None, "mean_length": None, "success_rate": None}]
 
@@ -28,13 +26,13 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
     env = section(cfg, "env", EnvConfig)
     reward = section(cfg, "reward", RewardConfig)
     d_cfg = section(cfg, "dqn", DQNConfig)
-    seeds, jobs = seeds_of(cfg), jobs_of(cfg)
+    bars = inline_progress(cfg, progress)
     worlds = load_split(paths.train_worlds, env.robot.radius)
     validation = load_split(paths.validation_worlds, env.robot.radius)
     low, high = obs_bounds(env.sonar, worlds)
 
     def one(seed: int):
-        model, curve, kept_step, wall = train_dqn(worlds, env, reward, d_cfg, progress=progress and jobs == 1,
+        model, curve, kept_step, wall = train_dqn(worlds, env, reward, d_cfg, progress=bars,
                                                   validation=validation, seed=seed)
         save_dqn(model, paths.seed(seed).dqn, low, high, net_arch(d_cfg))
         final = curve[-1] if curve else {}
@@ -44,13 +42,7 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
              "net_arch": net_arch(d_cfg)}
         return m, with_seed(seed, curve or EMPTY_CURVE), {"wall_time_s": wall, "steps_per_s": d_cfg.total_timesteps / wall}
 
-    with Timer() as t:
-        results = per_seed(one, seeds, jobs, "train_dqn", progress)
-    metrics = {"seeds": {str(s): r[0] for s, r in zip(seeds, results)}}
-    atomic_write_csv(paths.train_dqn_curve, [row for r in results for row in r[1]])
-    atomic_write_json(paths.metrics_file("train_dqn"), metrics)
-    write_timings(paths, "train_dqn", t.seconds, seeds={str(s): r[2] for s, r in zip(seeds, results)})
-    return metrics
+    return run_seeds("train_dqn", cfg, paths, one, progress, curves=(paths.train_dqn_curve,), timing=2)
 
 
 def describe(m: dict) -> str:
