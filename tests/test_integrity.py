@@ -123,11 +123,21 @@ def test_the_debug_pipeline_reruns_byte_for_byte(tmp_path):
     """Same config and seed, same bytes in every output but the timings."""
     from qann_pipeline.sweep import run_pipeline
 
+    import subprocess
+    import sys
+
     cfg = yaml.safe_load(compose_params(ROOT / "conf", ["experiment=debug"]))
-    runs = []
-    for k in range(2):
-        run_pipeline(cfg, tmp_path / str(k))
-        runs.append(_hashes(tmp_path / str(k)))
+    run_pipeline(cfg, tmp_path / "0")
+    # the second run in another process with another hash seed: set and dict orders of strings
+    # differ there, so an output that depends on them shows up
+    (tmp_path / "cfg.yaml").write_text(yaml.safe_dump(cfg))
+    code = ("import sys, yaml; from pathlib import Path; from qann_pipeline.sweep import run_pipeline; "
+            "run_pipeline(yaml.safe_load(Path(sys.argv[1]).read_text()), Path(sys.argv[2]))")
+    env = dict(os.environ, PYTHONHASHSEED="12345")
+    r = subprocess.run([sys.executable, "-c", code, str(tmp_path / "cfg.yaml"), str(tmp_path / "1")], env=env,
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    runs = [_hashes(tmp_path / "0"), _hashes(tmp_path / "1")]
     timings = {f for f in runs[0] if f.startswith(cfg["paths"]["timings"] + "/") or f == "timings.json"}
     assert timings and set(runs[0]) == set(runs[1])
     differ = sorted(f for f in runs[0] if runs[0][f] != runs[1][f] and f not in timings)

@@ -1,9 +1,10 @@
-"""Evaluation on unseen worlds (DESIGN.md section 5): every method runs the same tasks.
+"""Evaluation on the unseen (test) worlds (DESIGN.md section 5): every method runs the same tasks.
 
-Methods: ``q_only`` (greedy on the table; the share of its steps in states the table never
-visited is reported), ``q_ann`` (supervised), ``q_ann_retrained``, ``dqn`` (SB3), and the
-references ``straight_to_goal`` (reactive) and ``random``; every task also gets its optimal length
-from the planner (robot radius inflated).
+Methods (:mod:`qann_pipeline.methods`): ``q_only`` (greedy on the table; the share of its steps in
+states the table never visited is reported), ``q_ann`` (supervised), ``q_ann_retrained``,
+``ann_only``, ``dqn`` (SB3), each once per training seed, and the references ``straight_to_goal``
+(reactive) and ``random``; every task also gets its optimal length from the planner (robot radius
+inflated). Every method runs again under each configured sensor perturbation (the robustness table).
 """
 
 from __future__ import annotations

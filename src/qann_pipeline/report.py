@@ -293,8 +293,8 @@ def headline(ev: dict, claims: dict) -> dict[str, dict]:
 
 
 def _seeds_table(metrics: dict, rows: list[tuple[str, str, callable]]) -> str:
-    """One row per (label, stage, figure of a seed's metrics), one column per seed."""
-    seeds = sorted({s for m in metrics.values() for s in (m.get("seeds") or {})}, key=int)
+    """One row per (label, stage, figure of a seed's metrics), one column per training seed."""
+    seeds = [str(s) for s in metrics["evaluate"].get("seeds", [])]
     lines = ["| | " + " | ".join(f"seed {s}" for s in seeds) + " |", "|---|" + "---|" * len(seeds)]
     for text, stage, fig in rows:
         per = metrics.get(stage, {}).get("seeds") or {}
