@@ -121,10 +121,10 @@ def _hashes(root: Path) -> dict[str, str]:
 
 def test_the_debug_pipeline_reruns_byte_for_byte(tmp_path):
     """Same config and seed, same bytes in every output but the timings."""
-    from qann_pipeline.sweep import run_pipeline
-
     import subprocess
     import sys
+
+    from qann_pipeline.sweep import run_pipeline
 
     cfg = yaml.safe_load(compose_params(ROOT / "conf", ["experiment=debug"]))
     run_pipeline(cfg, tmp_path / "0")
