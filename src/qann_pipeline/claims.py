@@ -109,4 +109,4 @@ def claims(ev: dict) -> dict[str, dict]:
 def claim_lines(ev: dict) -> list[str]:
     """One line per claim, for the top of the report."""
     return [f"- **{k}** ({c['statement']}): **{c['verdict']}**. " + "; ".join(c["figures"]) +
-            f". {c['seeds']} seeds." for k, c in claims(ev).items()]
+            f". {c['seeds']} seed{'' if c['seeds'] == 1 else 's'}." for k, c in claims(ev).items()]
