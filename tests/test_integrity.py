@@ -20,11 +20,12 @@ PKG = ROOT / "src" / "qann_pipeline"
 UPPER = ("qann_pipeline.stages", "qann_pipeline.cli", "qann_pipeline.sweep")  # entry points, above the library
 
 
-def _imports(path: Path) -> set[str]:
+def _imports(path: Path, source: str | None = None) -> set[str]:
+    """Modules that ``path``'s source (or ``source``, read as that file's) imports anywhere."""
     rel = path.relative_to(PKG.parent).with_suffix("")
-    package = ".".join(rel.parts[:-1]) if rel.name != "__init__" else ".".join(rel.parts[:-1])
+    package = ".".join(rel.parts[:-1])
     out = set()
-    for node in ast.walk(ast.parse(path.read_text())):
+    for node in ast.walk(ast.parse(path.read_text() if source is None else source)):
         if isinstance(node, ast.Import):
             out.update(a.name for a in node.names)
         elif isinstance(node, ast.ImportFrom):
@@ -48,22 +49,21 @@ def library_modules():
 
 @pytest.mark.parametrize("path", list(library_modules()), ids=lambda p: p.relative_to(PKG).as_posix())
 def test_the_library_never_imports_the_entry_points(path):
-    bad = sorted(m for m in _imports(path) if any(m == u or m.startswith(u + ".") for u in UPPER))
+    bad = _upper(_imports(path))
     assert not bad, f"{path.relative_to(ROOT)} imports {bad}"
 
 
-def test_the_layer_check_sees_a_lazy_import(tmp_path):
+def _upper(imports: set[str]) -> list[str]:
+    return sorted(m for m in imports if any(m == u or m.startswith(u + ".") for u in UPPER))
+
+
+def test_the_layer_check_sees_a_lazy_import():
+    """The check itself: report.py as it is passes; the same file with an import of the stage
+    layer inside a function is caught."""
     f = PKG / "report.py"
-    src = f.read_text() + "\n\ndef _bad():\n    from .stages.common import stage_main\n"
-    (tmp_path / "report.py").write_text(src)
-    imports = {m for m in _imports(f)}
-    assert not any(m.startswith("qann_pipeline.stages") for m in imports)
-    # the same parser on the altered source does see it
-    tree_mods = set()
-    for node in ast.walk(ast.parse(src)):
-        if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("stages"):
-            tree_mods.add(node.module)
-    assert tree_mods == {"stages.common"}
+    assert not _upper(_imports(f))
+    altered = f.read_text() + "\n\ndef _bad():\n    from .stages.common import stage_main\n"
+    assert _upper(_imports(f, altered)) == ["qann_pipeline.stages.common", "qann_pipeline.stages.common.stage_main"]
 
 
 @pytest.fixture(scope="module")
