@@ -145,6 +145,7 @@ stages:
       - src/qann_pipeline/stages/train_ann.py
       - src/qann_pipeline/__init__.py
       - src/qann_pipeline/ann.py
+      - src/qann_pipeline/ann_data.py
       - src/qann_pipeline/config.py
       - src/qann_pipeline/controllers.py
       - src/qann_pipeline/envs
@@ -167,11 +168,13 @@ stages:
       - src/qann_pipeline/stages/common.py
       - src/qann_pipeline/worlds
       - ${paths.export_dir}
+      - ${paths.qtable_dir}
       - ${paths.train_worlds}
     params:
       - seeds
       - ann
       - env
+      - qlearning.export
       - paths
     outs:
       - ${paths.qann_dir}
@@ -195,21 +198,26 @@ stages:
       - src/qann_pipeline/controllers.py
       - src/qann_pipeline/envs
       - src/qann_pipeline/errors.py
+      - src/qann_pipeline/export.py
       - src/qann_pipeline/geometry.py
       - src/qann_pipeline/io.py
       - src/qann_pipeline/observation.py
       - src/qann_pipeline/paths.py
       - src/qann_pipeline/planners.py
       - src/qann_pipeline/progress.py
+      - src/qann_pipeline/qlearning.py
+      - src/qann_pipeline/qtable.py
+      - src/qann_pipeline/quantize.py
       - src/qann_pipeline/render.py
       - src/qann_pipeline/reproducible.py
       - src/qann_pipeline/retrain.py
       - src/qann_pipeline/reward.py
       - src/qann_pipeline/seeds.py
+      - src/qann_pipeline/worlds
       - src/qann_pipeline/stages/__init__.py
       - src/qann_pipeline/stages/common.py
-      - src/qann_pipeline/worlds
       - ${paths.qann_dir}
+      - ${paths.qtable_dir}
       - ${paths.train_worlds}
       - ${paths.validation_worlds}
     params:
@@ -217,6 +225,7 @@ stages:
       - env
       - reward
       - retrain
+      - qlearning.gamma
       - paths
     outs:
       - ${paths.qann_retrained_dir}

@@ -163,8 +163,14 @@ qlearning:
     end: 0.05
     decay_share: 0.6
   convergence:
+    rule: max_dq
     window: 200
     tol: 0.001
+    min_visits: 20
+    policy_tol: 0.02
+    stable_evals: 3
+    stable_tol: 0.05
+    stop: true
   eval_every: 250
   eval_max_steps: 500
   record_last: 300
@@ -184,11 +190,23 @@ ann:
   patience: 30
   val_share: 0.2
   min_visits: 1
+  samples: observations
+  labels: kept
+  targets: greedy
+  class_weights: none
+  output_rule: lvq1
+  input_scaling: minmax
+  dagger:
+    rounds: 0
+    epochs: 30
+    max_steps: 500
 retrain:
   episodes: 500
   lr: 0.001
   hidden: frozen
   lr_hidden: 0.001
+  signal: r
+  epsilon: 0.1
   max_steps: 500
   eval_every: 100
   ann_only_evals: 10
@@ -227,6 +245,7 @@ evaluate:
   seed: 0
   trajectory_worlds: 3
   on_invalid_world: skip
+  split: test
   straight_to_goal:
     near: 0.5
     bearing_tolerance: 0.3

@@ -14,6 +14,8 @@ defaults:
   - evaluate: default
   - _self_
   - experiment: null   # e.g. experiment=debug: tiny budgets for tests (after _self_: it may override seeds)
+  - study: null        # e.g. study=qann: a cheap setting for comparing variants (validation worlds, 3 seeds)
+  - variant: null      # e.g. variant=base: a named variant of the Q-ANN (conf/variant/), for studies
 
 seeds: [0, 1, 2, 3, 4]  # training seeds: every learner is trained once per seed (DESIGN.md section 5)
 jobs: 2                 # seeds trained in parallel within a stage (joblib processes); 1: in-process

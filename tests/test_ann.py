@@ -8,6 +8,7 @@ import torch
 import yaml
 
 from qann_pipeline.ann import (
+    FORMAT,
     QANN,
     ANNConfig,
     ModelFileError,
@@ -165,16 +166,16 @@ def test_bad_model_files(tmp_path):
     (tmp_path / "evil.pt").write_bytes(pickle.dumps(object()))
     with pytest.raises(ModelFileError, match=r"evil\.pt: not a model saved by this project"):
         load_model(tmp_path / "evil.pt")
-    torch.save({"format": "qann-ann/1", "arch": {"n_inputs": 10, "n_hidden": 8, "n_outputs": 5},
+    torch.save({"format": FORMAT, "arch": {"n_inputs": 10, "n_hidden": 8, "n_outputs": 5},
                 "state_dict": {"hidden.weight": torch.zeros(3, 3)}}, tmp_path / "shape.pt")
     with pytest.raises(ModelFileError, match=r"shape\.pt: inconsistent model file"):
         load_model(tmp_path / "shape.pt")
     torch.save({"weights": torch.zeros(2)}, tmp_path / "other.pt")
-    with pytest.raises(ModelFileError, match=r"other\.pt: not a qann-ann/1 model file"):
+    with pytest.raises(ModelFileError, match=r"other\.pt: not a qann-ann/2 model file"):
         load_model(tmp_path / "other.pt")
     sd = {k: v.clone() for k, v in model.state_dict().items()}
     sd["prototypes"][0, 0] = float("nan")
-    torch.save({"format": "qann-ann/1", "arch": {"n_inputs": 10, "n_hidden": 8, "n_outputs": 5}, "state_dict": sd},
+    torch.save({"format": FORMAT, "arch": {"n_inputs": 10, "n_hidden": 8, "n_outputs": 5}, "state_dict": sd},
                tmp_path / "nan.pt")
     with pytest.raises(ModelFileError, match="non-finite"):
         load_model(tmp_path / "nan.pt")

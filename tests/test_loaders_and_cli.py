@@ -160,6 +160,7 @@ def qtable_arrays() -> dict:
     return {
         "q": np.zeros((2304, 4)), "visits": np.zeros((2304, 4), np.int64),
         "recent_obs": np.zeros((0, 10), np.float32), "recent_meta": np.zeros((0, 3), np.int64),
+        "recent_labels": np.zeros(0, np.int8), "obs_sum": np.zeros((2304, 10)), "obs_count": np.zeros(2304, np.int64),
         "sonar_edges": np.array([0.75]), "goal_distance_edges": np.array([1.0, 3.0]),
         "bearing_edges": np.array([0.3, math.pi / 2]), "bearing_signed": np.array(False),
         "quantization_name": np.array("paper"),

@@ -15,3 +15,18 @@ patience: 30         # early stopping on the held-out states' accuracy
 val_share: 0.2       # only without validation samples (library use): a fifth of the states held out.
                      # The pipeline early-stops on the teacher's labels on the validation worlds
 min_visits: 1        # drop samples whose state the table never updated (their label is a tie-break)
+# The training set (DESIGN.md section 2): observations (the continuous samples of the training
+# worlds) or states ("input the state-action pairs in the Q table": one row per visited state, its
+# mean observation, weighted by visits; stop rows added where the stop rule holds).
+samples: observations
+labels: kept             # observations: labels of the kept table, or `recorded` (the live table each was recorded under)
+targets: greedy          # greedy: one-hot greedy action; q_values: the state's Q values scaled to [0, 1] as soft targets
+class_weights: none      # balanced: every action weighs the same in the loss (forward is ~half the labels)
+output_rule: lvq1        # eq. (7): lvq1 (winner towards h if right, away if wrong) or kohonen (as printed:
+                         # towards h only, the target action's row)
+input_scaling: minmax    # minmax: env bounds to [0, 1] (the 0.75 m sonar edge at 0.13); log_sonar: log range on
+                         # the sonars (the edge at 0.46); standard: per-input z-score on the training set
+dagger:                  # beyond the paper: the network drives, the table relabels what it reaches, training goes on
+  rounds: 0              # 0: off
+  epochs: 30             # further epochs per round
+  max_steps: 500         # per rollout episode

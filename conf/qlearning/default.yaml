@@ -16,9 +16,19 @@ epsilon:                   # linear from start to end over the first 60 % of epi
   start: 1.0
   end: 0.05
   decay_share: 0.6
-convergence:               # stop early when max |dQ| over the last `window` episodes < tol
-  window: 200              # (with the alpha floor it rarely triggers: the budget runs out first)
+convergence:               # the stopping test (converged_at in the metrics)
+  rule: max_dq             # max_dq: max |dQ| over the last `window` episodes < tol (new pairs still get
+                           #   alpha = 1, so it is never met); policy: at each of the last stable_evals
+                           #   greedy evaluations at most policy_tol of the states updated >= min_visits
+                           #   times changed their greedy action since the evaluation before, and their
+                           #   success rates lie within stable_tol (single flips go on for ever: near-ties)
+  window: 200
   tol: 0.001
+  min_visits: 20
+  policy_tol: 0.02
+  stable_evals: 3
+  stable_tol: 0.05
+  stop: true               # end training when met (the paper), or only record converged_at
 eval_every: 250            # greedy evaluation on all training tasks every 250 episodes (20 in all)
 eval_max_steps: 500        # a greedy table that loops never ends: cut its evaluation here
 record_last: 300           # observations of the last 300 episodes go into the ANN's data set

@@ -21,8 +21,10 @@ The ``paper`` trainer updates the two layers by their own rules, on each mini-ba
     (steepest descent on the MSE between the scores and the one-hot target t; W_m held fixed)
 
     W_c <- W_c + s lr_kohonen (h - W_c)                                            eq. (7)
-    (the Kohonen rule on the winning row c only; LVQ1's sign s = +1 when c is the target action,
-    -1 when it is not; on a batch, row c moves by the mean of the steps of the samples it won)
+    (``output_rule: lvq1``: the Kohonen rule on the winning row c only, with LVQ1's sign s = +1
+    when c is the target action, -1 when it is not; ``output_rule: kohonen``: eq. (7) as printed,
+    towards h only (s = +1), on the row of the target action, so each row tracks the mean hidden
+    activation of its action; on a batch, row c moves by the mean of the steps of its samples)
 
 The ``modern`` trainer (an ablation, never the default) treats -d as logits and trains every
 weight by cross-entropy with Adam.
@@ -50,17 +52,32 @@ from torch import nn
 from .config import require
 from .errors import MissingInputError, QannError
 from .io import atomic_torch_save
-from .observation import N_OBS, scale
+from .observation import N_OBS, transform
 from .reproducible import deterministic_torch
 
 N_INPUTS = N_OBS
 N_OUTPUTS = 5
-FORMAT = "qann-ann/1"
+FORMAT = "qann-ann/2"  # /2: the input map (log mask, clip) is part of the file
 
 
 def hidden_size(a: float, n_inputs: int = N_INPUTS, n_outputs: int = N_OUTPUTS) -> int:
     """Eq. (1): n = sqrt(n_i + n_o) + a, rounded to the nearest integer."""
     return int(round(math.sqrt(n_inputs + n_outputs) + a))
+
+
+@dataclass(frozen=True)
+class DaggerConfig:
+    """DAgger (Ross et al. 2011; beyond the paper): the trained network drives on the training
+    tasks, the Q-table labels the observations it reaches, they join the set, training goes on."""
+
+    rounds: int = 0  # 0: off
+    epochs: int = 30  # further epochs per round (early stopping as in the first fit)
+    max_steps: int = 500  # per rollout episode
+
+    def check(self, prefix: str) -> None:
+        require(self.rounds >= 0, f"{prefix}.rounds", "must be >= 0")
+        require(self.epochs >= 1, f"{prefix}.epochs", "must be >= 1")
+        require(self.max_steps >= 1, f"{prefix}.max_steps", "must be >= 1")
 
 
 @dataclass(frozen=True)
@@ -75,6 +92,17 @@ class ANNConfig:
     patience: int = 30  # epochs without a better validation accuracy before stopping
     val_share: float = 0.2  # without validation samples (library use): share of the states held out
     min_visits: int = 1  # samples from states with fewer table visits are dropped
+    # the training set (DESIGN.md section 2): observations (the continuous samples of the training
+    # worlds) or states (one row per visited table state: its mean observation, weighted by visits)
+    samples: Literal["observations", "states"] = "observations"
+    labels: Literal["kept", "recorded"] = "kept"  # observations: the kept table's labels, or the live table's
+    targets: Literal["greedy", "q_values"] = "greedy"  # one-hot greedy action, or the state's Q values
+    input_scaling: Literal["minmax", "standard", "log_sonar"] = "minmax"
+    class_weights: Literal["none", "balanced"] = "none"  # balanced: each action's rows weigh n / (5 n_action)
+    # eq. (7) on the output rows: lvq1 (the winner's row towards h when it is the target, away when
+    # not) or kohonen (the paper's rule as printed, towards h only, applied to the target's row)
+    output_rule: Literal["lvq1", "kohonen"] = "lvq1"
+    dagger: DaggerConfig = DaggerConfig()
 
     def check(self, prefix: str) -> None:
         require(1 <= self.a <= 10, f"{prefix}.a", f"must be in [1, 10] (eq. 1), got {self.a}")
@@ -86,18 +114,60 @@ class ANNConfig:
         require(self.patience >= 1, f"{prefix}.patience", "must be >= 1")
         require(0 <= self.val_share < 1, f"{prefix}.val_share", "must be in [0, 1)")
         require(self.min_visits >= 0, f"{prefix}.min_visits", "must be >= 0")
+        require(self.samples in ("observations", "states"), f"{prefix}.samples",
+                f"must be observations or states, got {self.samples!r}")
+        require(self.labels in ("kept", "recorded"), f"{prefix}.labels", f"must be kept or recorded, got {self.labels!r}")
+        require(self.targets in ("greedy", "q_values"), f"{prefix}.targets",
+                f"must be greedy or q_values, got {self.targets!r}")
+        require(self.class_weights in ("none", "balanced"), f"{prefix}.class_weights",
+                f"must be none or balanced, got {self.class_weights!r}")
+        require(self.output_rule in ("lvq1", "kohonen"), f"{prefix}.output_rule",
+                f"must be lvq1 or kohonen, got {self.output_rule!r}")
+        require(self.input_scaling in INPUT_SCALINGS, f"{prefix}.input_scaling",
+                f"must be one of {', '.join(INPUT_SCALINGS)}, got {self.input_scaling!r}")
+
+
+INPUT_SCALINGS = ("minmax", "standard", "log_sonar")
+
+
+def input_map(scaling: str, low, high, x: np.ndarray | None = None):
+    """(low, high, log_mask, clip) of the Q-ANN's input map (:func:`observation.transform`):
+    ``minmax`` maps the env bounds [low, high] to [0, 1]; ``log_sonar`` does so for log(range)
+    on the sonars (the 0.75 m edge falls at 0.46 instead of 0.13 of a 0.1-5 m range);
+    ``standard`` standardises each input by the mean and standard deviation of ``x``."""
+    low, high = np.asarray(low, np.float64), np.asarray(high, np.float64)
+    mask = np.zeros(N_INPUTS)
+    if scaling == "minmax":
+        return low, high, mask, True
+    if scaling == "log_sonar":
+        mask[:8] = 1.0
+        lo, hi = low.copy(), high.copy()
+        lo[:8], hi[:8] = np.log(np.maximum(low[:8], 1e-3)), np.log(high[:8])
+        return lo, hi, mask, True
+    if scaling == "standard":
+        if x is None or len(x) < 2:
+            raise ValueError("input_scaling standard needs the training inputs")
+        mean, std = np.asarray(x, np.float64).mean(axis=0), np.asarray(x, np.float64).std(axis=0)
+        std = np.where(std > 1e-6, std, 1.0)
+        return mean, mean + std, mask, False
+    raise ValueError(f"unknown input scaling {scaling!r}")
 
 
 class QANN(nn.Module):
-    """10-n-5: sigmoid hidden layer (W_ij, b), competitive output layer of rows W_m."""
+    """10-n-5: sigmoid hidden layer (W_ij, b), competitive output layer of rows W_m. The input map
+    (buffers): log on the ``input_log`` inputs, then (x - input_low) / (input_high - input_low),
+    clipped to [0, 1] when ``input_clip``."""
 
     def __init__(self, n_hidden: int, input_low, input_high, score_scale: float = 5.0, n_inputs: int = N_INPUTS,
-                 n_outputs: int = N_OUTPUTS):
+                 n_outputs: int = N_OUTPUTS, input_log=None, input_clip: bool = True):
         super().__init__()
         self.hidden = nn.Linear(n_inputs, n_hidden)  # W_ij and its bias
         self.prototypes = nn.Parameter(torch.full((n_outputs, n_hidden), 0.5))  # W_m, one row per action
         self.register_buffer("input_low", torch.as_tensor(np.asarray(input_low, dtype=np.float32)))
         self.register_buffer("input_high", torch.as_tensor(np.asarray(input_high, dtype=np.float32)))
+        log = np.zeros(n_inputs) if input_log is None else np.asarray(input_log)
+        self.register_buffer("input_log", torch.as_tensor(log.astype(np.float32)))
+        self.register_buffer("input_clip", torch.tensor(1.0 if input_clip else 0.0))
         self.register_buffer("score_scale", torch.tensor(float(score_scale)))
 
     @property
@@ -105,8 +175,9 @@ class QANN(nn.Module):
         return self.hidden.out_features
 
     def scale(self, obs: torch.Tensor) -> torch.Tensor:
-        """Observations (env units) to [0, 1]."""
-        return scale(obs, self.input_low, self.input_high - self.input_low)
+        """Observations (env units) to the network's inputs (the input map)."""
+        return transform(obs, self.input_low, self.input_high - self.input_low, self.input_log,
+                         bool(self.input_clip > 0))
 
     def hidden_activations(self, obs: torch.Tensor) -> torch.Tensor:
         return torch.sigmoid(self.hidden(self.scale(obs)))
@@ -135,14 +206,16 @@ def kohonen_step(prototypes: torch.Tensor, h: torch.Tensor, winner: int, lr: flo
 
 
 def batch_lvq_step(prototypes: torch.Tensor, h: torch.Tensor, winners: torch.Tensor, signs: torch.Tensor,
-                   lr: float) -> None:
-    """Eq. (7) on a batch: each row moves by the mean of the per-sample steps of the samples it won
-    (equal to :func:`kohonen_step` for a batch of one)."""
+                   lr: float, weights: torch.Tensor | None = None) -> None:
+    """Eq. (7) on a batch: each row moves by the (``weights``-weighted) mean of the per-sample
+    steps of the samples it won (equal to :func:`kohonen_step` for a batch of one). ``signs``
+    carry the LVQ sign (and the weight, when weighted)."""
     with torch.no_grad():
+        wts = torch.ones_like(signs) if weights is None else weights
         steps = signs[:, None] * (h - prototypes[winners])
         total = torch.zeros_like(prototypes).index_add_(0, winners, steps)
-        count = torch.zeros(prototypes.shape[0], dtype=h.dtype).index_add_(0, winners, torch.ones_like(signs))
-        prototypes += lr * total / count.clamp(min=1.0)[:, None]
+        count = torch.zeros(prototypes.shape[0], dtype=h.dtype).index_add_(0, winners, wts)
+        prototypes += lr * total / count.clamp(min=1e-12)[:, None] * (count > 0)[:, None]
 
 
 @dataclass
@@ -168,7 +241,8 @@ def split_by_state(state_ids: np.ndarray, val_share: float, seed: int) -> np.nda
 
 def _init_model(cfg: ANNConfig, x: np.ndarray, y: np.ndarray, input_low, input_high, seed: int) -> QANN:
     torch.manual_seed(seed)
-    model = QANN(hidden_size(cfg.a), input_low, input_high, cfg.score_scale)
+    low, high, log_mask, clip = input_map(cfg.input_scaling, input_low, input_high, x)
+    model = QANN(hidden_size(cfg.a), low, high, cfg.score_scale, input_log=log_mask, input_clip=clip)
     # LVQ initialisation: each row starts at the mean hidden activation of its action's samples
     # (rows of absent actions stay at 0.5, the middle of the sigmoid's range).
     with torch.no_grad():
@@ -183,25 +257,51 @@ def accuracy(model: QANN, x: np.ndarray, y: np.ndarray) -> float:
     return float(np.mean(model.predict(x) == y)) if len(y) else float("nan")
 
 
+def soft_targets(q: np.ndarray) -> np.ndarray:
+    """``targets: q_values``: a state's four Q values min-max scaled to [0, 1] (the greedy
+    action 1, the worst 0; all 1 where they tie), stop 0: (n, 5) targets for the MSE of eq. (6)."""
+    q = np.asarray(q, dtype=np.float64)
+    lo, hi = q.min(axis=1, keepdims=True), q.max(axis=1, keepdims=True)
+    span = np.where(hi - lo > 1e-12, hi - lo, 1.0)
+    t = np.where(hi - lo > 1e-12, (q - lo) / span, 1.0)
+    return np.column_stack([t, np.zeros(len(q))]).astype(np.float32)
+
+
 def train_ann(x: np.ndarray, y: np.ndarray, state_ids: np.ndarray, cfg: ANNConfig, input_low, input_high,
-              action_names=None, progress: bool = False, validation=None, seed: int = 0) -> TrainResult:
+              action_names=None, progress: bool = False, validation=None, seed: int = 0, weights=None,
+              targets=None, init_model: QANN | None = None, epochs: int | None = None) -> TrainResult:
     """Supervised training of the Q-ANN (eq. 6-7, or the `modern` ablation), early-stopped on
     the accuracy over ``validation`` = (x, y) (the pipeline: the teacher's labels on the
     validation worlds), or, when None, over the held-out ``cfg.val_share`` of the states.
-    Deterministic for ``seed``."""
+    ``weights`` (n,) weigh each row's loss and Kohonen step (default 1); ``targets`` (n, 5) are
+    soft targets for the MSE (default: one-hot ``y``; ``y`` stays the class the accuracy and the
+    LVQ sign use). ``init_model`` continues training that network (DAgger) for ``epochs``
+    (default ``cfg.epochs``). Deterministic for ``seed``."""
     deterministic_torch()
     x = np.array(x, dtype=np.float32)  # copies: torch needs writable arrays (parquet's are read-only)
     y = np.array(y, dtype=np.int64)
+    w = np.ones(len(y), np.float32) if weights is None else np.array(weights, dtype=np.float32)
+    if cfg.class_weights == "balanced" and len(y):
+        counts = np.bincount(y, weights=w, minlength=N_OUTPUTS)
+        present = counts > 0
+        w = w * (counts[present].sum() / (present.sum() * np.where(present, counts, 1.0)))[y].astype(np.float32)
+    t = None if targets is None else np.array(targets, dtype=np.float32)
+    if len(w) != len(y) or (t is not None and t.shape != (len(y), N_OUTPUTS)):
+        raise ValueError("weights and targets need one row per sample")
     if validation is not None:
-        xt, yt = x, y
+        keep = np.ones(len(y), bool)
         xv, yv = np.array(validation[0], dtype=np.float32), np.array(validation[1], dtype=np.int64)
     else:
         val = split_by_state(state_ids, cfg.val_share, seed) if cfg.val_share > 0 else np.zeros(len(y), bool)
-        xt, yt, xv, yv = x[~val], y[~val], x[val], y[val]
+        keep = ~val
+        xv, yv = x[val], y[val]
+    xt, yt, wt = x[keep], y[keep], w[keep]
+    tt = None if t is None else t[keep]
     if len(yt) == 0:
         raise ValueError("no training samples left after the validation split")
-    model = _init_model(cfg, xt, yt, input_low, input_high, seed)
-    xt_t, yt_t = torch.as_tensor(xt), torch.as_tensor(yt)
+    model = init_model if init_model is not None else _init_model(cfg, xt, yt, input_low, input_high, seed)
+    xt_t, yt_t, wt_t = torch.as_tensor(xt), torch.as_tensor(yt), torch.as_tensor(wt)
+    tt_t = torch.as_tensor(tt) if tt is not None else nn.functional.one_hot(yt_t, N_OUTPUTS).float()
     gen = torch.Generator().manual_seed(seed)
     if cfg.trainer == "paper":
         opt = torch.optim.SGD(model.hidden.parameters(), lr=cfg.lr_hidden)  # steepest descent, eq. (6)
@@ -209,7 +309,7 @@ def train_ann(x: np.ndarray, y: np.ndarray, state_ids: np.ndarray, cfg: ANNConfi
         opt = torch.optim.Adam(model.parameters(), lr=cfg.lr_hidden)
     best = (-1.0, 0, None)
     curve = []
-    epochs = range(cfg.epochs)
+    epochs = range(cfg.epochs if epochs is None else epochs)
     bar = None
     if progress:
         from tqdm import tqdm
@@ -221,22 +321,27 @@ def train_ann(x: np.ndarray, y: np.ndarray, state_ids: np.ndarray, cfg: ANNConfi
         total_loss = 0.0
         for lo in range(0, len(yt), cfg.batch_size):
             idx = perm[lo: lo + cfg.batch_size]
-            xb, yb = xt_t[idx], yt_t[idx]
+            xb, yb, wb, tb = xt_t[idx], yt_t[idx], wt_t[idx], tt_t[idx]
             h = model.hidden_activations(xb)
             if cfg.trainer == "paper":
                 dist = model.distances(h, fixed_rows=True)
                 scores = torch.exp(-cfg.score_scale * dist)
-                target = nn.functional.one_hot(yb, N_OUTPUTS).to(scores.dtype)
-                loss = 0.5 * ((scores - target) ** 2).sum(dim=1).mean()  # the MSE of eq. (6)
+                # the MSE of eq. (6), each sample weighted
+                loss = (wb * 0.5 * ((scores - tb) ** 2).sum(dim=1)).sum() / wb.sum()
                 opt.zero_grad()
                 loss.backward()
                 opt.step()
                 hd = h.detach()
-                winners = dist.detach().argmin(dim=1)
-                signs = torch.where(winners == yb, 1.0, -1.0)
-                batch_lvq_step(model.prototypes.data, hd, winners, signs, cfg.lr_kohonen)  # eq. (7)
+                if cfg.output_rule == "lvq1":
+                    winners = dist.detach().argmin(dim=1)
+                    signs = torch.where(winners == yb, 1.0, -1.0) * wb
+                else:  # kohonen: the row that should win moves towards h
+                    winners, signs = yb, wb
+                batch_lvq_step(model.prototypes.data, hd, winners, signs, cfg.lr_kohonen, weights=wb)  # eq. (7)
             else:
-                loss = nn.functional.cross_entropy(-model.distances(h), yb)
+                logp = torch.log_softmax(-model.distances(h), dim=1)
+                soft = tb / tb.sum(dim=1, keepdim=True).clamp(min=1e-12)
+                loss = (wb * -(soft * logp).sum(dim=1)).sum() / wb.sum()
                 opt.zero_grad()
                 loss.backward()
                 opt.step()

@@ -194,11 +194,11 @@ def cmd_evaluate(args) -> int:
 
 
 def cmd_sweep_report(args) -> int:
-    from .sweep import sweep_report
+    from .sweep import SweepReportError, sweep_report
 
     try:
-        res = sweep_report(args.dir, args.out)
-    except FileNotFoundError as exc:
+        res = sweep_report(args.dir, args.out, sort=args.sort)
+    except (FileNotFoundError, SweepReportError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
     out = args.out or args.dir
@@ -304,6 +304,8 @@ def build_parser() -> argparse.ArgumentParser:
     sr = sub.add_parser("sweep-report", help="gather a multirun folder into a table and figures")
     sr.add_argument("dir", help="the multirun folder (multirun/<date>/<time>)")
     sr.add_argument("--out", help="where to write (default: the folder itself)")
+    sr.add_argument("--sort", metavar="COLUMN", help="the table's rows in descending order of this column, "
+                                                     "e.g. q_ann_retrained.success_rate")
     sr.set_defaults(func=cmd_sweep_report)
 
     pa = sub.add_parser("params", help="compose params.yaml from conf/ (what DVC does on `dvc exp run`)")

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .envs.config import N_MOTION_ACTIONS, STOP
-from .observation import scale
+from .observation import transform
 
 
 def greedy_action(row) -> int:
@@ -151,6 +151,8 @@ class ANNController(Controller):
         self.rows = sd["prototypes"]  # W_m, (5, n_hidden)
         self.low = sd["input_low"]
         self.span = sd["input_high"] - sd["input_low"]
+        self.log_mask = sd["input_log"]
+        self.clip = bool(sd["input_clip"] > 0)
         self.score_scale = float(sd["score_scale"])
         self.last_h: np.ndarray | None = None
 
@@ -158,8 +160,8 @@ class ANNController(Controller):
         return 1.0 / (1.0 + np.exp(-(self.w @ self.inputs(obs) + self.b)))
 
     def inputs(self, obs) -> np.ndarray:
-        """The observation scaled to [0, 1], as the network sees it."""
-        return scale(np.asarray(obs, dtype=np.float64), self.low, self.span)
+        """The observation through the network's input map, as the network sees it."""
+        return transform(np.asarray(obs, dtype=np.float64), self.low, self.span, self.log_mask, self.clip)
 
     def motion_action(self, obs) -> int:
         h = self.hidden(obs)

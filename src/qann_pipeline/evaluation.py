@@ -98,8 +98,13 @@ class EvaluateConfig:
     straight_to_goal: StraightToGoalConfig = StraightToGoalConfig()
     # every method again under each sensor perturbation (the robustness table); [] for none
     perturbations: tuple[PerturbationConfig, ...] = DEFAULT_PERTURBATIONS
+    # the pipeline's evaluate stage: the unseen test worlds (the default, what the report is
+    # about) or the validation worlds (studies that choose between variants; the test worlds
+    # stay unseen)
+    split: str = "test"
 
     def check(self, prefix: str) -> None:
+        require(self.split in ("test", "validation"), f"{prefix}.split", f"must be test or validation, got {self.split!r}")
         require(len(self.methods) >= 1, f"{prefix}.methods", "needs at least one method")
         for m in self.methods:
             require(m in METHOD_NAMES, f"{prefix}.methods", f"unknown method {m!r} (known: {', '.join(METHOD_NAMES)})")

@@ -2,7 +2,8 @@
 
 ``tables_frame``: one row per state (its id, its 10 levels, Q for the four motion actions, the
 visit count, the greedy action of eq. (3)). ``gather_samples``: continuous observations from the
-training worlds, each labelled with its state's greedy action, or ``stop`` where the stop rule
+training worlds, each labelled with its state's greedy action (``label``: by the kept table;
+``label_recorded``: by the live table the training episode acted under), or ``stop`` where the stop rule
 holds (d_rg < goal radius), so that the ANN learns all five actions of the paper (section III).
 The observations come from greedy rollouts of the kept table and from the last training episodes
 (a greedy policy that loops would otherwise fill the set with one loop; each rollout adds a state
@@ -42,6 +43,10 @@ def tables_frame(table: QTable, quantizer: Quantizer) -> pd.DataFrame:
     for k, name in enumerate(MOTION_NAMES):
         df[f"q_{name}"] = table.q[:, k]
     df["visits"] = table.visits.sum(axis=1).astype(np.int64)
+    mean = table.mean_observations()
+    for k, name in enumerate(VARIABLES):
+        df[f"mean_{name}"] = mean[:, k].astype(np.float32)  # the state's mean observation (NaN: never seen)
+    df["obs_count"] = table.obs_count.astype(np.int64)
     df["greedy_action"] = pd.Categorical.from_codes(greedy_actions(table.q), categories=list(ACTION_NAMES))
     return df
 
@@ -80,13 +85,19 @@ def greedy_samples(table: QTable, worlds, env_cfg: EnvConfig, cfg: ExportConfig,
     return np.array(rows_obs, dtype=np.float32).reshape(-1, 10), np.array(rows_meta, dtype=np.int64).reshape(-1, 3)
 
 
-def _frame(obs, meta, table: QTable, quantizer: Quantizer, goal_radius: float, sources: list[str]) -> pd.DataFrame:
+def _frame(obs, meta, table: QTable, quantizer: Quantizer, goal_radius: float, sources: list[str],
+           recorded: np.ndarray | None = None) -> pd.DataFrame:
+    """``recorded``: each row's label from the table it was recorded under (default: the kept
+    table's, which is what the greedy rollouts were recorded under)."""
     ids, label = _label(obs, table, quantizer, goal_radius)
+    rec = label.copy() if recorded is None else np.asarray(recorded, dtype=np.int64).copy()
+    rec[obs[:, 8] < goal_radius] = STOP
     df = pd.DataFrame(obs, columns=OBS_COLUMNS)
     df["state_id"] = ids
     df["visits"] = table.visits.sum(axis=1)[ids].astype(np.int64)
     df["label"] = label.astype(np.int8)
     df["label_name"] = pd.Categorical.from_codes(label, categories=list(ACTION_NAMES))
+    df["label_recorded"] = rec.astype(np.int8)
     df["source"] = pd.Categorical.from_codes(meta[:, 2], categories=sources)
     df["world"] = meta[:, 0].astype(np.int16)
     df["task"] = meta[:, 1].astype(np.int16)
@@ -100,7 +111,9 @@ def gather_samples(table: QTable, worlds, env_cfg: EnvConfig, cfg: ExportConfig,
     obs = np.concatenate([greedy_obs, table.recent_obs.astype(np.float32)])
     meta = np.concatenate([greedy_meta,
                            np.column_stack([table.recent_meta[:, :2], np.ones(len(table.recent_meta), np.int64)])])
-    return _frame(obs, meta, table, quantizer, env_cfg.goal_radius, ["greedy", "training"])
+    greedy_labels = _label(greedy_obs, table, quantizer, env_cfg.goal_radius)[1]
+    recorded = np.concatenate([greedy_labels, table.recent_labels.astype(np.int64)])
+    return _frame(obs, meta, table, quantizer, env_cfg.goal_radius, ["greedy", "training"], recorded)
 
 
 def validation_samples(table: QTable, worlds, env_cfg: EnvConfig, cfg: ExportConfig, quantizer: Quantizer) -> pd.DataFrame:

@@ -29,3 +29,22 @@ def max_goal_distance(worlds) -> float:
 def obs_bounds(sonar_cfg, worlds) -> tuple[list[float], list[float]]:
     """:func:`input_bounds` for a sonar config and a set of worlds."""
     return input_bounds((sonar_cfg.min_range, sonar_cfg.max_range), max_goal_distance(worlds))
+
+
+LOG_FLOOR = 1e-3  # [m] log inputs are taken of max(x, LOG_FLOOR)
+
+
+def transform(obs, low, span, log_mask, clip: bool):
+    """The Q-ANN's input map: ``log`` on the inputs where ``log_mask`` is 1, then (x - low) / span,
+    clipped to [0, 1] when ``clip`` (a min-max scaling), left free otherwise (standardisation).
+    numpy arrays or torch tensors alike."""
+    if hasattr(obs, "clamp"):  # torch
+        import torch
+
+        x = torch.where(log_mask > 0, torch.log(obs.clamp(min=LOG_FLOOR)), obs)
+    else:
+        import numpy as np
+
+        x = np.where(log_mask > 0, np.log(np.maximum(obs, LOG_FLOOR)), obs)
+    z = (x - low) / span
+    return z.clip(0.0, 1.0) if clip else z

@@ -26,7 +26,7 @@ import numpy as np
 
 from .config import require, to_dict
 from .controllers import EpisodeResult, QTableController, greedy_action, run_episode
-from .envs.config import N_MOTION_ACTIONS, EnvConfig
+from .envs.config import N_MOTION_ACTIONS, STOP, EnvConfig
 from .observation import max_goal_distance
 from .progress import progress_bar
 from .qtable import QTable
@@ -73,12 +73,31 @@ class EpsilonConfig:
 
 @dataclass(frozen=True)
 class ConvergenceConfig:
-    window: int = 200  # K: episodes over which max |dQ| is taken
-    tol: float = 1e-3  # stop when max |dQ| over the last K episodes is below this
+    """When is the table converged? ``max_dq``: max |dQ| over the last ``window`` episodes below
+    ``tol`` (cannot be met while new pairs still get alpha = 1). ``policy``: at each of the last
+    ``stable_evals`` greedy evaluations, at most a share ``policy_tol`` of the states updated at
+    least ``min_visits`` times has another greedy action (eq. 3) than at the evaluation before,
+    and those evaluations' success rates lie within ``stable_tol``. (Single greedy flips never
+    stop: with aliased states some near-ties flip for ever.) ``stop``: end training there (the
+    paper stops Q-learning once it converges), or only record ``converged_at``."""
+
+    rule: Literal["max_dq", "policy"] = "max_dq"
+    window: int = 200  # max_dq: K episodes
+    tol: float = 1e-3  # max_dq: the bound on max |dQ|
+    min_visits: int = 20  # policy: the states whose greedy action is watched
+    policy_tol: float = 0.02  # policy: the share of them that may change between two evaluations
+    stable_evals: int = 3  # policy: this many greedy evaluations in a row ...
+    stable_tol: float = 0.05  # ... whose success rates span at most this
+    stop: bool = True
 
     def check(self, prefix: str) -> None:
+        require(self.rule in ("max_dq", "policy"), f"{prefix}.rule", f"must be max_dq or policy, got {self.rule!r}")
         require(self.window >= 1, f"{prefix}.window", "must be >= 1")
         require(self.tol >= 0, f"{prefix}.tol", "must be >= 0")
+        require(self.min_visits >= 1, f"{prefix}.min_visits", "must be >= 1")
+        require(0 <= self.policy_tol <= 1, f"{prefix}.policy_tol", "must be in [0, 1]")
+        require(self.stable_evals >= 1, f"{prefix}.stable_evals", "must be >= 1")
+        require(0 <= self.stable_tol <= 1, f"{prefix}.stable_tol", "must be in [0, 1]")
 
 
 @dataclass(frozen=True)
@@ -191,58 +210,97 @@ class TableKeeper:
 
 
 class ConvergenceMonitor:
-    """Converged when max |dQ| over the last ``window`` episodes is below ``tol``."""
+    """The stopping test of :class:`ConvergenceConfig`: fed each episode's max |dQ| (rule
+    ``max_dq``) and, at each greedy evaluation, its success rate and the table (rule ``policy``)."""
 
-    def __init__(self, window: int, tol: float):
-        self.window = deque(maxlen=window)
-        self.tol = tol
+    def __init__(self, cfg: ConvergenceConfig):
+        self.cfg = cfg
+        self.window: deque = deque(maxlen=cfg.window)
+        self.evals: deque = deque(maxlen=cfg.stable_evals)  # (success, changed share)
+        self.greedy: np.ndarray | None = None
+        self.changed: list[float | None] = []  # per evaluation: the share of watched states that changed
+
+    def add_eval(self, success: float, q, visits) -> bool:
+        """After a greedy evaluation; True when the ``policy`` rule is met."""
+        greedy = np.argmax(np.asarray(q), axis=1)
+        watched = np.asarray(visits).sum(axis=1) >= self.cfg.min_visits
+        share = None
+        if self.greedy is not None:
+            both = watched & self.watched
+            share = float(np.mean(greedy[both] != self.greedy[both])) if both.any() else 1.0
+        self.greedy, self.watched = greedy, watched
+        self.changed.append(share)
+        self.evals.append((success, 1.0 if share is None else share))
+        if self.cfg.rule != "policy" or len(self.evals) < self.evals.maxlen:
+            return False
+        rates = [e[0] for e in self.evals]
+        return max(e[1] for e in self.evals) <= self.cfg.policy_tol and max(rates) - min(rates) <= self.cfg.stable_tol
 
     def add(self, max_dq: float) -> bool:
+        """After an episode; True when the ``max_dq`` rule is met."""
+        if self.cfg.rule != "max_dq":
+            return False
         self.window.append(max_dq)
-        return len(self.window) == self.window.maxlen and max(self.window) < self.tol
+        return len(self.window) == self.window.maxlen and max(self.window) < self.cfg.tol
 
 
 class EpisodeRecorder:
     """The observations of the last ``n`` training episodes (the ANN's training data), with
-    (world, task, final-of-a-success) per observation."""
+    (world, task, final-of-a-success) per observation, and the greedy action of the live table
+    when the observation was acted on (the label of the table it was recorded under)."""
 
     def __init__(self, n: int):
         self.active = n > 0
         self.episodes: deque = deque(maxlen=max(n, 1))
 
-    def add(self, obs: list[np.ndarray], world: int, task: int, success: bool) -> None:
+    def add(self, obs: list[np.ndarray], labels: list[int], world: int, task: int, success: bool) -> None:
         if self.active:
-            self.episodes.append((obs, world, task, success))
+            self.episodes.append((obs, labels, world, task, success))
 
-    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         obs = np.array([o for ep, *_ in self.episodes for o in ep], dtype=np.float32).reshape(-1, 10)
-        meta = np.array([(w, t, int(ok and i == len(ep) - 1)) for ep, w, t, ok in self.episodes for i in range(len(ep))],
-                        dtype=np.int64).reshape(-1, 3)
-        return obs, meta
+        meta = np.array([(w, t, int(ok and i == len(ep) - 1)) for ep, _, w, t, ok in self.episodes
+                         for i in range(len(ep))], dtype=np.int64).reshape(-1, 3)
+        labels = np.array([lab for _, labs, *_ in self.episodes for lab in labs], dtype=np.int8)
+        return obs, meta, labels
 
 
 def learning_episode(env, task: int, q: list, visits: list, state_id, rnd: random.Random, eps: float,
-                     alpha: AlphaConfig, gamma: float, record: bool) -> tuple[float, float, int, dict, list]:
-    """One epsilon-greedy training episode with eq. (2) after every step: (return, max |dQ|,
-    steps, the last info, the observations acted on, plus the final one of a success)."""
+                     alpha: AlphaConfig, gamma: float, record: bool, obs_sum: np.ndarray | None = None,
+                     obs_count: list | None = None, flip_visits: int = 1):
+    """One epsilon-greedy training episode with eq. (2) after every step. Returns (return,
+    max |dQ|, steps, the last info, the observations acted on plus the final one of a success,
+    their live greedy labels (stop for that final one), and the greedy flips: updates that
+    changed the greedy action of a state already updated ``flip_visits`` times). ``obs_sum`` and
+    ``obs_count`` accumulate every observation acted on per state."""
     obs, _ = env.reset(options={"task": task})
     s = state_id(obs.tolist())
-    ret, max_dq, steps = 0.0, 0.0, 0
+    ret, max_dq, steps, flips = 0.0, 0.0, 0, 0
     ep_obs: list[np.ndarray] = []
+    ep_labels: list[int] = []
     at = alpha.at
     while True:
         row = q[s]
-        a = rnd.randrange(N_MOTION_ACTIONS) if rnd.random() < eps else greedy_action(row)
+        g = greedy_action(row)
+        a = rnd.randrange(N_MOTION_ACTIONS) if rnd.random() < eps else g
         if record:
             ep_obs.append(obs)
+            ep_labels.append(g)
+        if obs_sum is not None:
+            obs_sum[s] += obs
+            obs_count[s] += 1
         obs, r, term, trunc, info = env.step(a)
         s2 = state_id(obs.tolist())
-        n = visits[s][a]
-        visits[s][a] = n + 1
+        vs = visits[s]
+        n = vs[a]
+        vs[a] = n + 1
         # eq. (2): a terminal transition does not bootstrap, a truncated one does
         dq = bellman_update(row, None if term else q[s2], a, r, gamma, at(n))
         if abs(dq) > max_dq:
             max_dq = abs(dq)
+        if a == g and dq < 0 or a != g and dq > 0:  # only these can change the greedy action
+            if greedy_action(row) != g and sum(vs) > flip_visits:
+                flips += 1
         ret += r
         steps += 1
         s = s2
@@ -250,7 +308,8 @@ def learning_episode(env, task: int, q: list, visits: list, state_id, rnd: rando
             break
     if record and info.get("is_success"):
         ep_obs.append(obs)  # the final observation, where the stop rule holds
-    return ret, max_dq, steps, info, ep_obs
+        ep_labels.append(STOP)
+    return ret, max_dq, steps, info, ep_obs, ep_labels, flips
 
 
 @dataclass
@@ -303,8 +362,10 @@ def train(worlds: list, env_cfg: EnvConfig, reward_cfg: RewardConfig, q_cfg: QLe
     episodes = schedule(q_cfg, [len(w.tasks) for w in worlds])
     evaluate = GreedyEvaluator(eval_envs, quantizer, env_cfg.goal_radius)
     keeper = TableKeeper(q_cfg.keep)
-    convergence = ConvergenceMonitor(q_cfg.convergence.window, q_cfg.convergence.tol)
+    convergence = ConvergenceMonitor(q_cfg.convergence)
     recorder = EpisodeRecorder(q_cfg.record_last)
+    obs_sum = np.zeros((quantizer.n_states, 10), dtype=np.float64)
+    obs_count = [0] * quantizer.n_states
     curve: list[dict] = []
     greedy_curve: list[dict] = []
     converged_at, total_steps = None, 0
@@ -314,34 +375,40 @@ def train(worlds: list, env_cfg: EnvConfig, reward_cfg: RewardConfig, q_cfg: QLe
     def evaluate_and_keep(episode: int) -> None:
         greedy_curve.append({"episode": episode, **evaluate(q, visits)})
         keeper.offer(episode, greedy_curve[-1]["success_rate"], q, visits)
+        met = convergence.add_eval(greedy_curve[-1]["success_rate"], q, visits)
+        greedy_curve[-1]["greedy_changed_share"] = convergence.changed[-1]
+        return met
 
     for episode, (w, task) in enumerate(episodes):
         eps = q_cfg.epsilon.at(episode, len(episodes))
-        ret, max_dq, steps, info, ep_obs = learning_episode(envs[w], task, q, visits, quantizer.state_id, rnd, eps,
-                                                            q_cfg.alpha, q_cfg.gamma, recorder.active)
-        recorder.add(ep_obs, w, task, bool(info["is_success"]))
+        ret, max_dq, steps, info, ep_obs, ep_labels, flips = learning_episode(
+            envs[w], task, q, visits, quantizer.state_id, rnd, eps, q_cfg.alpha, q_cfg.gamma, recorder.active,
+            obs_sum, obs_count, q_cfg.convergence.min_visits)
+        recorder.add(ep_obs, ep_labels, w, task, bool(info["is_success"]))
         total_steps += steps
         curve.append({"episode": episode, "world": w, "task": task, "return": ret, "steps": steps,
                       "success": int(info["is_success"]), "collision": int(info["collision"]),
-                      "max_dq": max_dq, "epsilon": eps})
+                      "max_dq": max_dq, "greedy_flips": flips, "epsilon": eps})
         if bar is not None:
             bar.update(1)
             if episode % 50 == 0:
                 last = curve[-200:]
                 bar.set_postfix(success=f"{sum(c['success'] for c in last) / len(last):.2f}", eps=f"{eps:.2f}",
                                 refresh=False)
+        met = convergence.add(max_dq)
         if (episode + 1) % q_cfg.eval_every == 0:
-            evaluate_and_keep(episode + 1)
-        if convergence.add(max_dq):
+            met = evaluate_and_keep(episode + 1) or met
+        if met and converged_at is None:
             converged_at = episode + 1
-            break
+            if q_cfg.convergence.stop:
+                break
     if bar is not None:
         bar.close()
     if not greedy_curve or greedy_curve[-1]["episode"] != len(curve):
         evaluate_and_keep(len(curve))
-    recent_obs, recent_meta = recorder.arrays()
+    recent_obs, recent_meta, recent_labels = recorder.arrays()
     table = QTable(np.array(keeper.q, dtype=np.float64), np.array(keeper.visits, dtype=np.int64), quant_cfg,
-                   recent_obs, recent_meta)
+                   recent_obs, recent_meta, recent_labels, obs_sum, np.array(obs_count, dtype=np.int64))
     on_training = GreedyEvaluator(train_eval_envs, quantizer, env_cfg.goal_radius)(keeper.q, keeper.visits)
     return QLearningRun(table, curve, greedy_curve, len(curve), converged_at, total_steps, keeper.episode,
                         time.perf_counter() - start, evaluate.seconds, on_training)

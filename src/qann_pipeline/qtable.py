@@ -19,7 +19,7 @@ from .errors import MissingInputError, QannError
 from .io import atomic_save_npz
 from .quantize import QuantizationConfig, Quantizer
 
-KEYS = ("q", "visits", "recent_obs", "recent_meta", "sonar_edges", "goal_distance_edges", "bearing_edges",
+KEYS = ("q", "visits", "recent_obs", "recent_meta", "recent_labels", "obs_sum", "obs_count", "sonar_edges", "goal_distance_edges", "bearing_edges",
         "bearing_signed", "quantization_name")
 
 
@@ -34,11 +34,20 @@ class QTable:
     quantization: QuantizationConfig
     recent_obs: np.ndarray  # (n, 10) observations of the last training episodes
     recent_meta: np.ndarray  # (n, 3) world, task, 1 if the obs is a success's final one
+    recent_labels: np.ndarray  # (n,) the live table's greedy action when the obs was acted on (stop: final)
+    obs_sum: np.ndarray  # (n_states, 10) sum of the observations acted on in each state, all episodes
+    obs_count: np.ndarray  # (n_states,) how many: obs_sum / obs_count is the state's mean observation
+
+    def mean_observations(self) -> np.ndarray:
+        """(n_states, 10): the mean observation acted on in each state (NaN where never seen)."""
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return self.obs_sum / self.obs_count[:, None]
 
     def save(self, path: str | Path) -> None:
         qc = self.quantization
         atomic_save_npz(
             path, q=self.q, visits=self.visits, recent_obs=self.recent_obs, recent_meta=self.recent_meta,
+            recent_labels=self.recent_labels, obs_sum=self.obs_sum, obs_count=self.obs_count,
             sonar_edges=np.array(qc.sonar_edges, float), goal_distance_edges=np.array(qc.goal_distance_edges, float),
             bearing_edges=np.array(qc.bearing_edges, float), bearing_signed=np.array(qc.bearing_signed),
             quantization_name=np.array(qc.name),
@@ -84,4 +93,9 @@ def load_qtable(path: str | Path) -> QTable:
     ro, rm = d["recent_obs"], d["recent_meta"]
     if ro.ndim != 2 or ro.shape[1] != 10 or rm.shape != (len(ro), 3):
         raise QTableError(f"{path}: recent_obs {ro.shape} / recent_meta {rm.shape} should be (n, 10) / (n, 3)")
-    return QTable(d["q"], d["visits"], qcfg, ro, rm)
+    if d["recent_labels"].shape != (len(ro),):
+        raise QTableError(f"{path}: recent_labels {d['recent_labels'].shape} should be ({len(ro)},)")
+    if d["obs_sum"].shape != (n, 10) or d["obs_count"].shape != (n,):
+        raise QTableError(f"{path}: obs_sum {d['obs_sum'].shape} / obs_count {d['obs_count'].shape} should be "
+                          f"({n}, 10) / ({n},)")
+    return QTable(d["q"], d["visits"], qcfg, ro, rm, d["recent_labels"], d["obs_sum"], d["obs_count"])

@@ -435,8 +435,13 @@ def build_report(cfg, paths, n_trajectory_figures: int = 3) -> dict:
         "reward.collision / goal / time_cost": [cfg.reward.collision, cfg.reward.goal, cfg.reward.time_cost],
         "qlearning (gamma, episodes per world, max steps)": [cfg.qlearning.gamma, cfg.qlearning.episodes,
                                                              cfg.qlearning.max_steps],
+        "qlearning.convergence.rule": cfg.qlearning.convergence.rule,
         "ann (a, trainer, lr_hidden, lr_kohonen)": [cfg.ann.a, cfg.ann.trainer, cfg.ann.lr_hidden, cfg.ann.lr_kohonen],
-        "retrain (episodes, lr, hidden)": [cfg.retrain.episodes, cfg.retrain.lr, cfg.retrain.hidden],
+        "ann (samples, labels, targets, input_scaling, output_rule, class_weights, dagger rounds)": [
+            cfg.ann.samples, cfg.ann.labels, cfg.ann.targets, cfg.ann.input_scaling, cfg.ann.output_rule,
+            cfg.ann.class_weights, cfg.ann.dagger.rounds],
+        "retrain (episodes, lr, hidden, signal, epsilon)": [cfg.retrain.episodes, cfg.retrain.lr, cfg.retrain.hidden,
+                                                            cfg.retrain.signal, cfg.retrain.epsilon],
         "dqn (total_timesteps, net_arch)": [cfg.dqn.total_timesteps, (cfg.dqn.hyperparams.get("policy_kwargs") or {}).get("net_arch")],
         "evaluate.max_steps": cfg.evaluate.max_steps,
     }

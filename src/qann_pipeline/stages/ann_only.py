@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import sys
+from dataclasses import replace
 from typing import Any
 
 from ..ann import ANNConfig, hidden_size, save_model
@@ -53,12 +54,19 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
     low, high = obs_bounds(env.sonar, worlds)
     budgets = step_budgets(paths, seeds)
 
+    # No Q-table exists in this arm: the td signal (the table as critic) falls back to r_t, and
+    # a standardised input (which needs the table's samples) to the min-max map.
+    arm = replace(r_cfg, signal="r") if r_cfg.signal == "td" else r_cfg
+    scaling = "minmax" if a_cfg.input_scaling == "standard" else a_cfg.input_scaling
+
     def one(seed: int):
-        model, res = ann_only(worlds, env, reward, r_cfg, hidden_size(a_cfg.a), low, high, a_cfg.score_scale,
-                              budgets[seed], seed=seed, validation=validation, progress=bars)
+        model, res = ann_only(worlds, env, reward, arm, hidden_size(a_cfg.a), low, high, a_cfg.score_scale,
+                              budgets[seed], seed=seed, validation=validation, progress=bars,
+                              input_scaling=scaling)
         save_model(model, paths.seed(seed).ann_only, extra={"ann_only": to_dict(r_cfg), "seed": seed})
         m = {k: res[k] for k in ("episodes", "steps", "updates", "kept_episode", "before", "after")}
         m["step_budget"] = budgets[seed]
+        m["signal"], m["input_scaling"] = arm.signal, scaling
         return m, with_seed(seed, res["evals"])
 
     return run_seeds("ann_only", cfg, paths, one, progress, curves=(paths.ann_only_evals,))

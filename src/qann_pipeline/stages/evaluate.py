@@ -3,7 +3,13 @@
 Reads the test worlds (the only stage besides ``report`` that does), every learned method's file
 per seed (``paths.qtable``, ``paths.qann``, ``paths.qann_retrained``, ``paths.ann_only``,
 ``paths.dqn``), ``env``, ``reward``, ``evaluate``, ``seeds``; writes ``paths.episodes``,
-``paths.trajectories``, ``paths.robustness`` and ``paths.metrics``/evaluate.json.
+``paths.trajectories``, ``paths.robustness`` and ``paths.metrics``/evaluate.json (with its
+``split``).
+
+``evaluate.split: validation`` reads the validation worlds instead: for studies that choose
+between variants (``conf/study/``), so that the test worlds stay unseen until the choice is made.
+dvc.yaml names the test worlds only (the report is about them): under ``dvc repro`` keep the
+default ``test``; sweeps (``qann sweep``) skip the report when the split is not ``test``.
 """
 
 from __future__ import annotations
@@ -30,17 +36,19 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
     env = section(cfg, "env", EnvConfig)
     reward = section(cfg, "reward", RewardConfig)
     evaluate = section(cfg, "evaluate", EvaluateConfig)
-    worlds, _ = load_worlds_for_eval([paths.test_worlds], env.robot.radius, "refuse")
+    folder = paths.validation_worlds if evaluate.split == "validation" else paths.test_worlds
+    worlds, _ = load_worlds_for_eval([folder], env.robot.radius, "refuse")
     outputs = EvalOutputs(paths.episodes, paths.trajectories, paths.robustness, paths.metrics_file("evaluate"))
     with Timer() as t:
         files = {s: model_files(paths.seed(s)) for s in seeds_of(cfg)}
-        summary = run_evaluation(worlds, files, env, reward, evaluate, outputs, progress=progress, jobs=jobs_of(cfg))
+        summary = run_evaluation(worlds, files, env, reward, evaluate, outputs, progress=progress, jobs=jobs_of(cfg),
+                                 extra={"split": evaluate.split})
     write_timings(paths, "evaluate", t.seconds)
     return summary
 
 
 def describe(m: dict) -> str:
-    lines = []
+    lines = [f"on the {m.get('split', 'test')} worlds:"]
     for name, v in m["methods"].items():
         pr = v["path_ratio"]["value"]
         lines.append(f"{name:18s} success {v['success_rate']['value']:.2f}  SPL {v['spl']['value']:.2f}  "

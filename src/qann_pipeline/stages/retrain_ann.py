@@ -1,6 +1,7 @@
 """DVC stage ``retrain_ann``: each seed's Q-ANN retrained from the reward in the training worlds.
 
-Reads ``paths.qann`` per seed, the training and validation worlds, ``env``, ``reward``,
+Reads ``paths.qann`` per seed (and ``paths.qtable`` for ``retrain.signal: td``, the table as
+critic, with ``qlearning.gamma``), the training and validation worlds, ``env``, ``reward``,
 ``retrain``, ``seeds``; writes ``paths.qann_retrained`` per seed (the weights of the best
 validation evaluation), ``paths.metrics``/retrain_ann.json, ``paths.retrain_ann_curve`` and
 ``paths.retrain_ann_evals``.
@@ -15,7 +16,8 @@ from ..ann import load_model, save_model
 from ..config import section, to_dict
 from ..envs.config import EnvConfig
 from ..paths import Paths
-from ..retrain import RetrainConfig, retrain
+from ..qlearning import QLearningConfig
+from ..retrain import RetrainConfig, TableCritic, retrain
 from ..reward import RewardConfig
 from ..worlds import load_split
 from .common import inline_progress, run_seeds, stage_main, with_seed
@@ -25,6 +27,7 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
     env = section(cfg, "env", EnvConfig)
     reward = section(cfg, "reward", RewardConfig)
     r_cfg = section(cfg, "retrain", RetrainConfig)
+    gamma = section(cfg, "qlearning", QLearningConfig).gamma
     bars = inline_progress(cfg, progress)
     worlds = load_split(paths.train_worlds, env.robot.radius)
     validation = load_split(paths.validation_worlds, env.robot.radius)
@@ -32,8 +35,15 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
     def one(seed: int):
         p = paths.seed(seed)
         model, meta = load_model(p.qann)
+        critic = None
+        if r_cfg.signal == "td":
+            from ..export import quantizer_for
+            from ..qtable import load_qtable
+
+            table = load_qtable(p.qtable)
+            critic = TableCritic(table.q, quantizer_for(table, env, worlds), gamma)
         res = retrain(model, worlds, env, reward, r_cfg, progress=bars, validation=validation,
-                      seed=seed)
+                      seed=seed, critic=critic)
         save_model(model, p.qann_retrained, extra={**meta, "retrain": to_dict(r_cfg)})
         m = {k: res[k] for k in ("episodes", "steps", "updates", "kept_episode", "before", "after")}
         return m, with_seed(seed, res["curve"]), with_seed(seed, res["evals"])

@@ -1,7 +1,8 @@
 """DVC stage ``train_ann``: the Q-ANN trained on each seed's samples (eq. 1, 6, 7).
 
-Reads ``paths.samples`` and ``paths.validation_samples`` per seed, the training worlds (their size
-bounds d_rg at the input), ``env.sonar``, ``ann``, ``seeds``; writes ``paths.qann`` per seed,
+Reads ``paths.samples``, ``paths.tables`` and ``paths.validation_samples`` per seed (and
+``paths.qtable`` for DAgger's relabelling), the training worlds (their size bounds d_rg at the
+input), ``env``, ``ann``, ``qlearning.export``, ``seeds``; writes ``paths.qann`` per seed,
 ``paths.metrics``/train_ann.json and ``paths.train_ann_curve``. Early stopping reads the
 accuracy on the validation samples (the teacher's labels on the validation worlds).
 """
@@ -11,15 +12,19 @@ from __future__ import annotations
 import sys
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from ..ann import ANNConfig, hidden_size, save_model, train_ann
-from ..config import ConfigError, section, to_dict
+from ..ann_data import network_rollouts, relabel, training_set
+from ..config import section, to_dict
 from ..envs.config import ACTION_NAMES, EnvConfig
 from ..errors import MissingInputError
-from ..export import OBS_COLUMNS
+from ..export import OBS_COLUMNS, quantizer_for
 from ..observation import obs_bounds
 from ..paths import Paths
+from ..qlearning import QLearningConfig
+from ..qtable import load_qtable
 from ..worlds import load_split
 from .common import inline_progress, run_seeds, stage_main, with_seed
 
@@ -33,26 +38,42 @@ def _read(path) -> pd.DataFrame:
 def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, Any]:
     env = section(cfg, "env", EnvConfig)
     a_cfg = section(cfg, "ann", ANNConfig)
+    export = section(cfg, "qlearning", QLearningConfig).export
     bars = inline_progress(cfg, progress)
     worlds = load_split(paths.train_worlds, env.robot.radius)
     low, high = obs_bounds(env.sonar, worlds)
 
     def one(seed: int):
         p = paths.seed(seed)
-        df = _read(p.samples)
-        df = df[df["visits"] >= a_cfg.min_visits]
-        if df.empty:
-            raise ConfigError(f"ann.min_visits: {a_cfg.min_visits} leaves no samples in {p.samples}")
+        data = training_set(_read(p.samples), _read(p.tables), a_cfg, where=f"{p.samples}, {p.tables}")
         val = _read(p.validation_samples)
         validation = (val[OBS_COLUMNS].to_numpy(), val["label"].to_numpy()) if len(val) else None
-        res = train_ann(df[OBS_COLUMNS].to_numpy(), df["label"].to_numpy(), df["state_id"].to_numpy(), a_cfg, low,
-                        high, action_names=ACTION_NAMES, progress=bars, validation=validation,
-                        seed=seed)
+        res = train_ann(data.x, data.y, data.state_ids, a_cfg, low, high, action_names=ACTION_NAMES,
+                        progress=bars, validation=validation, seed=seed, weights=data.weights,
+                        targets=data.targets)
+        curve = [{"round": 0, **c} for c in res.curve]
+        rounds = [{"round": 0, "rows": len(data), "val_accuracy": res.val_accuracy}]
+        if a_cfg.dagger.rounds:
+            table = load_qtable(p.qtable)
+            quantizer = quantizer_for(table, env, worlds)
+            for r in range(1, a_cfg.dagger.rounds + 1):
+                obs = network_rollouts(res.model, worlds, env, a_cfg.dagger.max_steps, export.max_state_repeats,
+                                       quantizer)
+                ids, y = relabel(obs, table.q, quantizer, env.goal_radius)
+                data = data.extended(obs, y, ids, table.q[ids])
+                res = train_ann(data.x, data.y, data.state_ids, a_cfg, low, high, action_names=ACTION_NAMES,
+                                progress=bars, validation=validation, seed=seed + 1000 * r, weights=data.weights,
+                                targets=data.targets, init_model=res.model, epochs=a_cfg.dagger.epochs)
+                curve += [{"round": r, **c} for c in res.curve]
+                rounds.append({"round": r, "rows": len(data), "rows_added": int(len(y)),
+                               "labels_added": {n: int(np.sum(y == k)) for k, n in enumerate(ACTION_NAMES)},
+                               "val_accuracy": res.val_accuracy})
         save_model(res.model, p.qann, extra={"ann": to_dict(a_cfg), "seed": seed})
         return {
             "trainer": a_cfg.trainer,
             "a": a_cfg.a,
             "hidden_size": hidden_size(a_cfg.a),
+            "training_set": data.source,
             "epochs_run": len(res.curve),
             "best_epoch": res.best_epoch,
             "train_accuracy": res.train_accuracy,
@@ -60,7 +81,8 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
             "val_per_action_recall": res.per_action_recall,
             "n_train": res.n_train,
             "n_val": res.n_val,
-        }, with_seed(seed, res.curve)
+            "dagger_rounds": rounds,
+        }, with_seed(seed, curve)
 
     return run_seeds("train_ann", cfg, paths, one, progress, curves=(paths.train_ann_curve,))
 
@@ -69,9 +91,9 @@ def describe(m: dict) -> str:
     def acc(v):
         return "n/a" if v is None else f"{v:.3f}"
 
-    return "\n".join(f"train_ann seed {s} [{v['trainer']}, n = {v['hidden_size']}]: {v['epochs_run']} epochs (best "
-                     f"{v['best_epoch']}); accuracy train {acc(v['train_accuracy'])}, validation {acc(v['val_accuracy'])}"
-                     for s, v in m["seeds"].items())
+    return "\n".join(f"train_ann seed {s} [{v['trainer']}, n = {v['hidden_size']}; {v['training_set']}]: "
+                     f"{v['epochs_run']} epochs (best {v['best_epoch']}); accuracy train {acc(v['train_accuracy'])}, "
+                     f"validation {acc(v['val_accuracy'])}" for s, v in m["seeds"].items())
 
 
 main = stage_main(run, describe)
