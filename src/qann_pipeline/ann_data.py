@@ -1,4 +1,6 @@
-"""The Q-ANN's training set, in the readings of DESIGN.md section 2, and DAgger's relabelling.
+"""The Q-ANN's training set, in the readings of DESIGN.md section 2, and DAgger's aggregation (its
+rollouts and labels are export's :func:`~qann_pipeline.export.rollout_observations` and
+:func:`~qann_pipeline.export.label_observations`).
 
 ``ann.samples``:
 
@@ -87,38 +89,3 @@ def training_set(samples: pd.DataFrame, tables: pd.DataFrame, cfg: ANNConfig, wh
     targets = _targets(q, y) if cfg.targets == "q_values" else None
     return TrainingSet(x, y, ids, weights, targets,
                        f"{len(t)} visited states (mean observations, visit-weighted) + {len(stop)} stop rows")
-
-
-def relabel(obs: np.ndarray, q: np.ndarray, quantizer, goal_radius: float) -> tuple[np.ndarray, np.ndarray]:
-    """(state ids, labels) of observations by a table: the greedy action of their state, stop
-    where the stop rule holds (export's labelling)."""
-    ids = quantizer.state_ids(obs)
-    y = np.argmax(q, axis=1)[ids].astype(np.int64)
-    y[obs[:, 8] < goal_radius] = STOP
-    return ids, y
-
-
-def network_rollouts(model, worlds, env_cfg, max_steps: int, max_state_repeats: int, quantizer) -> np.ndarray:
-    """DAgger's data: the observations the greedy network reaches on every task of ``worlds``
-    (each table state at most ``max_state_repeats`` times per rollout)."""
-    from dataclasses import replace
-
-    from .controllers import ANNController, run_episode
-    from .envs import PioneerNavEnv
-
-    rows: list[np.ndarray] = []
-    controller = ANNController(model, env_cfg.goal_radius)
-    for w, world in enumerate(worlds):
-        env = PioneerNavEnv(world=world, config=replace(env_cfg, max_steps=max_steps))
-        env.reset(seed=w)
-        for t in range(len(world.tasks)):
-            seen: dict[int, int] = {}
-
-            def record(obs, obs_l, seen=seen):
-                s = quantizer.state_id(obs_l)
-                if seen.get(s, 0) < max_state_repeats:
-                    seen[s] = seen.get(s, 0) + 1
-                    rows.append(np.asarray(obs, np.float32))
-
-            run_episode(env, controller, t, record=record)
-    return np.array(rows, dtype=np.float32).reshape(-1, 10)

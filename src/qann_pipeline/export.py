@@ -51,23 +51,26 @@ def tables_frame(table: QTable, quantizer: Quantizer) -> pd.DataFrame:
     return df
 
 
-def _label(obs: np.ndarray, table: QTable, quantizer: Quantizer, goal_radius: float) -> tuple[np.ndarray, np.ndarray]:
-    """State ids and labels: the state's greedy action, or stop where the stop rule holds."""
+def label_observations(obs: np.ndarray, q: np.ndarray, quantizer: Quantizer, goal_radius: float):
+    """(state ids, labels) of observations by a table ``q``: the state's greedy action, or stop
+    where the stop rule holds."""
     ids = quantizer.state_ids(obs)
-    label = greedy_actions(table.q)[ids].copy()
+    label = greedy_actions(q)[ids].copy()
     label[obs[:, 8] < goal_radius] = STOP  # the stop rule
     return ids, label
 
 
-def greedy_samples(table: QTable, worlds, env_cfg: EnvConfig, cfg: ExportConfig, quantizer: Quantizer):
-    """The observations of the greedy table's rollouts on every task of ``worlds`` (each state at
-    most ``cfg.max_state_repeats`` times per rollout): (obs (n, 10), meta (n, 3): world, task, 0)."""
+def rollout_observations(controller, worlds, env_cfg: EnvConfig, max_steps: int, max_state_repeats: int,
+                         quantizer: Quantizer):
+    """The observations ``controller`` acts on in rollouts of every task of ``worlds`` (at most
+    ``max_steps`` each; each state at most ``max_state_repeats`` times per rollout, so a loop adds
+    no more): (obs (n, 10), meta (n, 3): world, task, 0)."""
+    from .controllers import run_episode
     from .envs import PioneerNavEnv
-    from .qlearning import greedy_rollout
 
     rows_obs: list[np.ndarray] = []
     rows_meta: list[tuple[int, int, int]] = []
-    rollout_env_cfg = replace(env_cfg, max_steps=cfg.greedy_max_steps)
+    rollout_env_cfg = replace(env_cfg, max_steps=max_steps)
     for w, world in enumerate(worlds):
         env = PioneerNavEnv(world=world, config=rollout_env_cfg)
         env.reset(seed=w)
@@ -76,20 +79,29 @@ def greedy_samples(table: QTable, worlds, env_cfg: EnvConfig, cfg: ExportConfig,
 
             def record(obs, obs_l, w=w, t=t, seen=seen):
                 s = quantizer.state_id(obs_l)
-                if seen.get(s, 0) < cfg.max_state_repeats:
+                if seen.get(s, 0) < max_state_repeats:
                     seen[s] = seen.get(s, 0) + 1
                     rows_obs.append(obs)
                     rows_meta.append((w, t, 0))
 
-            greedy_rollout(env, table.q, table.visits, quantizer, t, record=record)
+            run_episode(env, controller, t, record=record)
     return np.array(rows_obs, dtype=np.float32).reshape(-1, 10), np.array(rows_meta, dtype=np.int64).reshape(-1, 3)
+
+
+def greedy_samples(table: QTable, worlds, env_cfg: EnvConfig, cfg: ExportConfig, quantizer: Quantizer):
+    """The observations of the greedy table's rollouts on every task of ``worlds`` (each state at
+    most ``cfg.max_state_repeats`` times per rollout): (obs (n, 10), meta (n, 3): world, task, 0)."""
+    from .controllers import QTableController
+
+    controller = QTableController(table.q, table.visits, quantizer, env_cfg.goal_radius)
+    return rollout_observations(controller, worlds, env_cfg, cfg.greedy_max_steps, cfg.max_state_repeats, quantizer)
 
 
 def _frame(obs, meta, table: QTable, quantizer: Quantizer, goal_radius: float, sources: list[str],
            recorded: np.ndarray | None = None) -> pd.DataFrame:
     """``recorded``: each row's label from the table it was recorded under (default: the kept
     table's, which is what the greedy rollouts were recorded under)."""
-    ids, label = _label(obs, table, quantizer, goal_radius)
+    ids, label = label_observations(obs, table.q, quantizer, goal_radius)
     rec = label.copy() if recorded is None else np.asarray(recorded, dtype=np.int64).copy()
     rec[obs[:, 8] < goal_radius] = STOP
     df = pd.DataFrame(obs, columns=OBS_COLUMNS)
@@ -111,7 +123,7 @@ def gather_samples(table: QTable, worlds, env_cfg: EnvConfig, cfg: ExportConfig,
     obs = np.concatenate([greedy_obs, table.recent_obs.astype(np.float32)])
     meta = np.concatenate([greedy_meta,
                            np.column_stack([table.recent_meta[:, :2], np.ones(len(table.recent_meta), np.int64)])])
-    greedy_labels = _label(greedy_obs, table, quantizer, env_cfg.goal_radius)[1]
+    greedy_labels = label_observations(greedy_obs, table.q, quantizer, env_cfg.goal_radius)[1]
     recorded = np.concatenate([greedy_labels, table.recent_labels.astype(np.int64)])
     return _frame(obs, meta, table, quantizer, env_cfg.goal_radius, ["greedy", "training"], recorded)
 

@@ -217,7 +217,8 @@ class ConvergenceMonitor:
         self.cfg = cfg
         self.window: deque = deque(maxlen=cfg.window)
         self.evals: deque = deque(maxlen=cfg.stable_evals)  # (success, changed share)
-        self.greedy: np.ndarray | None = None
+        self.greedy: np.ndarray | None = None  # at the last evaluation: every state's greedy action
+        self.watched: np.ndarray | None = None  # ... and which states had min_visits updates
         self.changed: list[float | None] = []  # per evaluation: the share of watched states that changed
 
     def add_eval(self, success: float, q, visits) -> bool:

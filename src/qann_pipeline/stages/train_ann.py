@@ -16,11 +16,17 @@ import numpy as np
 import pandas as pd
 
 from ..ann import ANNConfig, hidden_size, save_model, train_ann
-from ..ann_data import network_rollouts, relabel, training_set
+from ..ann_data import training_set
 from ..config import section, to_dict
+from ..controllers import ANNController
 from ..envs.config import ACTION_NAMES, EnvConfig
 from ..errors import MissingInputError
-from ..export import OBS_COLUMNS, quantizer_for
+from ..export import (
+    OBS_COLUMNS,
+    label_observations,
+    quantizer_for,
+    rollout_observations,
+)
 from ..observation import obs_bounds
 from ..paths import Paths
 from ..qlearning import QLearningConfig
@@ -57,9 +63,9 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
             table = load_qtable(p.qtable)
             quantizer = quantizer_for(table, env, worlds)
             for r in range(1, a_cfg.dagger.rounds + 1):
-                obs = network_rollouts(res.model, worlds, env, a_cfg.dagger.max_steps, export.max_state_repeats,
-                                       quantizer)
-                ids, y = relabel(obs, table.q, quantizer, env.goal_radius)
+                obs, _ = rollout_observations(ANNController(res.model, env.goal_radius), worlds, env,
+                                              a_cfg.dagger.max_steps, export.max_state_repeats, quantizer)
+                ids, y = label_observations(obs, table.q, quantizer, env.goal_radius)
                 data = data.extended(obs, y, ids, table.q[ids])
                 res = train_ann(data.x, data.y, data.state_ids, a_cfg, low, high, action_names=ACTION_NAMES,
                                 progress=bars, validation=validation, seed=seed + 1000 * r, weights=data.weights,
