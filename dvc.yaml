@@ -415,6 +415,7 @@ stages:
       - src/qann_pipeline/reward.py
       - src/qann_pipeline/seeds.py
       - src/qann_pipeline/settings.py
+      - src/qann_pipeline/stagecache.py
       - src/qann_pipeline/stages/__init__.py
       - src/qann_pipeline/stages/common.py
       - src/qann_pipeline/worlds

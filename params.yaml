@@ -261,3 +261,7 @@ seeds:
 - 3
 - 4
 jobs: 2
+sweep:
+  name: null
+  objective: q_ann_retrained.spl
+  cache: null

@@ -19,3 +19,8 @@ defaults:
 
 seeds: [0, 1, 2, 3, 4]  # training seeds: every learner is trained once per seed (DESIGN.md section 5)
 jobs: 2                 # seeds trained in parallel within a stage (joblib processes); 1: in-process
+sweep:                  # a Hydra multirun job's settings (`qann sweep`); no stage reads them, dvc repro ignores them
+  name: null            # the study the job belongs to (conf/study/<name>.yaml)
+  objective: q_ann_retrained.spl  # <method>.<metric> a job returns to the sweeper (Optuna maximises it), the best point of a page
+  cache: null           # the stage cache shared by jobs (studies: multirun/stage_cache, relative to where
+                        # `qann sweep` runs): a stage whose inputs match a cached entry is copied, not rerun

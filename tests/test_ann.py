@@ -16,6 +16,7 @@ from qann_pipeline.ann import (
     hidden_size,
     kohonen_step,
     load_model,
+    paper_step,
     save_model,
     train_ann,
 )
@@ -61,6 +62,41 @@ def test_one_kohonen_step_moves_only_the_winner():
     batch_lvq_step(away, p[None], torch.tensor([2]), torch.tensor([-1.0]), 0.25)
     assert torch.allclose(away[2], before[2] - 0.25 * (p - before[2]))
     assert torch.equal(away[:2], before[:2])
+
+
+@pytest.mark.parametrize("rule,weighted,soft", [("lvq1", False, False), ("lvq1", True, True), ("kohonen", True, False)])
+def test_paper_step_is_autograd_sgd_and_eq7(rule, weighted, soft):
+    """The numpy step of the paper trainer against an independent torch one: autograd on the
+    weighted MSE of eq. (6) with SGD on W_ij (the rows held fixed), then eq. (7) by
+    batch_lvq_step from the activations before the step."""
+    rng = np.random.default_rng(3)
+    cfg = parse(ANNConfig, {"output_rule": rule, "lr_hidden": 0.7, "lr_kohonen": 0.05, "score_scale": 5.0}, "ann")
+    W = rng.normal(0, 1, (8, 10)).astype(np.float32)
+    b = rng.normal(0, 0.3, 8).astype(np.float32)
+    P = rng.uniform(0.2, 0.8, (5, 8)).astype(np.float32)
+    s = rng.uniform(0, 1, (32, 10)).astype(np.float32)
+    y = rng.integers(0, 5, 32)
+    y[:5] = [0, 1, 2, 3, 4]
+    w = (rng.uniform(0.5, 2.0, 32) if weighted else np.ones(32)).astype(np.float32)
+    t = (rng.uniform(0, 1, (32, 5)) if soft else np.eye(5)[y]).astype(np.float32)
+    # the reference, in torch
+    Wt, bt = torch.tensor(W, requires_grad=True), torch.tensor(b, requires_grad=True)
+    Pt, st, wt, tt = torch.tensor(P), torch.tensor(s), torch.tensor(w), torch.tensor(t)
+    h = torch.sigmoid(st @ Wt.T + bt)
+    dist = ((h[:, None, :] - Pt[None]) ** 2).sum(dim=2)
+    loss = (wt * 0.5 * ((torch.exp(-5.0 * dist) - tt) ** 2).sum(dim=1)).sum() / wt.sum()
+    loss.backward()
+    with torch.no_grad():
+        W_ref, b_ref = Wt - 0.7 * Wt.grad, bt - 0.7 * bt.grad
+        yt = torch.as_tensor(y)
+        winners = dist.argmin(dim=1) if rule == "lvq1" else yt
+        signs = (torch.where(winners == yt, 1.0, -1.0) * wt) if rule == "lvq1" else wt
+        batch_lvq_step(Pt, h.detach(), winners, signs, 0.05, weights=wt)
+    got = paper_step(W, b, P, s, y, w, t, cfg)
+    assert got == pytest.approx(float(loss), rel=1e-5)
+    assert np.allclose(W, W_ref.numpy(), atol=1e-5) and np.allclose(b, b_ref.numpy(), atol=1e-5)
+    assert np.allclose(P, Pt.numpy(), atol=1e-6)
+    assert not np.allclose(W, Wt.detach().numpy(), atol=1e-3)  # the step moved the weights
 
 
 def toy_set(n=1200, seed=0):

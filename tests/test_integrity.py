@@ -17,7 +17,7 @@ from qann_pipeline.settings import SECTIONS, PipelineConfig, load_config
 
 ROOT = Path(__file__).resolve().parents[1]
 PKG = ROOT / "src" / "qann_pipeline"
-UPPER = ("qann_pipeline.stages", "qann_pipeline.cli", "qann_pipeline.sweep")  # entry points, above the library
+UPPER = ("qann_pipeline.stages", "qann_pipeline.cli", "qann_pipeline.sweep", "qann_pipeline.sweep_report")  # entry points, above the library
 
 
 def _imports(path: Path, source: str | None = None) -> set[str]:

@@ -16,12 +16,8 @@ from qann_pipeline.cli import compose_params
 from qann_pipeline.cli import main as qann
 from qann_pipeline.config import ConfigError
 from qann_pipeline.settings import load_config
-from qann_pipeline.sweep import (
-    SweepReportError,
-    job_summary,
-    run_pipeline,
-    sweep_report,
-)
+from qann_pipeline.sweep import job_summary, run_pipeline
+from qann_pipeline.sweep_report import SweepReportError, sweep_report
 
 ROOT = Path(__file__).resolve().parents[1]
 STUDY = ["experiment=debug", "study=qann", "variant=base"]
@@ -132,7 +128,8 @@ def test_sweep_report_of_a_study_intervals_order_and_figures(tmp_path):
     assert "the **validation** worlds (`evaluate.split`), 3 training seeds per job" in md
     assert "(the same in every job: study=qann)" in md
     rows = [line for line in md.splitlines() if line.startswith("| ") and "variant" not in line]
-    assert [r.split(" | ")[0].strip("| ") for r in rows] == ["modern_trainer", "base", "wide_hidden"]
+    # the best point (the highest q_ann_retrained.spl, the default objective) is marked
+    assert [r.split(" | ")[0].strip("| ") for r in rows] == ["modern_trainer **(best)**", "base", "wide_hidden"]
     header = next(line for line in md.splitlines() if line.startswith("| variant"))
     for col in ("q_ann_retrained.spl", "ann.val_accuracy", "qlearn.validation_success"):
         assert col in header

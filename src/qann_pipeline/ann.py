@@ -218,6 +218,45 @@ def batch_lvq_step(prototypes: torch.Tensor, h: torch.Tensor, winners: torch.Ten
         prototypes += lr * total / count.clamp(min=1e-12)[:, None] * (count > 0)[:, None]
 
 
+def paper_step(W: np.ndarray, b: np.ndarray, P: np.ndarray, s: np.ndarray, y: np.ndarray, w: np.ndarray,
+               t: np.ndarray, cfg: ANNConfig) -> float:
+    """One batch of the paper trainer, in place on float32 arrays: the hidden weights ``W`` (n, 10)
+    and bias ``b`` take a steepest-descent step (eq. 6, rate ``lr_hidden``) on the weighted MSE
+    sum_i w_i 0.5 ||y_i - t_i||^2 / sum_i w_i of the scores y_m = exp(-beta ||h - W_m||^2) against
+    the targets ``t`` (the output rows ``P`` held fixed), then the rows move by eq. (7)
+    (:func:`batch_lvq_step`'s rule) from the hidden activations before the step. ``s`` are the
+    scaled inputs. Returns the batch's loss (before the step). The same arithmetic as torch's
+    autograd and SGD on that loss (a test checks it against them)."""
+    h = 1.0 / (1.0 + np.exp(-(s @ W.T + b)))
+    diff = h[:, None, :] - P[None, :, :]  # (batch, 5, n)
+    dist = (diff * diff).sum(axis=2)
+    scores = np.exp(-cfg.score_scale * dist)
+    err = scores - t
+    wsum = w.sum()
+    loss = float((w * 0.5 * (err * err).sum(axis=1)).sum() / wsum)
+    g = (w / wsum)[:, None] * err * (-cfg.score_scale * scores)  # dloss / ddist
+    dz = 2.0 * (g[:, :, None] * diff).sum(axis=1) * h * (1.0 - h)  # dloss / d(pre-activation)
+    W -= cfg.lr_hidden * (dz.T @ s)
+    b -= cfg.lr_hidden * dz.sum(axis=0)
+    if cfg.output_rule == "lvq1":
+        winners = dist.argmin(axis=1)
+        signs = np.where(winners == y, 1.0, -1.0).astype(np.float32) * w
+    else:  # kohonen: the row that should win moves towards h
+        winners, signs = y, w
+    onehot = np.zeros((len(y), P.shape[0]), np.float32)
+    onehot[np.arange(len(y)), winners] = 1.0
+    total = onehot.T @ (signs[:, None] * (h - P[winners]))
+    count = onehot.T @ w
+    P += cfg.lr_kohonen * total / np.maximum(count, 1e-12)[:, None] * (count > 0)[:, None]
+    return loss
+
+
+def _np_predict(W: np.ndarray, b: np.ndarray, P: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """The competitive output's winner on scaled inputs ``s`` (as :meth:`QANN.predict`)."""
+    h = 1.0 / (1.0 + np.exp(-(s @ W.T + b)))
+    return ((h[:, None, :] - P[None, :, :]) ** 2).sum(axis=2).argmin(axis=1)
+
+
 @dataclass
 class TrainResult:
     model: QANN
@@ -303,10 +342,7 @@ def train_ann(x: np.ndarray, y: np.ndarray, state_ids: np.ndarray, cfg: ANNConfi
     xt_t, yt_t, wt_t = torch.as_tensor(xt), torch.as_tensor(yt), torch.as_tensor(wt)
     tt_t = torch.as_tensor(tt) if tt is not None else nn.functional.one_hot(yt_t, N_OUTPUTS).float()
     gen = torch.Generator().manual_seed(seed)
-    if cfg.trainer == "paper":
-        opt = torch.optim.SGD(model.hidden.parameters(), lr=cfg.lr_hidden)  # steepest descent, eq. (6)
-    else:
-        opt = torch.optim.Adam(model.parameters(), lr=cfg.lr_hidden)
+    opt = None if cfg.trainer == "paper" else torch.optim.Adam(model.parameters(), lr=cfg.lr_hidden)
     best = (-1.0, 0, None)
     curve = []
     epochs = range(cfg.epochs if epochs is None else epochs)
@@ -316,46 +352,54 @@ def train_ann(x: np.ndarray, y: np.ndarray, state_ids: np.ndarray, cfg: ANNConfi
 
         bar = tqdm(epochs, desc=f"train_ann [{cfg.trainer}, n={model.n_hidden}]", unit="epoch", mininterval=1.0)
         epochs = bar
+    paper = cfg.trainer == "paper"
+    if paper:  # eq. (6)-(7) in numpy (:func:`paper_step`): torch's per-op overhead on batches of 32 was ~1 ms a step
+        with torch.no_grad():
+            st, sv = model.scale(xt_t).numpy(), model.scale(torch.as_tensor(xv)).numpy()
+        W = model.hidden.weight.detach().numpy().copy()
+        b = model.hidden.bias.detach().numpy().copy()
+        P = model.prototypes.detach().numpy().copy()
+        tt_np = tt_t.numpy()
     for epoch in epochs:
         perm = torch.randperm(len(yt), generator=gen)
         total_loss = 0.0
-        for lo in range(0, len(yt), cfg.batch_size):
-            idx = perm[lo: lo + cfg.batch_size]
-            xb, yb, wb, tb = xt_t[idx], yt_t[idx], wt_t[idx], tt_t[idx]
-            h = model.hidden_activations(xb)
-            if cfg.trainer == "paper":
-                dist = model.distances(h, fixed_rows=True)
-                scores = torch.exp(-cfg.score_scale * dist)
-                # the MSE of eq. (6), each sample weighted
-                loss = (wb * 0.5 * ((scores - tb) ** 2).sum(dim=1)).sum() / wb.sum()
-                opt.zero_grad()
-                loss.backward()
-                opt.step()
-                hd = h.detach()
-                if cfg.output_rule == "lvq1":
-                    winners = dist.detach().argmin(dim=1)
-                    signs = torch.where(winners == yb, 1.0, -1.0) * wb
-                else:  # kohonen: the row that should win moves towards h
-                    winners, signs = yb, wb
-                batch_lvq_step(model.prototypes.data, hd, winners, signs, cfg.lr_kohonen, weights=wb)  # eq. (7)
-            else:
+        if paper:
+            perm_np = perm.numpy()
+            for lo in range(0, len(yt), cfg.batch_size):
+                idx = perm_np[lo: lo + cfg.batch_size]
+                loss = paper_step(W, b, P, st[idx], yt[idx], wt[idx], tt_np[idx], cfg)
+                total_loss += loss * len(idx)
+            tr_acc = float(np.mean(_np_predict(W, b, P, st) == yt))
+            va_acc = float(np.mean(_np_predict(W, b, P, sv) == yv)) if len(yv) else tr_acc
+            state = (W.copy(), b.copy(), P.copy())
+        else:
+            for lo in range(0, len(yt), cfg.batch_size):
+                idx = perm[lo: lo + cfg.batch_size]
+                xb, wb, tb = xt_t[idx], wt_t[idx], tt_t[idx]
+                h = model.hidden_activations(xb)
                 logp = torch.log_softmax(-model.distances(h), dim=1)
                 soft = tb / tb.sum(dim=1, keepdim=True).clamp(min=1e-12)
                 loss = (wb * -(soft * logp).sum(dim=1)).sum() / wb.sum()
                 opt.zero_grad()
                 loss.backward()
                 opt.step()
-            total_loss += float(loss.detach()) * len(idx)
-        tr_acc = accuracy(model, xt, yt)
-        va_acc = accuracy(model, xv, yv) if len(yv) else tr_acc
+                total_loss += float(loss.detach()) * len(idx)
+            tr_acc = accuracy(model, xt, yt)
+            va_acc = accuracy(model, xv, yv) if len(yv) else tr_acc
+            state = None
         curve.append({"epoch": epoch + 1, "loss": total_loss / len(yt), "train_accuracy": tr_acc,
                       "val_accuracy": va_acc if len(yv) else None})
         if bar is not None:
             bar.set_postfix(train=f"{tr_acc:.3f}", val=f"{va_acc:.3f}", refresh=False)
         if va_acc > best[0]:
-            best = (va_acc, epoch + 1, {k: v.clone() for k, v in model.state_dict().items()})
+            best = (va_acc, epoch + 1, state if paper else {k: v.clone() for k, v in model.state_dict().items()})
         elif epoch + 1 - best[1] >= cfg.patience:
             break
+    if paper:
+        with torch.no_grad():
+            for param, value in zip((model.hidden.weight, model.hidden.bias, model.prototypes), best[2]):
+                param.copy_(torch.as_tensor(value))
+        best = (best[0], best[1], {k: v.clone() for k, v in model.state_dict().items()})
     model.load_state_dict(best[2])
     pred_v = model.predict(xv) if len(yv) else np.array([], dtype=np.int64)
     names = list(action_names) if action_names is not None else [str(m) for m in range(N_OUTPUTS)]

@@ -9,6 +9,7 @@
     qann evaluate --worlds PATH... --out DIR    every method on any world files
     qann sweep -m key=v1,v2 ...                 Hydra multirun of the whole pipeline (joblib launcher)
     qann sweep-report DIR                       a multirun's jobs as one table and figures
+    qann sweep-best DIR --out FILE              a sweep's best point as a config file
     qann params                                 compose params.yaml from conf/ (as DVC does)
 
 Commands that need config read the ``params.yaml`` of the current folder when there is one
@@ -194,10 +195,10 @@ def cmd_evaluate(args) -> int:
 
 
 def cmd_sweep_report(args) -> int:
-    from .sweep import SweepReportError, sweep_report
+    from .sweep_report import SweepReportError, sweep_report
 
     try:
-        res = sweep_report(args.dir, args.out, sort=args.sort)
+        res = sweep_report(args.dir, args.out, sort=args.sort, best=args.best)
     except (FileNotFoundError, SweepReportError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
@@ -205,6 +206,20 @@ def cmd_sweep_report(args) -> int:
     print(f"{res['jobs']} jobs, swept {', '.join(res['keys']) or 'nothing'}: wrote {out}/sweep.csv, "
           f"sweep_summary.csv, sweep.md and {len(res['figures'])} figures")
     print(res["markdown"])
+    return 0
+
+
+def cmd_sweep_best(args) -> int:
+    from .sweep_report import SweepReportError, best_overrides, write_point
+
+    try:
+        overrides, objective, value = best_overrides(args.dir, args.objective)
+    except (FileNotFoundError, SweepReportError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    write_point(overrides, args.out, f"The best point of {args.dir} by {objective} ({value:.4f}), written by "
+                                     f"`qann sweep-best`:\n" + " ".join(overrides))
+    print(f"{args.dir}: best {objective} {value:.4f} with {' '.join(overrides) or 'the defaults'}; wrote {args.out}")
     return 0
 
 
@@ -304,10 +319,18 @@ def build_parser() -> argparse.ArgumentParser:
     sr = sub.add_parser("sweep-report", help="gather a multirun folder into a table and figures")
     sr.add_argument("dir", help="the multirun folder (multirun/<date>/<time>)")
     sr.add_argument("--out", help="where to write (default: the folder itself)")
+    sr.add_argument("--best", metavar="COLUMN", help="the column whose highest row is the best point (default: "
+                    "the jobs' sweep.objective, else q_ann_retrained.spl)")
     sr.add_argument("--sort", metavar="COLUMN", help="the table's rows in descending order of this column, "
                                                      "e.g. q_ann_retrained.success_rate")
     sr.set_defaults(func=cmd_sweep_report)
 
+    sb = sub.add_parser("sweep-best", help="a sweep's best point as a config file (conf/tuned/)")
+    sb.add_argument("dir", help="the multirun folder of a study")
+    sb.add_argument("--out", required=True, help="the config file to write, e.g. conf/tuned/qann.yaml")
+    sb.add_argument("--objective", metavar="COLUMN", help="the column to maximise (default: Optuna's best, "
+                    "else the jobs' sweep.objective)")
+    sb.set_defaults(func=cmd_sweep_best)
     pa = sub.add_parser("params", help="compose params.yaml from conf/ (what DVC does on `dvc exp run`)")
     pa.add_argument("overrides", nargs="*", help="Hydra overrides, e.g. env.max_steps=300")
     pa.add_argument("--config-dir", default="conf")

@@ -21,6 +21,20 @@ PACKAGES = ("numpy", "pymunk", "gymnasium", "torch", "stable-baselines3", "hydra
 HEADLINE = {"success": "success_rate", "spl": "spl", "path_ratio": "path_ratio"}  # headline key: metric
 
 
+
+# the committed study pages (reports/studies/<name>/, conf/study/<name>.yaml), as the report lists them
+STUDIES = (
+    ("qann", "the Q-ANN's readings of the paper (training set, trainer, inputs, retraining signal and exploration): "
+             "30 named variants (`variant=`)"),
+    ("quantization", "the state's levels: presets, the sonar edge, the goal-distance and bearing edges"),
+    ("hidden", "eq. (1)'s a over 1..10 with each trainer"),
+    ("reward", "eq. (4)-(5): the sonar weights' scale, w8, w9, the time cost, the terminal terms"),
+    ("rates", "alpha's schedule and floor, gamma, the rates of eq. (6), eq. (7) and retraining"),
+    ("tune_qann", "Optuna (TPE) over the Q-ANN's free parameters, validation SPL"),
+    ("tune_dqn", "Optuna (TPE) over DQN's, the same trials and seeds"),
+    ("tuned", "both tuned configs on the test worlds beside the defaults"),
+)
+
 def _fmt(m: dict | None, pct: bool = False, digits: int = 3) -> str:
     if not m or m.get("value") is None:
         return "n/a"
@@ -420,7 +434,12 @@ def build_report(cfg, paths, n_trajectory_figures: int = 3) -> dict:
                   ("DQN: kept step (validation success)", "train_dqn",
                    lambda m: f"{m['kept_timestep']:,} ({_pct(m['kept_eval_success_rate'])})"),
               ]), ""]
-    lines += ["## Set-up", ""]
+    lines += ["## Studies", "", "Sweeps of the free parameters on the validation worlds (training seeds 0-2; "
+              "`qann sweep -m study=NAME`, then `qann sweep-report multirun/studies/NAME --out reports/studies/NAME`), "
+              "committed in the repository:", ""]
+    studies = Path(os.path.relpath(paths.reports / "studies", paths.report.parent))
+    lines += [f"- [{name}]({(studies / name).as_posix()}/): {what}" for name, what in STUDIES]
+    lines += ["", "## Set-up", ""]
     gw = metrics["generate_worlds"]
     if gw:
         lines += [f"- Worlds: {gw['train']['worlds']} training worlds ({gw['train']['tasks']} tasks), "

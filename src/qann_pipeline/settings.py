@@ -1,7 +1,8 @@
 """The whole configuration as one typed object, validated before any work starts.
 
 :class:`PipelineConfig` has one field per section of ``conf/`` (``paths``, ``env``, ``reward``,
-``worlds``, ``quantization``, ``qlearning``, ``ann``, ``retrain``, ``dqn``, ``evaluate``). Each
+``worlds``, ``quantization``, ``qlearning``, ``ann``, ``retrain``, ``dqn``, ``evaluate``, and
+``sweep``, which only a Hydra multirun job reads). Each
 section is the frozen dataclass of the module that uses it; its defaults equal conf/'s (a test
 compares every section), so ``gymnasium.make`` or a library call without a config behaves like
 the pipeline. :func:`load_config` builds it from a composed mapping (params.yaml, a Hydra job's
@@ -15,7 +16,7 @@ from dataclasses import dataclass, fields
 from typing import Any
 
 from .ann import ANNConfig
-from .config import from_mapping
+from .config import ConfigError, from_mapping
 from .dqn import DQNConfig
 from .envs.config import EnvConfig
 from .evaluation import EvaluateConfig
@@ -25,6 +26,7 @@ from .quantize import QuantizationConfig
 from .retrain import RetrainConfig
 from .reward import RewardConfig
 from .seeds import jobs_of, seeds_of
+from .stagecache import SweepConfig
 from .worlds import WorldsConfig
 
 
@@ -42,10 +44,15 @@ class PipelineConfig:
     evaluate: EvaluateConfig = EvaluateConfig()
     seeds: tuple[int, ...] = (0, 1, 2, 3, 4)  # training seeds: every learner once per seed
     jobs: int = 2  # seeds trained in parallel within a stage (joblib processes)
+    sweep: SweepConfig = SweepConfig()  # a Hydra multirun job's settings (no stage reads them)
 
     def check(self, prefix: str) -> None:
         seeds_of(self)
         jobs_of(self)
+        method = self.sweep.objective.rpartition(".")[0]
+        if method not in self.evaluate.methods:
+            raise ConfigError(f"sweep.objective: {self.sweep.objective!r} names {method}, which is not in "
+                              f"evaluate.methods ({', '.join(self.evaluate.methods)})")
 
 
 SECTIONS = tuple(f.name for f in fields(PipelineConfig))

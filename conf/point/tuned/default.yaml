@@ -1,0 +1,2 @@
+# @package _global_
+# tuned study, point default: the defaults (conf/), as dvc repro runs them

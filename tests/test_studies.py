@@ -1,0 +1,215 @@
+"""The named studies of conf/study/ (issue 12): every point composes and validates, the sweeper
+settings are as documented, the stage cache reuses what points share, a study run again skips
+what finished, and sweep-report makes a study's page."""
+
+import json
+from pathlib import Path
+
+import pytest
+import yaml
+
+from qann_pipeline.cli import compose_params
+from qann_pipeline.config import ConfigError
+from qann_pipeline.settings import load_config
+
+ROOT = Path(__file__).resolve().parents[1]
+POINT_STUDIES = ("quantization", "reward", "rates")
+
+
+def _cfg(overrides):
+    return yaml.safe_load(compose_params(ROOT / "conf", overrides))
+
+
+def _points(study):
+    return sorted(f.stem for f in (ROOT / "conf" / "point" / study).glob("*.yaml"))
+
+
+@pytest.mark.parametrize("study", POINT_STUDIES)
+def test_every_point_of_a_study_composes_validates_and_changes_something(study):
+    base = _cfg([f"study={study}", f"+point/{study}=base"])
+    assert base["evaluate"]["split"] == "validation" and base["seeds"] == [0, 1, 2]
+    assert base["sweep"]["name"] == study and base["sweep"]["cache"]
+    load_config(base)
+    for point in _points(study):
+        cfg = _cfg([f"study={study}", f"+point/{study}={point}"])
+        load_config(cfg)  # every point is a valid config
+        if point != "base":
+            changed = [k for k in ("quantization", "reward", "qlearning", "ann", "retrain") if cfg[k] != base[k]]
+            assert changed, f"point {study}/{point} changes nothing"
+
+
+def test_the_study_files_sweep_their_points_on_the_validation_worlds():
+    from hydra import compose, initialize_config_dir
+
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
+        for study in POINT_STUDIES:
+            c = compose("config", overrides=[f"study={study}"], return_hydra_config=True)
+            assert dict(c.hydra.sweeper.params) == {f"+point/{study}": "glob(*)"}
+            assert c.hydra.sweep.dir == f"multirun/studies/{study}"
+        assert len(_points("rates")) == 24  # the 24-job study of the scale target
+        c = compose("config", overrides=["study=hidden"], return_hydra_config=True)
+        assert set(c.hydra.sweeper.params) == {"ann.a", "ann.trainer"}
+        for study, objective in (("tune_qann", "q_ann_retrained.spl"), ("tune_dqn", "dqn.spl")):
+            c = compose("config", overrides=[f"study={study}"], return_hydra_config=True)
+            assert c.hydra.sweeper._target_.endswith("OptunaSweeper") and c.hydra.sweeper.direction == "maximize"
+            assert c.sweep.objective == objective and c.evaluate.split == "validation"
+        trials = {s: compose("config", overrides=[f"study={s}"], return_hydra_config=True).hydra.sweeper.n_trials
+                  for s in ("tune_qann", "tune_dqn")}
+        assert trials["tune_qann"] == trials["tune_dqn"]  # equal budgets
+
+
+def test_a_bad_objective_is_named():
+    with pytest.raises(ConfigError, match=r"sweep\.objective: must be <method>\.<metric>"):
+        load_config(_cfg(["sweep.objective=q_ann.speed"]))
+    with pytest.raises(ConfigError, match=r"sweep\.objective: 'dqn\.spl' names dqn, which is not in evaluate\.methods"):
+        load_config(_cfg(["study=qann", "sweep.objective=dqn.spl"]))
+
+
+def _run(cfg, root, cache=None):
+    import contextlib
+    import io
+
+    from qann_pipeline.sweep import run_pipeline
+
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        summary = run_pipeline(cfg, root, cache=cache)
+    return summary, out.getvalue()
+
+
+def _tree(root: Path, rel: str) -> dict[str, bytes]:
+    base = root / rel
+    return {str(f.relative_to(base)): f.read_bytes() for f in sorted(base.rglob("*")) if f.is_file()}
+
+
+def test_the_stage_cache_copies_shared_stages_and_a_rerun_skips_a_finished_job(tmp_path):
+    """Two points of a study that differ in the network only: the second copies the worlds, the
+    Q-table and the export from the cache and gets what an uncached run gets; the first, run again
+    in its folder, is recognised as finished; a changed Q-learning key misses the cache."""
+    study = ["experiment=debug", "study=qann", "seeds=[0]", "jobs=1"]
+    cache = tmp_path / "cache"
+    first, out1 = _run(_cfg([*study, "ann.a=1"]), tmp_path / "a1", cache)
+    assert "qlearn ..." in out1 and "stage cache" not in out1
+    second, out2 = _run(_cfg([*study, "ann.a=6"]), tmp_path / "a6", cache)
+    for stage in ("generate_worlds", "qlearn", "export_qtable"):
+        assert f"{stage}: the same inputs ran before, outputs copied from the stage cache" in out2
+    assert "train_ann ..." in out2 and "evaluate ..." in out2  # what the network changes runs
+    timings = json.loads((tmp_path / "a6" / "timings.json").read_text())
+    assert "cached" in timings["qlearn"] and isinstance(timings["train_ann"], float)
+    plain, _ = _run(_cfg([*study, "ann.a=6"]), tmp_path / "plain")
+    assert second == plain  # the copied stages give the job the same figures
+    for rel in ("data", "reports/metrics", "reports/plots", "reports/eval"):  # every output but the wall times
+        got, want = _tree(tmp_path / "a6", rel), _tree(tmp_path / "plain", rel)
+        assert got.keys() == want.keys() and got == want, rel
+    assert (tmp_path / "a6" / "reports/plots/qlearn_curve.csv").is_file()  # a copied stage's curves come along
+    assert second["ann.hidden_size"] == 10 and first["ann.hidden_size"] == 5
+    again, out3 = _run(_cfg([*study, "ann.a=1"]), tmp_path / "a1", cache)
+    assert "finished before (same config and source): skipped" in out3 and again == first
+    other, out4 = _run(_cfg([*study, "ann.a=1", "qlearning.gamma=0.8"]), tmp_path / "a1", cache)
+    assert "finished before" not in out4 and "qlearn ..." in out4  # another config: it runs
+    assert "generate_worlds: the same inputs ran before" in out4  # the worlds do not read gamma
+
+
+def test_stage_keys_follow_dvc_yaml_params_and_upstream():
+    from qann_pipeline.stagecache import stage_keys
+
+    stages = ("generate_worlds", "qlearn", "export_qtable", "train_ann", "retrain_ann", "evaluate")
+    base = stage_keys(_cfg(["experiment=debug"]), stages)
+    net = stage_keys(_cfg(["experiment=debug", "ann.a=6"]), stages)
+    gamma = stage_keys(_cfg(["experiment=debug", "qlearning.gamma=0.8"]), stages)
+    same = [s for s in stages if base[s] == net[s]]
+    assert same == ["generate_worlds", "qlearn", "export_qtable"]  # train_ann reads ann, and after it all
+    assert base["generate_worlds"] == gamma["generate_worlds"]
+    assert all(base[s] != gamma[s] for s in stages[1:])  # qlearn reads gamma; the rest read its outputs
+    assert stage_keys(_cfg(["experiment=debug", "jobs=1", "sweep.cache=/x"]), stages) == base
+
+
+def test_the_methods_stage_map_agrees_with_dvc_yaml():
+    """METHOD_STAGES (what a DQN-only study skips) is closed under dvc.yaml's deps."""
+    from qann_pipeline.stagecache import resolve, stage_specs
+    from qann_pipeline.sweep import METHOD_STAGES
+
+    specs = stage_specs()
+    paths = _cfg([])["paths"]
+    outs = {s: {resolve(o, paths).rstrip("/") for o in v["outs"]} for s, v in specs.items()}
+    for method, stages in METHOD_STAGES.items():
+        for stage in stages:
+            deps = {resolve(d, paths).rstrip("/") for d in specs[stage]["deps"]}
+            upstream = {s for s, o in outs.items() if o & deps and s != "generate_worlds"}
+            assert upstream <= set(stages), f"{method}: {stage} reads {upstream - set(stages)}"
+
+
+def test_sweep_best_writes_a_config_that_composes(tmp_path):
+    from hydra import compose, initialize_config_dir
+
+    from qann_pipeline.sweep_report import write_point
+
+    conf = tmp_path / "conf"
+    import shutil
+
+    shutil.copytree(ROOT / "conf", conf)
+    write_point(["ann.a=3", "retrain.lr=0.002", "+point/reward=w9_0", "+point/net=128x128"],
+                conf / "tuned" / "probe.yaml", "a probe")
+    with initialize_config_dir(config_dir=str(conf), version_base=None):
+        c = compose("config", overrides=["+tuned=probe"])
+    assert c.ann.a == 3 and c.retrain.lr == 0.002 and list(c.reward.w)[9] == 0.0
+    assert list(c.dqn.hyperparams.policy_kwargs.net_arch) == [128, 128]
+    load_config(yaml.safe_load(compose_params(conf, ["+tuned=probe"])))
+
+
+def test_the_page_of_a_point_study_has_its_dimensions_and_best_point(tmp_path):
+    """Fake jobs of a reward study: the dimensions come from the resolved configs (the sonar
+    weights' scale as one dimension reward.w.0-7), the best point is the highest SPL."""
+    from test_study import _metrics
+
+    from qann_pipeline.sweep import job_summary
+    from qann_pipeline.sweep_report import sweep_report
+
+    sweep = tmp_path / "multirun"
+    points = {"base": 0.5, "sonar_scale_0": 0.3, "sonar_scale_2": 0.7, "w9_0": 0.4}
+    for k, (point, success) in enumerate(points.items()):
+        cfg = _cfg(["study=reward", f"+point/reward={point}"])
+        job = sweep / str(k)
+        (job / ".hydra").mkdir(parents=True)
+        (job / ".hydra/overrides.yaml").write_text(yaml.safe_dump([f"+point/reward={point}", "study=reward"]))
+        (job / ".hydra/config.yaml").write_text(yaml.safe_dump(cfg))
+        (job / "summary.json").write_text(json.dumps(job_summary(_metrics([0.6] * 3, [success - 0.05, success, success + 0.05]))))
+    res = sweep_report(sweep, tmp_path / "page")
+    assert res["objective"] == "q_ann_retrained.spl" and res["best"]["point/reward"] == "sonar_scale_2"
+    dims = res["dimensions"]
+    assert set(dims) == {"reward.w.0-7", "reward.w.9"}
+    assert dims["reward.w.0-7"]["rows"] == {"sonar_scale_0": 0.0, "sonar_scale_2": -0.04}
+    assert dims["reward.w.0-7"]["base"] == -0.02
+    md = (tmp_path / "page" / "sweep.md").read_text()
+    assert "**Best point** by `q_ann_retrained.spl`" in md and "sonar_scale_2 **(best)**" in md
+    for f in ("dim_reward.w.0-7.png", "dim_reward.w.9.png"):
+        assert (tmp_path / "page" / "figures" / f).read_bytes()[:4] == b"\x89PNG" and f"](figures/{f})" in md
+
+
+def test_an_optuna_study_on_the_debug_budgets(tmp_path):
+    """`hydra/sweeper=optuna` as tune_qann sets it: two trials, each a job that returns the
+    validation SPL; Optuna's optimization_results.yaml names the best, sweep-best turns it into a
+    config, sweep-report makes the page."""
+    import subprocess
+    import sys
+
+    sweep = tmp_path / "tune"
+    r = subprocess.run([sys.executable, "-m", "qann_pipeline.cli", "sweep", "-m", "study=tune_qann", "experiment=debug",
+                        "seeds=[0]", "hydra.sweeper.n_trials=2", f"hydra.sweep.dir={sweep}",
+                        f"sweep.cache={tmp_path / 'cache'}"], cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    res = yaml.safe_load((sweep / "optimization_results.yaml").read_text())
+    assert set(res["best_params"]) == {"ann.a", "ann.lr_hidden", "ann.lr_kohonen", "retrain.lr", "retrain.epsilon",
+                                       "+point/reward", "reward.time_cost", "reward.collision", "reward.goal"}
+    spl = [json.loads((sweep / j / "summary.json").read_text())["q_ann_retrained.spl"] for j in ("0", "1")]
+    assert res["best_value"] == pytest.approx(max(spl))
+    out = tmp_path / "best.yaml"
+    r = subprocess.run([sys.executable, "-m", "qann_pipeline.cli", "sweep-best", str(sweep), "--out", str(out)],
+                       cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    text = out.read_text()
+    assert text.startswith("# @package _global_") and "/point/reward:" in text and "ann:" in text
+    from qann_pipeline.sweep_report import sweep_report
+
+    page = sweep_report(sweep, tmp_path / "page")
+    assert page["jobs"] == 2 and page["objective"] == "q_ann_retrained.spl"
