@@ -265,3 +265,4 @@ sweep:
   name: null
   objective: q_ann_retrained.spl
   cache: null
+  warm_start: null

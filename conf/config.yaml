@@ -24,3 +24,4 @@ sweep:                  # a Hydra multirun job's settings (`qann sweep`); no sta
   objective: q_ann_retrained.spl  # <method>.<metric> a job returns to the sweeper (Optuna maximises it), the best point of a page
   cache: null           # the stage cache shared by jobs (studies: multirun/stage_cache, relative to where
                         # `qann sweep` runs): a stage whose inputs match a cached entry is copied, not rerun
+  warm_start: null      # tuning studies (conf/study/tune_*.yaml): Optuna's first trial, tuned key -> default

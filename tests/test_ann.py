@@ -93,7 +93,7 @@ def test_paper_step_is_autograd_sgd_and_eq7(rule, weighted, soft):
         signs = (torch.where(winners == yt, 1.0, -1.0) * wt) if rule == "lvq1" else wt
         batch_lvq_step(Pt, h.detach(), winners, signs, 0.05, weights=wt)
     got = paper_step(W, b, P, s, y, w, t, cfg)
-    assert got == pytest.approx(float(loss), rel=1e-5)
+    assert got == pytest.approx(float(loss.detach()), rel=1e-5)
     assert np.allclose(W, W_ref.numpy(), atol=1e-5) and np.allclose(b, b_ref.numpy(), atol=1e-5)
     assert np.allclose(P, Pt.numpy(), atol=1e-6)
     assert not np.allclose(W, Wt.detach().numpy(), atol=1e-3)  # the step moved the weights

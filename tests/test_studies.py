@@ -48,7 +48,9 @@ def test_the_study_files_sweep_their_points_on_the_validation_worlds():
             assert c.hydra.sweep.dir == f"multirun/studies/{study}"
         assert len(_points("rates")) == 24  # the 24-job study of the scale target
         c = compose("config", overrides=["study=hidden"], return_hydra_config=True)
-        assert set(c.hydra.sweeper.params) == {"ann.a", "ann.trainer"}
+        assert set(c.hydra.sweeper.params) == {"ann.a", "+point/trainer"}
+        modern = compose("config", overrides=["study=hidden", "+point/trainer=modern"])
+        assert modern.ann.trainer == "modern" and modern.ann.lr_hidden == 0.01  # Adam's rate, not eq. (6)'s
         for study, objective in (("tune_qann", "q_ann_retrained.spl"), ("tune_dqn", "dqn.spl")):
             c = compose("config", overrides=[f"study={study}"], return_hydra_config=True)
             assert c.hydra.sweeper._target_.endswith("OptunaSweeper") and c.hydra.sweeper.direction == "maximize"
@@ -203,6 +205,11 @@ def test_an_optuna_study_on_the_debug_budgets(tmp_path):
                                        "+point/reward", "reward.time_cost", "reward.collision", "reward.goal"}
     spl = [json.loads((sweep / j / "summary.json").read_text())["q_ann_retrained.spl"] for j in ("0", "1")]
     assert res["best_value"] == pytest.approx(max(spl))
+    # the warm start: trial 0 runs the defaults, the composed config's own values
+    first = yaml.safe_load((sweep / "0" / ".hydra" / "config.yaml").read_text())
+    plain = _cfg(["experiment=debug", "study=qann"])
+    for section in ("ann", "retrain", "reward"):
+        assert first[section] == plain[section], section
     out = tmp_path / "best.yaml"
     r = subprocess.run([sys.executable, "-m", "qann_pipeline.cli", "sweep-best", str(sweep), "--out", str(out)],
                        cwd=ROOT, capture_output=True, text=True)
@@ -213,3 +220,62 @@ def test_an_optuna_study_on_the_debug_budgets(tmp_path):
 
     page = sweep_report(sweep, tmp_path / "page")
     assert page["jobs"] == 2 and page["objective"] == "q_ann_retrained.spl"
+
+
+def test_a_bad_job_fails_alone_with_one_line(tmp_path):
+    """`qann sweep -m experiment=debug ann.a=20,4`: job 0 stops at the config check with one line
+    naming the key (no traceback), job 1 completes, the sweep exits 1 and names the failure, and
+    sweep-report says which job failed."""
+    import subprocess
+    import sys
+
+    sweep = tmp_path / "bad"
+    r = subprocess.run([sys.executable, "-m", "qann_pipeline.cli", "sweep", "-m", "experiment=debug", "ann.a=20,4",
+                        f"hydra.sweep.dir={sweep}"], cwd=ROOT, capture_output=True, text=True, timeout=600)
+    out = r.stdout + r.stderr
+    assert r.returncode == 1, out[-3000:]
+    assert f"[{sweep}/0] error: ann.a: must be in [1, 10] (eq. 1), got 20.0" in out
+    assert "Traceback" not in out and "1 job(s) failed" in out
+    assert json.loads((sweep / "0" / "failed.json").read_text())["error"].startswith("ann.a: must be in [1, 10]")
+    assert not (sweep / "0" / "data").exists()  # nothing ran for the bad job
+    assert json.loads((sweep / "1" / "summary.json").read_text())["ann.hidden_size"] == 8
+    from qann_pipeline.sweep_report import sweep_report
+
+    md = sweep_report(sweep, tmp_path / "page")["markdown"]
+    assert "1 job(s) failed and are not in the table: 0 (experiment=debug ann.a=20): ann.a: must be in [1, 10]" in md
+
+
+def test_the_tuned_study_runs_both_tuned_configs_on_fresh_seeds_and_the_test_worlds():
+    default = _cfg(["study=tuned", "+point/tuned=default"])
+    tuned = _cfg(["study=tuned", "+point/tuned=tuned"])
+    for cfg in (default, tuned):
+        load_config(cfg)
+        assert cfg["evaluate"]["split"] == "test" and cfg["seeds"] == [5, 6, 7, 8, 9]
+        assert {"q_only", "q_ann_retrained", "dqn"} <= set(cfg["evaluate"]["methods"])
+    plain = _cfg([])
+    assert {k: default[k] for k in ("ann", "retrain", "reward", "dqn", "qlearning")} == {
+        k: plain[k] for k in ("ann", "retrain", "reward", "dqn", "qlearning")}  # the defaults, as dvc repro runs them
+    assert tuned["ann"] != default["ann"] and tuned["dqn"] != default["dqn"]  # both tuned points applied
+    for name in ("qann", "dqn"):
+        text = (ROOT / "conf" / "tuned" / f"{name}.yaml").read_text()
+        assert "written by `qann sweep-best`" in text  # not typed by hand
+
+
+def test_the_warm_start_must_be_the_defaults():
+    """sweep.warm_start names each tuned key's default: a value that is not the config's own is
+    refused (the first trial would not be the defaults), as is a key the study does not tune."""
+    from hydra import compose, initialize_config_dir
+
+    from qann_pipeline.tuning import warm_start_params
+
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
+        for study in ("tune_qann", "tune_dqn"):
+            c = compose("config", overrides=[f"study={study}"], return_hydra_config=True)
+            ws = warm_start_params(c)
+            assert set(ws) == set(c.hydra.sweeper.params)  # every tuned key starts at its default
+        c = compose("config", overrides=["study=tune_qann", "ann.lr_hidden=3.0"], return_hydra_config=True)
+        with pytest.raises(ConfigError, match=r"sweep\.warm_start\.ann\.lr_hidden: 1\.0 is not the config's own value 3\.0"):
+            warm_start_params(c)
+        c = compose("config", overrides=["study=tune_dqn", "experiment=debug"], return_hydra_config=True)
+        with pytest.raises(ConfigError, match=r"dqn\.total_timesteps: 50000 is not the config's own value 600"):
+            warm_start_params(c)

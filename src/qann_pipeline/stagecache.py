@@ -41,10 +41,13 @@ class SweepConfig:
     name: str | None = None  # the study (conf/study/<name>.yaml) the job belongs to, for its page
     objective: str = "q_ann_retrained.spl"  # <method>.<metric> a job returns to the sweeper (the best point of a page)
     cache: str | None = None  # the stage cache folder (relative: to where `qann sweep` ran); null: none
+    warm_start: Any = None  # tuning studies: Optuna's first trial, tuned key -> its default (qann_pipeline.tuning)
 
     def check(self, prefix: str) -> None:
         from .methods import METHOD_NAMES
 
+        if self.warm_start is not None and not isinstance(self.warm_start, dict):
+            raise ConfigError(f"{prefix}.warm_start: expected a mapping of tuned key -> value, got {self.warm_start!r}")
         method, _, metric = self.objective.rpartition(".")
         if method not in METHOD_NAMES or metric not in OBJECTIVE_METRICS:
             raise ConfigError(f"{prefix}.objective: must be <method>.<metric> with a method of "

@@ -1,4 +1,4 @@
-"""Sweeps: the whole pipeline per Hydra multirun job, and the table that gathers the jobs.
+"""Sweeps: the whole pipeline per Hydra multirun job.
 
 ``qann sweep -m key=v1,v2 ...`` is a Hydra multirun over ``conf/``: each job runs every stage
 in-process (:func:`run_pipeline`) inside its own output folder (``multirun/<date>/<n>/``): the
@@ -8,7 +8,14 @@ launcher is joblib unless an override picks another (``hydra/launcher=submitit_l
 
 A job runs only the stages someone reads (:func:`skipped_stages`): a study's job
 (``study=qann``: three seeds, three methods, the validation worlds) trains neither the ANN-only
-arm nor the DQN and writes no report.
+arm nor the DQN and writes no report; a DQN-only study trains no Q-table either.
+
+A job whose config or input is bad (a :class:`~qann_pipeline.errors.QannError`, raised by the
+config check before any stage) fails alone: one line on stderr naming the key, ``failed.json``
+in its folder, NaN to the sweeper; the others go on and ``qann sweep`` exits 1 naming the
+failures (``HYDRA_FULL_ERROR=1`` raises instead, with the traceback). A finished job run again
+is skipped, and stages shared between jobs come from the stage cache
+(:mod:`qann_pipeline.stagecache`).
 
 ``qann sweep-report DIR`` (:mod:`qann_pipeline.sweep_report`) gathers a multirun's jobs.
 """
@@ -24,6 +31,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from .errors import QannError
 from .io import atomic_write_json
 from .methods import MAIN
 from .paths import STAGES, Paths
@@ -213,6 +221,9 @@ def job_summary(metrics: dict[str, Any]) -> dict[str, Any]:
 # -- the Hydra entry ----------------------------------------------------------------------------
 
 
+FAILURES_ENV = "QANN_SWEEP_FAILURES"  # the file a sweep's jobs name their failures in
+
+
 class _QuietSacct(logging.Filter):
     """Drops submitit's "Bypassing sacct error" warnings (set QANN_SACCT_WARNINGS=1 to see them)."""
 
@@ -248,7 +259,19 @@ def hydra_sweep(argv: list[str], config_dir: str | Path = "conf") -> int:
         cache = sweep.get("cache")
         if cache is not None and not Path(cache).is_absolute():
             cache = Path(hc.runtime.cwd) / cache
-        summary = run_pipeline(data, out, progress=False, cache=cache)
+        (out / "failed.json").unlink(missing_ok=True)  # of an earlier run of this job
+        try:
+            summary = run_pipeline(data, out, progress=False, cache=cache)
+        except QannError as exc:  # a bad value or input: this job fails with one line, the others go on
+            if os.environ.get("HYDRA_FULL_ERROR") == "1":
+                raise
+            print(f"[{out}] error: {exc}", file=sys.stderr, flush=True)
+            atomic_write_json(out / "failed.json", {"error": str(exc), "overrides": list(hc.overrides.task)})
+            log = os.environ.get(FAILURES_ENV)
+            if log:
+                with open(log, "a") as fh:
+                    fh.write(f"{out}: {exc}\n")
+            return float("nan")
         objective = sweep.get("objective") or f"{MAIN}.success_rate"
         shown = {k: v for k, v in summary.items() if k.startswith("verdict.")} or {
             objective: summary.get(objective), "evaluate.split": summary.get("evaluate.split")}
@@ -256,10 +279,27 @@ def hydra_sweep(argv: list[str], config_dir: str | Path = "conf") -> int:
         value = summary.get(objective)
         return float(value) if value is not None else float("nan")
 
-    saved = sys.argv
+    import tempfile
+
+    saved, saved_env = sys.argv, os.environ.get(FAILURES_ENV)
     sys.argv = ["qann-sweep"] + args
+    fd, failures = tempfile.mkstemp(prefix="qann-sweep-failures-", suffix=".txt")
+    os.close(fd)
+    os.environ[FAILURES_ENV] = failures  # the jobs (joblib's workers, submitit's on this host) append to it
     try:
         _job()
+        lines = Path(failures).read_text().splitlines()
     finally:
         sys.argv = saved
+        if saved_env is None:
+            os.environ.pop(FAILURES_ENV, None)
+        else:
+            os.environ[FAILURES_ENV] = saved_env
+        Path(failures).unlink(missing_ok=True)
+    if lines:
+        print(f"{len(lines)} job(s) failed (each folder holds failed.json; HYDRA_FULL_ERROR=1 shows the traceback):",
+              file=sys.stderr)
+        for line in lines:
+            print(f"  {line}", file=sys.stderr)
+        return 1
     return 0

@@ -171,6 +171,11 @@ TABLE = (*(f"{m}.success_rate" for m in LEARNED), *(f"{m}.spl" for m in LEARNED)
 PANELS = ("success_rate", "spl", "path_ratio")
 
 
+def _value(v) -> str:
+    """A swept key's value as the table shows it: floats to 4 significant digits (Optuna's draws)."""
+    return f"{v:.4g}" if isinstance(v, float) and not float(v).is_integer() else str(v)
+
+
 def _finite(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
@@ -279,30 +284,42 @@ def _span(keys: list[str]) -> str:
 
 def point_dimensions(sweep_dir: Path, df: pd.DataFrame, keys: list[str]) -> dict[str, dict]:
     """A study of named points (a swept key ``point/<study>``, conf/point/<study>/): the points
-    grouped by what they change from the ``base`` point's resolved config, each group one
-    dimension: {name: {"key": the leaf plotted, "rows": {point: x value}, "base": base x}}. A
-    point that changes ``<section>.name`` (a preset) goes with the presets of that section.
-    Empty when the sweep has no such key or no ``base`` point."""
+    grouped by what they change from the ``base`` point's resolved config, points whose changed
+    leaves overlap in one group (alpha's constant schedule with or without another value), each
+    group one dimension: {name: {"key": the leaf plotted, "rows": {point: x value}, "base": the
+    base's x, "pure": whether every point changes all of the group's leaves and nothing else, so
+    that the base is a point of the same line}}. Points that change ``<section>.name`` (presets)
+    group by that leaf. Empty when the sweep has no such key or no ``base`` point."""
     pkeys = [k for k in keys if k.startswith("point/")]
     if len(pkeys) != 1 or "base" not in set(df[pkeys[0]].astype(str)):
         return {}
     key = pkeys[0]
     settings = {str(r[key]): job_settings(Path(sweep_dir) / r["job"]) for _, r in df.iterrows()}
-    base = settings["base"]
+    base = settings.get("base") or {}
     if not base:
         return {}
-    dims: dict[str, dict] = {}
+    changed: dict[str, frozenset] = {}
     for point, cfg in settings.items():
-        if point == "base":
-            continue
-        changed = sorted((k for k in set(cfg) | set(base) if cfg.get(k) != base.get(k)), key=_natural)
-        if not changed:
-            continue
-        names = [k for k in changed if k.endswith(".name")]
-        leaf = names[0] if names else changed[0]
-        dim = leaf if names else _span(changed)
-        d = dims.setdefault(dim, {"key": leaf, "rows": {}, "base": base.get(leaf)})
-        d["rows"][point] = cfg.get(leaf)
+        diff = frozenset(k for k in set(cfg) | set(base) if cfg.get(k) != base.get(k))
+        if point != "base" and diff:
+            names = [k for k in diff if k.endswith(".name")]
+            changed[point] = frozenset(names[:1]) if names else diff
+    groups: list[tuple[set, list[str]]] = []  # (leaves, points): merged while they overlap
+    for point, leaves in changed.items():
+        hit = [g for g in groups if g[0] & leaves]
+        merged = (set(leaves).union(*(g[0] for g in hit)), [p for g in hit for p in g[1]] + [point])
+        groups = [g for g in groups if not any(g is h for h in hit)] + [merged]
+    dims: dict[str, dict] = {}
+    for leaves, points in groups:
+        ordered = sorted(leaves, key=_natural)
+        values = {k: {settings[p].get(k) for p in points} for k in ordered}
+        numeric = [k for k in ordered if len(values[k]) > 1 and all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) for v in values[k])]
+        names = [k for k in ordered if k.endswith(".name")]
+        leaf = names[0] if names else (numeric[0] if numeric else ordered[0])
+        dim = leaf if names else _span(ordered)
+        dims[dim] = {"key": leaf, "rows": {p: settings[p].get(leaf) for p in points}, "base": base.get(leaf),
+                     "pure": all(changed[p] == frozenset(leaves) for p in points)}
     return dims
 
 
@@ -313,16 +330,27 @@ def best_row(agg: pd.DataFrame, objective: str):
     return agg.loc[agg[objective].astype(float).idxmax()]
 
 
-def _objective(sweep_dir: Path, df: pd.DataFrame, default: str) -> str:
-    """The jobs' ``sweep.objective`` where they agree on one and it is a column, else ``default``."""
+def _sweep_setting(sweep_dir: Path, df: pd.DataFrame, key: str) -> set:
+    """The values of ``sweep.<key>`` in the jobs' resolved configs."""
     import yaml
 
     found = set()
     for job in df["job"]:
         f = Path(sweep_dir) / job / ".hydra" / "config.yaml"
         if f.is_file():
-            found.add(((yaml.safe_load(f.read_text()) or {}).get("sweep") or {}).get("objective"))
+            found.add(((yaml.safe_load(f.read_text()) or {}).get("sweep") or {}).get(key))
     found.discard(None)
+    return found
+
+
+def _study_name(sweep_dir: Path, df: pd.DataFrame) -> str | None:
+    names = _sweep_setting(sweep_dir, df, "name")
+    return next(iter(names)) if len(names) == 1 else None
+
+
+def _objective(sweep_dir: Path, df: pd.DataFrame, default: str) -> str:
+    """The jobs' ``sweep.objective`` where they agree on one and it is a column, else ``default``."""
+    found = _sweep_setting(sweep_dir, df, "objective")
     if len(found) == 1 and next(iter(found)) in df.columns:
         return next(iter(found))
     return default
@@ -339,14 +367,18 @@ def _dimension_figures(agg: pd.DataFrame, key: str, dims: dict[str, dict], metho
     files = []
     by_point = {str(r[key]): r for _, r in agg.iterrows()}
     for dim, d in dims.items():
-        pts = ["base", *d["rows"]]
-        xs = [d["base"], *d["rows"].values()]
+        xs_all = [d["base"], *d["rows"].values()]
+        numeric = all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in xs_all if x is not None)
+        with_base = d["pure"] or not numeric
+        pts = (["base"] if with_base else []) + list(d["rows"])
+        xs = ([d["base"]] if with_base else []) + list(d["rows"].values())
         rows = [by_point[p] for p in pts if p in by_point]
-        numeric = all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in xs)
         order = sorted(range(len(rows)), key=lambda i: xs[i]) if numeric else list(range(len(rows)))
         g = pd.DataFrame([rows[i] for i in order]).reset_index(drop=True)
         x = np.array([xs[i] for i in order], float) if numeric else np.arange(len(order))
-        base_at = [pts[i] for i in order].index("base")
+        names = [pts[i] for i in order]
+        base_at = names.index("base") if "base" in names else None
+        base_row = by_point.get("base")
         fig = Figure(figsize=(11, 3.6))
         axes = fig.subplots(1, len(PANELS))
         for ax, metric in zip(axes, PANELS):
@@ -356,26 +388,32 @@ def _dimension_figures(agg: pd.DataFrame, key: str, dims: dict[str, dict], metho
                     continue
                 y = g[c].to_numpy(float)
                 ax.errorbar(x, y, yerr=_yerr(g, c), marker="o", capsize=3, color=color(m), label=label(m))
-                ax.plot([x[base_at]], [y[base_at]], marker="o", markersize=11, markerfacecolor="none",
-                        markeredgecolor="black", linestyle="none")
-                if best is not None and c == objective and str(best[key]) in [pts[i] for i in order]:
-                    at = [pts[i] for i in order].index(str(best[key]))
+                if base_at is not None:
+                    ax.plot([x[base_at]], [y[base_at]], marker="o", markersize=11, markerfacecolor="none",
+                            markeredgecolor="black", linestyle="none")
+                elif base_row is not None and _finite(base_row.get(c)):  # the defaults lie on another axis
+                    ax.axhline(float(base_row[c]), color=color(m), linestyle="--", linewidth=1)
+                if best is not None and c == objective and str(best[key]) in names:
+                    at = names.index(str(best[key]))
                     ax.plot([x[at]], [y[at]], marker="*", markersize=15, color="gold", markeredgecolor="black",
                             linestyle="none", label="best point")
             ax.set(xlabel=d["key"], ylabel=metric)
+            if numeric and len(x) > 1 and (x > 0).all() and x.max() / x.min() >= 20:
+                ax.set_xscale("log")  # rates over decades
             if not numeric:
                 ax.set_xticks(x, [str(xs[i]) for i in order], rotation=30, ha="right", fontsize=8)
             ax.grid(alpha=0.3)
         axes[0].legend(fontsize=6)
-        fig.suptitle(f"{dim} ({where} worlds; black ring: the defaults; mean and 95 % interval)", fontsize=10)
+        ref = "black ring: the defaults" if base_at is not None else "dashed: the defaults (off this axis)"
+        fig.suptitle(f"{dim} ({where} worlds; {ref}; mean and 95 % interval)", fontsize=10)
         files.append(_save_figure(fig, out / "figures" / f"dim_{dim.replace('/', '_').replace(', ', '+')}.png"))
     return files
 
 
 def _trial_figures(df: pd.DataFrame, keys: list[str], objective: str, where: str, out: Path) -> list[Path]:
     """A tuning study (Optuna): the objective of each trial in trial order with the best so far,
-    and the objective against each tuned key (a dot per trial, error bars: the trial's interval
-    over its training seeds), the best trial starred."""
+    and the objective against each tuned key (a dot per trial, error bars: the trial's 95 %
+    bootstrap interval over its seeds and worlds), the best trial starred."""
     import numpy as np
     from matplotlib.figure import Figure
 
@@ -394,8 +432,9 @@ def _trial_figures(df: pd.DataFrame, keys: list[str], objective: str, where: str
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     files.append(_save_figure(fig, out / "figures" / "trials.png"))
-    ci = d.get(f"{objective}_seed_ci95")
-    yerr = np.nan_to_num(ci.to_numpy(float), nan=0.0) if ci is not None else None
+    lo, hi = d.get(f"{objective}_lo"), d.get(f"{objective}_hi")  # the trial's bootstrap interval (seeds x worlds)
+    yerr = None if lo is None or hi is None else np.clip(np.nan_to_num(
+        np.array([y - lo.to_numpy(float), hi.to_numpy(float) - y]), nan=0.0), 0.0, None)
     cols = min(3, max(1, len(keys)))
     rows = max(1, math.ceil(len(keys) / cols))
     fig = Figure(figsize=(4.2 * cols, 3.2 * rows))
@@ -459,11 +498,16 @@ def sweep_report(sweep_dir: str | Path, out_dir: str | Path | None = None, sort:
     if best is not None and best not in agg.columns:
         raise SweepReportError(f"--best {best}: not a column of the sweep's table")
     top = best_row(agg, objective)
+    if sort is None and (sweep_dir / "optimization_results.yaml").is_file() and objective in agg.columns:
+        sort = objective  # a tuning study: the trials from the best down
     if sort is not None:
         if sort not in agg.columns:
             raise SweepReportError(f"--sort {sort}: not a column of the sweep's table (columns: "
                                    f"{', '.join(c for c in agg.columns if not c.endswith('_ci95'))})")
         agg = agg.sort_values(sort, ascending=False, na_position="last", kind="stable").reset_index(drop=True)
+    for old in (out / "figures").glob("*.png") if (out / "figures").is_dir() else []:
+        if old.name.startswith(("sweep_", "dim_", "trials")):  # this page's figures of an earlier run
+            old.unlink()
     atomic_write_text(out / "sweep.csv", df.to_csv(index=False, float_format="%.6g"))
     atomic_write_text(out / "sweep_summary.csv", agg.to_csv(index=False, float_format="%.6g"))
     # the keys that vary make the rows; those the same in every job are said once above the table
@@ -477,12 +521,13 @@ def sweep_report(sweep_dir: str | Path, out_dir: str | Path | None = None, sort:
     def cell(row, c):
         if c in group or c == "n":
             mark = " **(best)**" if top is not None and c == shown[0] and all(row[k] == top[k] for k in group) else ""
-            return str(row[c]) + mark
+            return _value(row[c]) + mark
         return _cell(row, c)
 
     splits = _splits(df)
     where = "/".join(splits) or "test"
-    md = [f"# Sweep {sweep_dir}", "",
+    name = _study_name(sweep_dir, df)
+    md = [f"# Study `{name}` ({sweep_dir})" if name else f"# Sweep {sweep_dir}", "",
           f"{len(df)} jobs; swept: {', '.join(keys) or 'nothing'}" + (f" (the same in every job: {same})" if same else "")
           + f". The methods were evaluated on {_split_text(splits)}, {_seeds_text(df)}.", "",
           "Rows of several jobs (n > 1, a seed swept): the mean over the jobs ± the 95 % t-interval over them. "
@@ -491,9 +536,15 @@ def sweep_report(sweep_dir: str | Path, out_dir: str | Path | None = None, sort:
           "(`ann.val_accuracy`: the supervised copy's accuracy on the table's labels; "
           "`qlearn.validation_success`) ± the 95 % t-interval over its training seeds."
           + (f" Rows in descending order of `{sort}`." if sort else ""), ""]
+    failed = [f for f in sorted(sweep_dir.glob("**/failed.json"), key=lambda f: _natural(str(f)))
+              if not (f.parent / "summary.json").is_file()]
+    if failed:
+        md += [f"{len(failed)} job(s) failed and are not in the table: " + "; ".join(
+            f"{f.parent.relative_to(sweep_dir)} ({' '.join(json.loads(f.read_text()).get('overrides', []))}): "
+            f"{json.loads(f.read_text()).get('error')}" for f in failed), ""]
     if top is not None:
         md += [f"**Best point** by `{objective}` on the {where} worlds: "
-               + ", ".join(f"{k}={top[k]}" for k in shown) + f": {_cell(top, objective)}.", ""]
+               + ", ".join(f"{k}={_value(top[k])}" for k in shown) + f": {_cell(top, objective)}.", ""]
     md += ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for _, row in agg.iterrows():
         md.append("| " + " | ".join(cell(row, c) for c in cols) + " |")
@@ -547,7 +598,7 @@ def sweep_report(sweep_dir: str | Path, out_dir: str | Path | None = None, sort:
                 ax.text(j, i, f"{piv.iat[i, j]:.2f}", ha="center", va="center", color="white", fontsize=8)
         fig.colorbar(im)
         figures.append(_save_figure(fig, out / "figures" / "sweep_heatmap.png"))
-    dims = point_dimensions(sweep_dir, df, keys)
+    dims = {} if tuning else point_dimensions(sweep_dir, df, keys)  # trials vary every key at once
     if dims:
         pkey = next(k for k in keys if k.startswith("point/"))
         figures += _dimension_figures(agg, pkey, dims, methods, where, top, objective, out)
