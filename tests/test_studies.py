@@ -124,6 +124,7 @@ def test_stage_keys_follow_dvc_yaml_params_and_upstream():
     assert base["generate_worlds"] == gamma["generate_worlds"]
     assert all(base[s] != gamma[s] for s in stages[1:])  # qlearn reads gamma; the rest read its outputs
     assert stage_keys(_cfg(["experiment=debug", "jobs=1", "sweep.cache=/x"]), stages) == base
+    assert stage_keys(_cfg(["experiment=debug", "ann.a=4"]), stages) == base  # Optuna's int 4 is conf/'s 4.0
 
 
 def test_the_methods_stage_map_agrees_with_dvc_yaml():
@@ -255,10 +256,17 @@ def test_the_tuned_study_runs_both_tuned_configs_on_fresh_seeds_and_the_test_wor
     plain = _cfg([])
     assert {k: default[k] for k in ("ann", "retrain", "reward", "dqn", "qlearning")} == {
         k: plain[k] for k in ("ann", "retrain", "reward", "dqn", "qlearning")}  # the defaults, as dvc repro runs them
-    assert tuned["ann"] != default["ann"] and tuned["dqn"] != default["dqn"]  # both tuned points applied
-    for name in ("qann", "dqn"):
+    for name in ("qann", "dqn"):  # both tuned points applied, as sweep-best wrote them
         text = (ROOT / "conf" / "tuned" / f"{name}.yaml").read_text()
         assert "written by `qann sweep-best`" in text  # not typed by hand
+        values = {k: v for k, v in (yaml.safe_load(text) or {}).items() if k != "defaults"}
+        for section, keys in values.items():
+            for key, value in keys.items():
+                if isinstance(value, dict):
+                    assert all(tuned[section][key][k] == v for k, v in value.items()), (section, key)
+                else:
+                    assert tuned[section][key] == value, (section, key)
+    assert tuned["dqn"] != default["dqn"]  # tune_dqn found a better point than the defaults
 
 
 def test_the_warm_start_must_be_the_defaults():
@@ -279,3 +287,14 @@ def test_the_warm_start_must_be_the_defaults():
         c = compose("config", overrides=["study=tune_dqn", "experiment=debug"], return_hydra_config=True)
         with pytest.raises(ConfigError, match=r"dqn\.total_timesteps: 50000 is not the config's own value 600"):
             warm_start_params(c)
+
+
+def test_every_study_the_report_lists_has_its_committed_page_and_file():
+    from qann_pipeline.report import STUDIES
+
+    for name, _ in STUDIES:
+        assert (ROOT / "reports" / "studies" / name / "sweep.md").is_file(), name
+        assert (ROOT / "reports" / "studies" / name / "README.md").is_file(), name
+        assert (ROOT / "conf" / "study" / f"{name}.yaml").is_file(), name
+    md = (ROOT / "reports" / "report.md").read_text()
+    assert "## Studies" in md and all(f"(studies/{name}/)" in md for name, _ in STUDIES)

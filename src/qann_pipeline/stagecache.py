@@ -97,6 +97,17 @@ def _get(cfg: dict[str, Any], dotted: str) -> Any:
 REPO = PACKAGE.parents[1]
 
 
+def _numbers(value: Any) -> Any:
+    """Integers as floats, so that ``ann.a=4`` (Optuna's draw) and ``4.0`` (conf/) key alike."""
+    if isinstance(value, dict):
+        return {k: _numbers(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_numbers(v) for v in value]
+    if isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    return value
+
+
 @lru_cache(maxsize=None)
 def source_hash(*files: str) -> str:
     """The content of the source ``files`` (paths relative to the repository; a folder: every .py
@@ -126,7 +137,7 @@ def stage_keys(cfg: dict[str, Any], stages) -> dict[str, str]:
         upstream = {up: k for up, k in keys.items() if outs_of[up] & deps}
         code = tuple(d for d in deps if d.startswith("src/"))
         blob = json.dumps({"stage": name, "format": CACHE_FORMAT, "source": source_hash(*code),
-                           "params": {p: _get(cfg, p) for p in spec["params"]}, "upstream": upstream},
+                           "params": {p: _numbers(_get(cfg, p)) for p in spec["params"]}, "upstream": upstream},
                           sort_keys=True, default=str)
         keys[name] = hashlib.sha256(blob.encode()).hexdigest()[:24]
         outs_of[name] = {resolve(o, paths).rstrip("/") for o in spec["outs"]}

@@ -497,7 +497,9 @@ def sweep_report(sweep_dir: str | Path, out_dir: str | Path | None = None, sort:
     objective = best or _objective(sweep_dir, df, f"{MAIN}.spl")
     if best is not None and best not in agg.columns:
         raise SweepReportError(f"--best {best}: not a column of the sweep's table")
-    top = best_row(agg, objective)
+    # no best point on the test worlds unless asked: every selection is made on the validation worlds
+    on_test = _splits(df) == ["test"]
+    top = None if on_test and best is None else best_row(agg, objective)
     if sort is None and (sweep_dir / "optimization_results.yaml").is_file() and objective in agg.columns:
         sort = objective  # a tuning study: the trials from the best down
     if sort is not None:
@@ -542,6 +544,9 @@ def sweep_report(sweep_dir: str | Path, out_dir: str | Path | None = None, sort:
         md += [f"{len(failed)} job(s) failed and are not in the table: " + "; ".join(
             f"{f.parent.relative_to(sweep_dir)} ({' '.join(json.loads(f.read_text()).get('overrides', []))}): "
             f"{json.loads(f.read_text()).get('error')}" for f in failed), ""]
+    if on_test and top is None:
+        md += ["No best point is marked: these are the test worlds, and every choice is made on the validation "
+               "worlds (`--best COLUMN` marks one anyway).", ""]
     if top is not None:
         md += [f"**Best point** by `{objective}` on the {where} worlds: "
                + ", ".join(f"{k}={_value(top[k])}" for k in shown) + f": {_cell(top, objective)}.", ""]
