@@ -298,3 +298,26 @@ def test_every_study_the_report_lists_has_its_committed_page_and_file():
         assert (ROOT / "conf" / "study" / f"{name}.yaml").is_file(), name
     md = (ROOT / "reports" / "report.md").read_text()
     assert "## Studies" in md and all(f"(studies/{name}/)" in md for name, _ in STUDIES)
+
+
+def test_a_point_study_runs_with_its_file_and_makes_its_page(tmp_path):
+    """The quantization study's own file on the debug budgets, two of its points: the glob of
+    points becomes jobs, the page draws the changed dimension with the defaults ringed."""
+    import subprocess
+    import sys
+
+    from qann_pipeline.sweep_report import sweep_report
+
+    sweep = tmp_path / "quantization"
+    r = subprocess.run([sys.executable, "-m", "qann_pipeline.cli", "sweep", "-m", "study=quantization", "experiment=debug",
+                        "seeds=[0]", "+point/quantization=base,sonar_edge_1.0", f"hydra.sweep.dir={sweep}",
+                        f"sweep.cache={tmp_path / 'cache'}"], cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    assert "qlearn: the same inputs ran before" not in r.stdout + r.stderr  # the sonar edge changes the table
+    edges = sorted(yaml.safe_load((sweep / j / ".hydra/config.yaml").read_text())["quantization"]["sonar_edges"][0]
+                   for j in ("0", "1"))
+    assert edges == [0.75, 1.0]
+    res = sweep_report(sweep, tmp_path / "page")
+    assert res["dimensions"] == {"quantization.sonar_edges.0": {
+        "key": "quantization.sonar_edges.0", "rows": {"sonar_edge_1.0": 1.0}, "base": 0.75, "pure": True}}
+    assert (tmp_path / "page" / "figures" / "dim_quantization.sonar_edges.0.png").is_file()
