@@ -88,7 +88,7 @@ def _run(cmd, cwd, timeout=600):
 
 
 @pytest.mark.slow
-def test_tiny_dvc_repro_end_to_end(tmp_path):
+def test_tiny_dvc_repro_end_to_end_and_a_remote_round_trip(tmp_path):
     repo = tmp_path / "repo"
     _copy_repo(repo)
     for d in ("data", "reports"):
@@ -107,6 +107,23 @@ def test_tiny_dvc_repro_end_to_end(tmp_path):
     assert ep["method"].nunique() == 7
     r = _run(["dvc", "status"], repo)
     assert r.returncode == 0 and "up to date" in r.stdout, r.stdout
+    # a collaborator's round trip through a DVC remote (a local folder here; README "Sharing results")
+    remote = tmp_path / "remote"
+    for cmd in (["dvc", "remote", "add", "-d", "shared", str(remote)], ["dvc", "push"], ["git", "add", "-A"],
+                ["git", "commit", "-qm", "results and the remote"]):
+        r = _run(cmd, repo)
+        assert r.returncode == 0, (cmd, r.stdout[-2000:], r.stderr[-2000:])
+    clone = tmp_path / "clone"
+    assert _run(["git", "clone", "-q", str(repo), str(clone)], tmp_path).returncode == 0
+    assert not (clone / "data" / "qtable").exists()  # the data are not in git
+    r = _run(["dvc", "pull"], clone)
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+    assert (clone / "data" / "qtable" / "seed_0" / "qtable.npz").read_bytes() == \
+        (repo / "data" / "qtable" / "seed_0" / "qtable.npz").read_bytes()
+    r = _run(["dvc", "status"], clone)
+    assert r.returncode == 0 and "up to date" in r.stdout, r.stdout  # nothing to rerun
+    r = _run(["dvc", "repro", "--dry"], clone)
+    assert "Running stage" not in r.stdout, r.stdout
 
 
 @pytest.mark.slow
