@@ -1,4 +1,5 @@
-"""The launchers beyond joblib, each on a study's own file at the debug budgets. The ray launcher
+"""The launchers beyond joblib, each on a study's own file at the debug budgets. SLURM: the test runs
+where a SLURM cluster answers (.ci/run starts a one-node one, scripts/slurm-local.sh). The ray launcher
 is an optional extra (`pip install -c constraints-ray.txt -e ".[dev,ray]"`): its test runs where
 it is installed (CI installs it in a second venv and runs this file there)."""
 
@@ -24,6 +25,36 @@ def test_a_two_job_study_on_a_local_ray_instance(tmp_path):
     sweep = tmp_path / "ray"
     r = _sweep(["hydra/launcher=ray", f"hydra.sweep.dir={sweep}"], tmp_path)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    gammas = sorted(yaml.safe_load((sweep / j / ".hydra/config.yaml").read_text())["qlearning"]["gamma"]
+                    for j in ("0", "1"))
+    assert gammas == [0.8, 0.9]
+    for j in ("0", "1"):
+        assert "q_ann_retrained.spl" in json.loads((sweep / j / "summary.json").read_text())
+    from qann_pipeline.sweep_report import sweep_report
+
+    assert sweep_report(sweep, tmp_path / "page")["jobs"] == 2
+
+
+def _slurm_idle() -> bool:
+    import shutil
+
+    if shutil.which("sinfo") is None:
+        return False
+    r = subprocess.run(["sinfo", "-h", "-p", "cpu", "-o", "%t"], capture_output=True, text=True)
+    return r.returncode == 0 and "idle" in r.stdout.split()
+
+
+def test_a_two_job_study_on_slurm(tmp_path):
+    """submitit_slurm on a running SLURM cluster with a partition `cpu` (.ci/run starts a one-node one
+    with scripts/slurm-local.sh): both jobs' summaries, the page, and no sacct warnings."""
+    if not _slurm_idle():
+        pytest.skip("no idle SLURM node in a partition 'cpu' (scripts/slurm-local.sh start makes one)")
+    sweep = tmp_path / "slurm"
+    r = _sweep(["hydra/launcher=submitit_slurm", "hydra.launcher.partition=cpu", "hydra.launcher.cpus_per_task=1",
+                "hydra.launcher.timeout_min=10", f"hydra.sweep.dir={sweep}"], tmp_path)
+    out = r.stdout + r.stderr
+    assert r.returncode == 0, out[-3000:]
+    assert "Bypassing sacct error" not in out
     gammas = sorted(yaml.safe_load((sweep / j / ".hydra/config.yaml").read_text())["qlearning"]["gamma"]
                     for j in ("0", "1"))
     assert gammas == [0.8, 0.9]
