@@ -63,3 +63,12 @@ def test_a_two_job_study_on_slurm(tmp_path):
     from qann_pipeline.sweep_report import sweep_report
 
     assert sweep_report(sweep, tmp_path / "page")["jobs"] == 2
+    # the same study on joblib, computed afresh (its own stage cache): the same rows, figure for figure
+    local = tmp_path / "joblib"
+    r = subprocess.run([sys.executable, "-m", "qann_pipeline.cli", "sweep", "-m", "study=rates", "experiment=debug",
+                        "seeds=[0]", "+point/rates=base,gamma_0.8", f"sweep.cache={tmp_path / 'cache_joblib'}",
+                        f"hydra.sweep.dir={local}"], cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert f"{tmp_path / 'cache'}/" not in r.stdout  # nothing copied from the SLURM run's cache
+    assert sweep_report(local, tmp_path / "page_joblib")["jobs"] == 2
+    assert (tmp_path / "page_joblib" / "sweep.csv").read_text() == (tmp_path / "page" / "sweep.csv").read_text()
