@@ -33,9 +33,9 @@ from typing import Any
 
 from .errors import QannError
 from .io import atomic_write_json
-from .methods import MAIN
 from .paths import STAGES, Paths
 from .settings import load_config
+from .stagecache import SweepConfig
 
 # the stages each evaluated method needs, upstream included (dvc.yaml's deps; a test checks them):
 # the ANN-only arm reads the budgets of qlearn and retrain_ann (their metrics)
@@ -272,7 +272,7 @@ def hydra_sweep(argv: list[str], config_dir: str | Path = "conf") -> int:
                 with open(log, "a") as fh:
                     fh.write(f"{out}: {exc}\n")
             return float("nan")
-        objective = sweep.get("objective") or f"{MAIN}.success_rate"
+        objective = sweep.get("objective") or SweepConfig().objective
         shown = {k: v for k, v in summary.items() if k.startswith("verdict.")} or {
             objective: summary.get(objective), "evaluate.split": summary.get("evaluate.split")}
         print(f"[{out}] done: " + ", ".join(f"{k} {v}" for k, v in shown.items()), flush=True)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import math
+from functools import lru_cache
 from pathlib import Path
 
 import pandas as pd
@@ -60,16 +61,31 @@ def flatten(node, prefix: str = "") -> dict[str, object]:
 NOT_SETTINGS = ("hydra", "paths", "sweep", "jobs")
 
 
-def job_settings(job: Path) -> dict[str, object]:
-    """The job's resolved config (Hydra's ``.hydra/config.yaml``), flattened, without
-    :data:`NOT_SETTINGS`; {} for a folder without one."""
+def job_config(job: Path) -> dict:
+    """The job's resolved config (Hydra's ``.hydra/config.yaml``); {} for a folder without one.
+    Read once per file version: a page asks for it for the dimensions, the objective and the name."""
+    f = Path(job) / ".hydra" / "config.yaml"
+    return _read_config(str(f), f.stat().st_mtime_ns) if f.is_file() else {}
+
+
+@lru_cache(maxsize=4096)
+def _read_config(path: str, mtime_ns: int) -> dict:
     import yaml
 
-    f = job / ".hydra" / "config.yaml"
-    if not f.is_file():
-        return {}
-    data = yaml.safe_load(f.read_text()) or {}
-    return {k: v for k, v in flatten(data).items() if k.split(".")[0] not in NOT_SETTINGS}
+    return yaml.safe_load(Path(path).read_text()) or {}
+
+
+def job_settings(job: Path) -> dict[str, object]:
+    """:func:`job_config` flattened, without :data:`NOT_SETTINGS`."""
+    return {k: v for k, v in flatten(job_config(job)).items() if k.split(".")[0] not in NOT_SETTINGS}
+
+
+def log_axis(x) -> bool:
+    """A numeric axis over decades (every value > 0, max / min >= 20): rates, drawn on a log scale."""
+    import numpy as np
+
+    x = np.asarray(x, float)
+    return len(x) > 1 and bool((x > 0).all()) and x.max() / x.min() >= 20
 
 
 def _job_dirs(sweep_dir: Path) -> list[Path]:
@@ -332,13 +348,7 @@ def best_row(agg: pd.DataFrame, objective: str):
 
 def _sweep_setting(sweep_dir: Path, df: pd.DataFrame, key: str) -> set:
     """The values of ``sweep.<key>`` in the jobs' resolved configs."""
-    import yaml
-
-    found = set()
-    for job in df["job"]:
-        f = Path(sweep_dir) / job / ".hydra" / "config.yaml"
-        if f.is_file():
-            found.add(((yaml.safe_load(f.read_text()) or {}).get("sweep") or {}).get(key))
+    found = {(job_config(Path(sweep_dir) / job).get("sweep") or {}).get(key) for job in df["job"]}
     found.discard(None)
     return found
 
@@ -398,8 +408,8 @@ def _dimension_figures(agg: pd.DataFrame, key: str, dims: dict[str, dict], metho
                     ax.plot([x[at]], [y[at]], marker="*", markersize=15, color="gold", markeredgecolor="black",
                             linestyle="none", label="best point")
             ax.set(xlabel=d["key"], ylabel=metric)
-            if numeric and len(x) > 1 and (x > 0).all() and x.max() / x.min() >= 20:
-                ax.set_xscale("log")  # rates over decades
+            if numeric and log_axis(x):
+                ax.set_xscale("log")
             if not numeric:
                 ax.set_xticks(x, [str(xs[i]) for i in order], rotation=30, ha="right", fontsize=8)
             ax.grid(alpha=0.3)
@@ -447,7 +457,7 @@ def _trial_figures(df: pd.DataFrame, keys: list[str], objective: str, where: str
         ax.errorbar(xv, y, yerr=yerr, fmt="o", capsize=2, color="tab:blue")
         if best is not None:
             ax.plot([xv[best]], [y[best]], marker="*", markersize=15, color="gold", markeredgecolor="black")
-        if numeric and key.split(".")[-1] in ("lr", "lr_hidden", "lr_kohonen", "learning_rate"):
+        if numeric and log_axis(xv):
             ax.set_xscale("log")
         if cats is not None:
             ax.set_xticks(range(len(cats)), cats, rotation=30, ha="right", fontsize=7)
