@@ -7,9 +7,32 @@
 # and report read the test worlds. Wall times go to ${paths.timings}/<stage>.json, apart from the
 # results, so that two runs of one config give the same bytes everywhere else.
 stages:
+  check_config:  # every section validated before any stage runs: one line naming a bad key
+    cmd: python -m qann_pipeline.stages.check_config
+    deps:
+      - src/qann_pipeline/stages/check_config.py
+      - src/qann_pipeline  # it imports every section's module; its output is the same for every valid config
+    params:
+      - paths
+      - env
+      - reward
+      - worlds
+      - quantization
+      - qlearning
+      - ann
+      - retrain
+      - dqn
+      - evaluate
+      - seeds
+      - jobs
+      - sweep
+    outs:
+      - ${paths.metrics}/check_config.json:
+          cache: false
   generate_worlds:
     cmd: python -m qann_pipeline.stages.generate_worlds
     deps:
+      - ${paths.metrics}/check_config.json
       - src/qann_pipeline/stages/generate_worlds.py
       - src/qann_pipeline/__init__.py
       - src/qann_pipeline/config.py

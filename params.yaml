@@ -136,6 +136,13 @@ worlds:
     min_start_goal_distance: 4.0
     start_clearance: 0.15
     max_attempts: 200
+  limits:
+    max_obstacles: 20000
+    max_polygon_vertices: 256
+    max_size: 1000.0
+    max_tasks: 10000
+    max_file_mb: 100.0
+    max_map_pixels: 64000000
 quantization:
   name: paper
   sonar_edges:
@@ -239,6 +246,7 @@ evaluate:
   - ann_only
   - dqn
   - straight_to_goal
+  - bug2
   - random
   max_steps: 500
   bootstrap_samples: 2000
@@ -249,6 +257,14 @@ evaluate:
   straight_to_goal:
     near: 0.5
     bearing_tolerance: 0.3
+  bug2:
+    near: 0.45
+    follow_distance: 0.5
+    lost_distance: 0.9
+    heading_tolerance: 0.4
+    mline_tolerance: 0.15
+    leave_margin: 0.3
+    min_follow_steps: 3
   perturbations:
   - noise_std: 0.02
   - noise_std: 0.05

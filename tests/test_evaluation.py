@@ -57,7 +57,7 @@ def test_evaluate_stage_writes_every_method(debug_pipeline):
     seeds = cfg["seeds"]
     # every learned method once per training seed, the references once (seed -1)
     for m, g in ep.groupby("method"):
-        expected = [-1] if m in ("straight_to_goal", "random") else seeds
+        expected = [-1] if m in ("straight_to_goal", "bug2", "random") else seeds
         assert sorted(set(g["seed"])) == sorted(expected) and len(g) == n_tasks * len(expected), m
     assert ep.loc[ep["method"] == "q_only", "unvisited_share"].notna().all()
     assert ep.loc[ep["method"] != "q_only", "unvisited_share"].isna().all()
@@ -74,7 +74,7 @@ def test_evaluate_stage_writes_every_method(debug_pipeline):
     for m in METHODS:
         for key in ("success_rate", "collision_rate", "timeout_rate", "spl", "path_ratio"):
             assert set(summary["methods"][m][key]) >= {"value", "ci95"}
-        assert summary["methods"][m]["n_episodes"] == n_tasks * (1 if m in ("straight_to_goal", "random") else len(seeds))
+        assert summary["methods"][m]["n_episodes"] == n_tasks * (1 if m in ("straight_to_goal", "bug2", "random") else len(seeds))
     assert {"q_ann_vs_q_only", "q_ann_retrained_vs_ann_only", "q_ann_retrained_vs_q_only"} <= set(summary["paired"])
     assert summary["seeds"] == seeds
     q = ep[ep["method"] == "q_only"]

@@ -104,3 +104,105 @@ def test_planner_is_reusable_and_symmetric(cluttered_world):
             for s in [i / 20 for i in range(21)]:
                 pt = (p[0] + s * (q[0] - p[0]), p[1] + s * (q[1] - p[1]))
                 assert cluttered_world.clearance(pt) >= R - 1e-6
+
+
+# -- the scalable planner against the dense visibility graph it replaced ------------------------
+
+import numpy as np  # noqa: E402
+from reference_planner import VisibilityGraphPlanner as DensePlanner  # noqa: E402
+
+from qann_pipeline.bench import planner_world  # noqa: E402
+
+
+def _random_world(seed: int, n: int, size: float = 12.0) -> World:
+    rng = np.random.default_rng(seed)
+    obs = []
+    for _ in range(n):
+        c = tuple(rng.uniform(0.5, size - 0.5, 2).tolist())
+        kind = rng.integers(3)
+        if kind == 0:
+            obs.append(Circle(c, float(rng.uniform(0.2, 0.9))))
+        elif kind == 1:
+            obs.append(Rect(c, tuple(rng.uniform(0.2, 2.5, 2).tolist()), float(rng.uniform(-3, 3))))
+        else:
+            k = int(rng.integers(3, 8))
+            ang = np.sort(rng.uniform(0, 2 * math.pi, k))
+            rad = rng.uniform(0.3, 1.0)
+            obs.append(Polygon(tuple((c[0] + rad * math.cos(a), c[1] + rad * math.sin(a)) for a in ang)))
+    return World((size, size), tuple(obs))
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_same_shortest_paths_as_the_dense_graph(seed):
+    # Random worlds of every obstacle type (overlaps, touching walls, closed pockets): the lazy A*
+    # over the gridded segment tests finds the same length as Dijkstra over the full graph, and the
+    # same verdict where no path exists.
+    w = _random_world(seed, n=6 + seed)
+    new, dense = VisibilityGraphPlanner(w, R), DensePlanner(w, R)
+    assert len(new.vertices) == len(dense.vertices)
+    rng = np.random.default_rng(100 + seed)
+    checked = 0
+    for _ in range(40):
+        s, g = rng.uniform(R, 12.0 - R, (2, 2))
+        if not (dense.point_is_free(s) and dense.point_is_free(g)):
+            assert not new.plan(s, g).reachable
+            continue
+        a, b = new.plan(s, g), dense.plan(s, g)
+        assert a.reachable == b.reachable, (s, g)
+        if a.reachable:
+            assert a.length == pytest.approx(b.length, rel=1e-9, abs=1e-9)
+            assert a.waypoints[0] == tuple(s) and a.waypoints[-1] == tuple(g)
+            assert sum(math.dist(p, q) for p, q in zip(a.waypoints, a.waypoints[1:])) == pytest.approx(a.length)
+        checked += 1
+    assert checked >= 10
+
+
+def test_gridded_segment_test_equals_the_brute_force_one():
+    w = _random_world(7, n=25, size=15.0)
+    new, dense = VisibilityGraphPlanner(w, R), DensePlanner(w, R)
+    rng = np.random.default_rng(0)
+    a = rng.uniform(R, 15.0 - R, (3000, 2))
+    b = rng.uniform(R, 15.0 - R, (3000, 2))
+    b[:500] = a[:500] + rng.normal(0, 0.3, (500, 2))  # short segments, inside one or two cells
+    b[500:600, 0] = a[500:600, 0]  # vertical and horizontal ones: the walk's zero steps
+    b[600:700, 1] = a[600:700, 1]
+    b = np.clip(b, R, 15.0 - R)
+    expected = dense._blocked(a, b)
+    got = np.array([new._blocked_one(p, q) for p, q in zip(a, b)])
+    assert expected.any() and (~expected).any()
+    assert np.array_equal(got, expected)
+
+
+def test_a_goal_walled_off_is_unreachable_by_the_components():
+    # A wall across a large world: no path; decided by the free-space components, so the search
+    # never runs (the A* kernel is replaced by one that fails if called).
+    w = World((60.0, 60.0), (Rect((30.0, 30.0), (0.4, 60.0), 0.0),)
+              + tuple(Circle((float(x), float(y)), 0.3) for x in range(3, 58, 4) for y in range(3, 58, 4) if x != 31))
+    planner = VisibilityGraphPlanner(w, R)
+    assert not planner.connected((5.0, 30.0), (55.0, 30.0))
+    assert planner.connected((5.0, 30.0), (5.0, 50.0))
+    import qann_pipeline.planners as mod
+
+    real = mod._astar
+    mod._astar = None  # calling it would raise TypeError
+    try:
+        assert not planner.plan((5.0, 30.0), (55.0, 30.0)).reachable
+    finally:
+        mod._astar = real
+    assert planner.plan((5.0, 30.0), (5.0, 50.0)).reachable
+
+
+def test_a_large_world_never_admits_a_path_through_an_obstacle():
+    w = planner_world(500, size=60.0, seed=3, n_tasks=4)
+    planner = VisibilityGraphPlanner(w, R)
+    centres = np.array([ob.center for ob in w.obstacles])
+    radii = np.array([ob.radius for ob in w.obstacles])
+    for t in w.tasks:
+        res = planner.plan(t.start, t.goal)
+        assert res.reachable
+        assert res.length >= math.dist(t.start, t.goal)
+        for p, q in zip(res.waypoints, res.waypoints[1:]):
+            s = np.linspace(0.0, 1.0, max(2, int(math.dist(p, q) / 0.02)))[:, None]
+            pts = np.asarray(p) + s * (np.asarray(q) - np.asarray(p))
+            gap = np.hypot(pts[:, None, 0] - centres[None, :, 0], pts[:, None, 1] - centres[None, :, 1]) - radii
+            assert gap.min() >= R - 1e-6

@@ -104,7 +104,7 @@ def test_tiny_dvc_repro_end_to_end_and_a_remote_round_trip(tmp_path):
     report = (repo / "reports" / "report.md").read_text()
     assert "| Q-ANN (retrained) |" in report and "| DQN (SB3) |" in report
     ep = pd.read_csv(repo / "reports" / "eval" / "episodes.csv")
-    assert ep["method"].nunique() == 7
+    assert ep["method"].nunique() == 8
     r = _run(["dvc", "status"], repo)
     assert r.returncode == 0 and "up to date" in r.stdout, r.stdout
     # a collaborator's round trip through a DVC remote (a local folder here; README "Sharing results")
@@ -124,6 +124,17 @@ def test_tiny_dvc_repro_end_to_end_and_a_remote_round_trip(tmp_path):
     assert r.returncode == 0 and "up to date" in r.stdout, r.stdout  # nothing to rerun
     r = _run(["dvc", "repro", "--dry"], clone)
     assert "Running stage" not in r.stdout, r.stdout
+    # A value out of range for a late stage (train_ann's ann.a) stops dvc repro at its first stage,
+    # check_config, with one line naming the key and its range: no world is generated, no table trained.
+    r = _run([sys.executable, "-m", "qann_pipeline.cli", "params", "experiment=debug", "ann.a=20", "qlearning.episodes=7"],
+             clone)
+    assert r.returncode == 0, r.stderr
+    r = _run(["dvc", "repro"], clone)
+    out = r.stdout + r.stderr
+    assert r.returncode != 0
+    assert "config error: ann.a: must be in [1, 10] (eq. 1), got 20.0" in out, out[-3000:]
+    assert "Running stage 'check_config'" in out and "Running stage 'qlearn'" not in out, out[-3000:]
+    assert "Traceback" not in out
 
 
 @pytest.mark.slow

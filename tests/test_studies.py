@@ -232,10 +232,15 @@ def test_a_bad_job_fails_alone_with_one_line(tmp_path):
 
     sweep = tmp_path / "bad"
     r = subprocess.run([sys.executable, "-m", "qann_pipeline.cli", "sweep", "-m", "experiment=debug", "ann.a=20,4",
-                        f"hydra.sweep.dir={sweep}"], cwd=ROOT, capture_output=True, text=True, timeout=600)
-    out = r.stdout + r.stderr
+                        f"hydra.sweep.dir={sweep}"], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                       text=True, timeout=600)
+    out = r.stdout  # stderr merged in: the lines in the order they came
     assert r.returncode == 1, out[-3000:]
     assert f"[{sweep}/0] error: ann.a: must be in [1, 10] (eq. 1), got 20.0" in out
+    # the launching process checks every job before any starts: the bad job's line comes first
+    early = "[job #0: experiment=debug ann.a=20] error: ann.a: must be in [1, 10] (eq. 1), got 20.0"
+    assert early in out and out.index(early) < out.index("Launching jobs")
+    assert "[job #1" not in out
     assert "Traceback" not in out and "1 job(s) failed" in out
     assert json.loads((sweep / "0" / "failed.json").read_text())["error"].startswith("ann.a: must be in [1, 10]")
     assert not (sweep / "0" / "data").exists()  # nothing ran for the bad job

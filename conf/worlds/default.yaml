@@ -24,3 +24,10 @@ generator:
   min_start_goal_distance: 4.0  # [m] so that most tasks need to pass obstacles
   start_clearance: 0.15         # [m] beyond the robot radius for generated starts and goals
   max_attempts: 200             # worlds (and points per task) tried before a clear error
+limits:                         # the largest world file accepted (qann world validate, qann evaluate --worlds,
+  max_obstacles: 20000          # qann world import): one line naming the field and the limit, before any work
+  max_polygon_vertices: 256     # vertices of one polygon obstacle
+  max_size: 1000.0              # [m] the world's width and height, a circle's radius, a rect's side
+  max_tasks: 10000
+  max_file_mb: 100.0            # [MB] checked before the file is read
+  max_map_pixels: 64000000      # pixels of a ROS map's image (qann world import), checked on its header

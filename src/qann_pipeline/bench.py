@@ -8,6 +8,7 @@ sonar model, against the raw pymunk loop the env is built on (8 segment queries 
 from __future__ import annotations
 
 import math
+import os
 import statistics
 import time
 
@@ -187,3 +188,119 @@ def print_ann(res: dict) -> None:
     print(f"torch forward       : {res['ann_torch_us']:7.2f} us/step")
     print(f"env step            : {res['env_step_us']:7.2f} us/step")
     print(f"controller / env    : {res['numpy_share_of_env_step']:.2f}")
+
+
+PLANNER_SIZES = (15, 100, 500, 2000)
+
+
+def planner_world(n_obstacles: int, size: float = 100.0, seed: int = 0, n_tasks: int = 5,
+                  robot_radius: float = 0.25):
+    """A ``size`` x ``size`` m world of ``n_obstacles`` small circles (radius 0.2-0.5 m, placed
+    uniformly, overlaps allowed) and ``n_tasks`` start-goal pairs at least half the side apart,
+    each point clear of every obstacle by the robot radius plus 0.1 m. Seeded by (seed, n)."""
+    from .worlds import Circle, Task, World
+    from .worlds.model import CLEARANCE_MARGIN
+
+    rng = np.random.default_rng([seed, n_obstacles])
+    xy = rng.uniform(0.0, size, (n_obstacles, 2))
+    radii = rng.uniform(0.2, 0.5, n_obstacles)
+    world = World((size, size), tuple(Circle((float(x), float(y)), float(r)) for (x, y), r in zip(xy, radii)))
+    need = robot_radius + CLEARANCE_MARGIN + 0.1
+
+    def clear(p) -> bool:  # vectorised World.clearance
+        walls = min(p[0], p[1], size - p[0], size - p[1])
+        return walls >= need and (n_obstacles == 0 or float(np.min(np.hypot(*(xy - p).T) - radii)) >= need)
+
+    tasks = []
+    for _ in range(100_000):
+        a, b = rng.uniform(need, size - need, (2, 2))
+        if math.dist(a, b) >= 0.5 * size and clear(a) and clear(b):
+            tasks.append(Task((float(a[0]), float(a[1])), 0.0, (float(b[0]), float(b[1]))))
+            if len(tasks) == n_tasks:
+                break
+    return World(world.size, world.obstacles, tuple(tasks))
+
+
+def _rss_mb() -> float:
+    """The process's resident memory now [MB] (Linux /proc; peak is ru_maxrss)."""
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * (os.sysconf("SC_PAGE_SIZE") / 1e6)
+
+
+def _planner_case(n_obstacles: int, repeats: int, seed: int) -> dict:
+    """One size, in its own process: build + every task's plan, then the whole validation."""
+    import resource
+
+    from .planners import VisibilityGraphPlanner
+    from .worlds.fileformat import world_problems
+
+    warm = planner_world(15, 20.0, seed, 2)  # load numba's compiled kernels before timing
+    VisibilityGraphPlanner(warm, 0.25).plan(warm.tasks[0].start, warm.tasks[0].goal)
+    world = planner_world(n_obstacles, seed=seed)
+    base_mb = _rss_mb()
+    build, plan, validate = [], [], []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        planner = VisibilityGraphPlanner(world, 0.25)
+        t1 = time.perf_counter()
+        results = [planner.plan(t.start, t.goal) for t in world.tasks]
+        t2 = time.perf_counter()
+        problems = world_problems(world, 0.25)
+        validate.append(time.perf_counter() - t2)
+        build.append(t1 - t0)
+        plan.append(t2 - t1)
+    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024 / 1e6  # KiB on Linux
+    return {"obstacles": n_obstacles, "vertices": len(planner.vertices), "tasks": len(world.tasks),
+            "reachable": sum(r.reachable for r in results), "problems": len(problems),
+            "mean_path_m": statistics.fmean([r.length for r in results if r.reachable] or [math.nan]),
+            "build_s": statistics.median(build), "plan_s": statistics.median(plan),
+            "total_s": statistics.median(b + p for b, p in zip(build, plan)),
+            "validate_s": statistics.median(validate), "base_mb": base_mb, "peak_mb": peak_mb,
+            "planner_mb": peak_mb - base_mb}
+
+
+def growth_exponent(sizes, values) -> float:
+    """Least-squares slope of log(value) against log(size): value ~ size^k."""
+    x = np.log(np.asarray(sizes, dtype=float))
+    y = np.log(np.maximum(np.asarray(values, dtype=float), 1e-9))
+    return float(np.polyfit(x, y, 1)[0])
+
+
+def bench_planner(sizes=PLANNER_SIZES, repeats: int = 3, seed: int = 0) -> dict:
+    """Planner time and memory on 100 x 100 m circle fields (:func:`planner_world`), each size
+    in a fresh process so that its peak memory is its own."""
+    import multiprocessing
+
+    ctx = multiprocessing.get_context("spawn")
+    rows = []
+    for n in sizes:
+        with ctx.Pool(1) as pool:
+            rows.append(pool.apply(_planner_case, (int(n), repeats, seed)))
+    fit = [r for r in rows if r["obstacles"] >= 100] or rows
+    out = {"seed": seed, "repeats": repeats, "rows": rows}
+    if len(fit) >= 2:
+        out["time_exponent"] = growth_exponent([r["obstacles"] for r in fit], [r["total_s"] for r in fit])
+        out["memory_exponent"] = growth_exponent([r["obstacles"] for r in fit],
+                                                 [max(r["planner_mb"], 0.1) for r in fit])
+    return out
+
+
+def print_planner(res: dict) -> None:
+    print(f"planner on 100 x 100 m worlds of circles (radius 0.2-0.5 m), robot radius 0.25 m, seed {res['seed']}; "
+          f"time: medians of {res['repeats']} repeats; memory: the process's peak RSS (each size in its own process)")
+    print("| obstacles | vertices | tasks reachable | build [s] | plan all tasks [s] | build + plan [s] | "
+          "whole validation [s] | planner memory [MB] | process peak [MB] |")
+    print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for r in res["rows"]:
+        print(f"| {r['obstacles']:,} | {r['vertices']:,} | {r['reachable']}/{r['tasks']} | {r['build_s']:.3f} | "
+              f"{r['plan_s']:.3f} | {r['total_s']:.3f} | {r['validate_s']:.3f} | {r['planner_mb']:.0f} | "
+              f"{r['peak_mb']:.0f} |")
+    if "time_exponent" in res:
+        print(f"growth exponent (least squares over >= 100 obstacles): time ~ n^{res['time_exponent']:.2f}, "
+              f"planner memory ~ n^{res['memory_exponent']:.2f}")
+    big = [r for r in res["rows"] if r["obstacles"] == 2000]
+    if big:
+        r = big[0]
+        ok = r["validate_s"] <= 10.0 and r["peak_mb"] <= 1000.0
+        print(f"target (2,000 obstacles validate in <= 10 s and <= 1 GB): "
+              f"{r['validate_s']:.2f} s, {r['peak_mb']:.0f} MB -> {'met' if ok else 'NOT met'}")

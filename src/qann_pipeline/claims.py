@@ -110,3 +110,25 @@ def claim_lines(ev: dict) -> list[str]:
     """One line per claim, for the top of the report."""
     return [f"- **{k}** ({c['statement']}): **{c['verdict']}**. " + "; ".join(c["figures"]) +
             f". {c['seeds']} seed{'' if c['seeds'] == 1 else 's'}." for k, c in claims(ev).items()]
+
+
+def context_lines(ev: dict) -> list[str]:
+    """What the learned methods' figures are to be read against: the references that need no
+    learning (Bug2, the textbook sensor-based planner for this robot's situation, and
+    straight-to-goal) beside DQN, on the same test tasks."""
+    m = ev.get("methods", {})
+
+    def rate(name: str) -> str:
+        v = m[name]["success_rate"]
+        lo, hi = v["ci95"]
+        ci = f" [{100 * lo:.1f}, {100 * hi:.1f}]" if lo is not None else ""
+        return f"{100 * v['value']:.1f} %{ci} success (SPL {m[name]['spl']['value']:.3f})"
+
+    parts = []
+    if "bug2" in m:
+        parts.append(f"Bug2, with no learning, reaches {rate('bug2')}")
+    if "straight_to_goal" in m:
+        parts.append(f"straight-to-goal {rate('straight_to_goal')}")
+    if "dqn" in m:
+        parts.append(f"DQN {rate('dqn')}")
+    return [f"- Context: {'; '.join(parts)}."] if parts else []

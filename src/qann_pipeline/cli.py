@@ -3,9 +3,11 @@
     qann world generate --seed S --out FILE     a valid random world
     qann world validate FILE|DIR...             exit 0 when all are valid, else 1
     qann world render FILE --out PNG            the world, its tasks and optimal paths
+    qann world import MAP.yaml --out FILE       a ROS map_server map (PGM/PNG) as a world
     qann bench env                              env steps/s against raw pymunk
     qann bench qlearn                           Q-learning steps/s against the env alone
     qann bench ann                              ANN inference per step against the env step
+    qann bench planner                          planner time and memory for 15 to 2,000 obstacles
     qann evaluate --worlds PATH... --out DIR    every method on any world files
     qann sweep -m key=v1,v2 ...                 Hydra multirun of the whole pipeline (joblib launcher)
     qann sweep-report DIR                       a multirun's jobs as one table and figures
@@ -55,8 +57,16 @@ def _config(path: str | None):
     return load_config(_params(path))
 
 
-def _robot_radius(params: dict, override: float | None) -> float:
-    return override if override is not None else _config_of(params).env.robot.radius
+def _world_sections(params: dict):
+    """``env`` and ``worlds`` only, validated: what the world commands read (they need not
+    import the learners' modules, torch among them, to check a map)."""
+    from types import SimpleNamespace
+
+    from .config import section
+    from .envs.config import EnvConfig
+    from .worlds import WorldsConfig
+
+    return SimpleNamespace(env=section(params, "env", EnvConfig), worlds=section(params, "worlds", WorldsConfig))
 
 
 def _config_of(params: dict):
@@ -85,7 +95,8 @@ def cmd_world_generate(args) -> int:
 def cmd_world_validate(args) -> int:
     from .worlds import WorldError, load_world, world_files
 
-    radius = _robot_radius(_params(args.params), args.robot_radius)
+    cfg = _world_sections(_params(args.params))
+    radius = args.robot_radius if args.robot_radius is not None else cfg.env.robot.radius
     files = world_files(args.files)
     if not files:
         print("error: no world files given (folders are searched for *.json)", file=sys.stderr)
@@ -93,7 +104,8 @@ def cmd_world_validate(args) -> int:
     bad = 0
     for f in files:
         try:
-            w = load_world(f, robot_radius=radius, check_reachable=not args.no_reachability)
+            w = load_world(f, robot_radius=radius, check_reachable=not args.no_reachability,
+                           limits=cfg.worlds.limits)
         except WorldError as exc:
             bad += 1
             for line in str(exc).splitlines():
@@ -105,13 +117,43 @@ def cmd_world_validate(args) -> int:
     return 1 if bad else 0
 
 
+def cmd_world_import(args) -> int:
+    from .worlds import WorldError, save_world
+    from .worlds.rosmap import import_map
+
+    cfg = _world_sections(_params(args.params))
+    radius = args.robot_radius if args.robot_radius is not None else cfg.env.robot.radius
+    if args.tasks < 0:
+        print(f"error: --tasks must be >= 0, got {args.tasks}", file=sys.stderr)
+        return 2
+    for t in args.task:
+        if len(t) not in (4, 5):
+            print(f"error: --task takes SX SY GX GY [HEADING], got {len(t)} numbers", file=sys.stderr)
+            return 2
+    try:
+        world, summary = import_map(args.map, tasks=args.tasks, seed=args.seed, given=args.task, robot_radius=radius,
+                                    unknown=args.unknown, min_distance=args.min_distance,
+                                    clearance=cfg.worlds.generator.start_clearance,
+                                    max_attempts=cfg.worlds.generator.max_attempts, limits=cfg.worlds.limits)
+    except WorldError as exc:
+        print(exc, file=sys.stderr)
+        return 1
+    save_world(world, args.out)
+    px, size = summary["pixels"], summary["size_m"]
+    print(f"{args.out}: {px[0]} x {px[1]} pixels ({size[0]:g} x {size[1]:g} m, origin {summary['origin']}), "
+          f"{summary['occupied_pixels']:,} occupied pixels as {summary['rectangles']:,} rectangles, "
+          f"{summary['tasks']} tasks (seed {args.seed}); valid for robot radius {radius} m")
+    return 0
+
+
 def cmd_world_render(args) -> int:
     from .render import render_world_png
     from .worlds import WorldError, load_world
 
-    radius = _robot_radius(_params(args.params), args.robot_radius)
+    cfg = _world_sections(_params(args.params))
+    radius = args.robot_radius if args.robot_radius is not None else cfg.env.robot.radius
     try:
-        world = load_world(args.file, robot_radius=radius)
+        world = load_world(args.file, robot_radius=radius, limits=cfg.worlds.limits)
     except WorldError as exc:
         print(exc, file=sys.stderr)
         return 1
@@ -138,6 +180,13 @@ def cmd_bench_ann(args) -> int:
     from .bench import bench_ann, print_ann
 
     print_ann(bench_ann(steps=args.steps, repeats=args.repeats, seed=args.seed))
+    return 0
+
+
+def cmd_bench_planner(args) -> int:
+    from .bench import bench_planner, print_planner
+
+    print_planner(bench_planner(sizes=args.sizes, repeats=args.repeats, seed=args.seed))
     return 0
 
 
@@ -175,7 +224,8 @@ def cmd_evaluate(args) -> int:
         files = {s: model_files(paths.seed(s)) for s in seeds_of(params)}
     outputs = EvalOutputs.in_dir(paths, args.out)
     try:
-        worlds, bad = load_worlds_for_eval(args.worlds, cfg.env.robot.radius, e_cfg.on_invalid_world)
+        worlds, bad = load_worlds_for_eval(args.worlds, cfg.env.robot.radius, e_cfg.on_invalid_world,
+                                          limits=cfg.worlds.limits)
         for line in bad:
             print(f"skipped: {line}", file=sys.stderr)
         summary = run_evaluation(worlds, files, cfg.env, cfg.reward, e_cfg, outputs, progress=not args.quiet,
@@ -271,6 +321,20 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--params")
     v.set_defaults(func=cmd_world_validate)
 
+    im = world.add_parser("import", help="a ROS map_server map (YAML + PGM/PNG) as a world file")
+    im.add_argument("map", help="the map's YAML (image, resolution, origin, negate, occupied_thresh, free_thresh)")
+    im.add_argument("--out", required=True, help="the world file to write (JSON)")
+    im.add_argument("--tasks", type=int, default=0, help="tasks to sample in free space (default 0)")
+    im.add_argument("--seed", type=int, default=0, help="the sampling seed")
+    im.add_argument("--task", type=float, nargs="+", action="append", default=[], metavar="V",
+                    help="a task SX SY GX GY [HEADING] in the map frame [m, rad]; repeat for more")
+    im.add_argument("--unknown", choices=["occupied", "free"], default="occupied",
+                    help="how to read unknown pixels (default: occupied)")
+    im.add_argument("--min-distance", type=float, default=None,
+                    help="[m] least start-goal distance of sampled tasks (default: 0.4 x the map's diagonal)")
+    im.add_argument("--robot-radius", type=float, default=None)
+    im.add_argument("--params", default=None)
+    im.set_defaults(func=cmd_world_import)
     r = world.add_parser("render", help="draw a world file to PNG")
     r.add_argument("file")
     r.add_argument("--out", required=True)
@@ -296,6 +360,12 @@ def build_parser() -> argparse.ArgumentParser:
     ba.add_argument("--repeats", type=int, default=3)
     ba.add_argument("--seed", type=int, default=0)
     ba.set_defaults(func=cmd_bench_ann)
+    bp = bench.add_parser("planner", help="planner time and memory against the number of obstacles")
+    bp.add_argument("--sizes", type=int, nargs="+", default=[15, 100, 500, 2000], metavar="N",
+                    help="obstacle counts, each on a 100 x 100 m world (default: 15 100 500 2000)")
+    bp.add_argument("--repeats", type=int, default=3)
+    bp.add_argument("--seed", type=int, default=0)
+    bp.set_defaults(func=cmd_bench_planner)
 
     ev = sub.add_parser("evaluate", help="evaluate the methods on any world files")
     ev.add_argument("--worlds", nargs="+", required=True, help="world files or folders of *.json")
@@ -353,11 +423,12 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except ConfigError as exc:
-        print(f"config error: {exc}", file=sys.stderr)
-        return 2
     except QannError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        import os
+
+        if os.environ.get("HYDRA_FULL_ERROR") == "1":  # the traceback, as Hydra's entries show it
+            raise
+        print(f"{'config error' if isinstance(exc, ConfigError) else 'error'}: {exc}", file=sys.stderr)
         return 2
 
 

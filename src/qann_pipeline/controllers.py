@@ -10,6 +10,7 @@ and the training curves need.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -198,3 +199,155 @@ class StraightToGoalController(Controller):
         if obs[9] < -self.tol:
             return 2
         return 0
+
+
+class Bug2Controller(Controller):
+    """Bug2 (Lumelsky and Stepanov 1987) on the same 8 sonars, 4 motion actions and stop rule:
+    a classic sensor-based planner that needs no learning, for a robot that knows the goal's
+    relative position (d_rg, theta_rg) and sees only nearby obstacles.
+
+    - **Motion to goal**: turn towards the goal (beyond ``heading_tolerance``) or go forward.
+      The m-line is the line from where the episode started to the goal.
+    - **Hit**: a front sonar (#3, #4 within 10 deg, or #2, #5 at 30 deg) nearer than ``near`` [m].
+      The robot remembers its distance to the goal there and turns away from the obstacle: the
+      obstacle is on the side whose front sonars read nearer (#2, #3 against #4, #5; within
+      5 cm, the side with less room, #0 + #1 against #6 + #7). It is then followed on that side:
+      a left wall with sonars #0 (90 deg) and #1 (50 deg), a right wall with #7 and #6.
+    - **Boundary following**: turn away when the front or the wall-side diagonal reads nearer
+      than ``near`` (the diagonal: nearer than ``follow_distance`` x 0.9), turn towards the wall
+      when both wall-side sonars read beyond ``lost_distance`` (a convex corner; one step
+      forward between two such turns), turn round (180 deg, never twice in a row) in a dead end
+      (front and a side nearer than ``near``), else forward. With 45 deg turns this zigzags
+      along the wall at about ``follow_distance``.
+    - **Leave**: where the robot crosses the m-line (or passes within ``mline_tolerance`` of it)
+      closer to the goal than the hit point by at least ``leave_margin`` [m], after at least
+      ``min_follow_steps`` steps on the boundary, it returns to motion to goal.
+
+    Internal state: the mode, the hit distance, the followed side, and the robot's heading
+    dead-reckoned from its own actions (exact in this simulator: an action turns by
+    omega x duration unless the episode ends). The position needs no dead reckoning: with the
+    heading, (d_rg, theta_rg) gives the robot's position relative to the goal in a fixed frame.
+    A boundary follower that comes back to a pose it held on the same side (to 5 cm and 45 deg)
+    would repeat itself forever: it switches to the other side there. Where Bug2 would report
+    the goal unreachable (back at the hit point without a leave point) it keeps following until
+    the episode's time-out, like every method.
+    """
+
+    name = "bug2"
+
+    def __init__(self, goal_radius: float, turns, near: float = 0.45, follow_distance: float = 0.5,
+                 lost_distance: float = 0.9, heading_tolerance: float = 0.4, mline_tolerance: float = 0.15,
+                 leave_margin: float = 0.3, min_follow_steps: int = 3):
+        super().__init__(goal_radius)
+        self.turns = tuple(float(t) for t in turns)  # [rad] each action's turn, omega x duration
+        self.near = near
+        self.follow_distance = follow_distance
+        self.lost_distance = lost_distance
+        self.heading_tolerance = heading_tolerance
+        self.mline_tolerance = mline_tolerance
+        self.leave_margin = leave_margin
+        self.min_follow_steps = min_follow_steps
+        self.reset()
+
+    def reset(self) -> None:
+        self.heading = 0.0  # [rad] in the episode's own frame: 0 at the start
+        self.start = None  # the start's position relative to the goal [m], fixed frame
+        self.mode = "goal"
+        self.hit_distance = math.inf
+        self.side = 1  # +1: the obstacle on the left (followed with #0, #1); -1: on the right
+        self.follow_steps = 0
+        self.prev_offset = None
+        self.last = None
+        self.hits = 0
+        self.seen: set = set()  # (cell, heading, side) of the boundary-following steps so far
+        self.flips = 0
+
+    def observe(self, obs, action: int, reward: float, next_obs, done: bool) -> None:
+        self.heading += self.turns[action]
+        self.last = action
+
+    # -- geometry -------------------------------------------------------------------------------
+
+    def _position(self, obs) -> tuple[float, float]:
+        """The robot relative to the goal, in the frame of the start's heading."""
+        a = self.heading + obs[9]
+        return (-obs[8] * math.cos(a), -obs[8] * math.sin(a))
+
+    def _offset(self, p) -> float:
+        """Signed distance [m] of ``p`` from the m-line (through the start and the goal)."""
+        sx, sy = self.start
+        n = math.hypot(sx, sy)
+        if n < 1e-9:
+            return 0.0
+        return (sx * p[1] - sy * p[0]) / n
+
+    # -- behaviours ----------------------------------------------------------------------------
+
+    def _to_goal(self, obs) -> int:
+        if obs[9] > self.heading_tolerance:
+            return 1
+        if obs[9] < -self.heading_tolerance:
+            return 2
+        return 0
+
+    def _blocked_ahead(self, obs) -> bool:
+        return min(obs[3], obs[4]) < self.near or min(obs[2], obs[5]) < self.near * 0.8
+
+    @staticmethod
+    def _hit_side(obs) -> int:
+        """The side the obstacle is on: where the front sonars read nearer (#2, #3 left of the
+        heading against #4, #5 right), else the side with less room (#0 + #1 against #6 + #7)."""
+        left, right = min(obs[2], obs[3]), min(obs[4], obs[5])
+        if abs(left - right) > 0.05:
+            return 1 if left < right else -1
+        return 1 if obs[0] + obs[1] <= obs[6] + obs[7] else -1
+
+    def _follow(self, obs) -> int:
+        left = self.side > 0
+        side, diag, fside = (obs[0], obs[1], obs[2]) if left else (obs[7], obs[6], obs[5])
+        toward, away = (1, 2) if left else (2, 1)
+        front = min(obs[3], obs[4])
+        if front < self.near or fside < self.near * 0.8 or diag < self.follow_distance * 0.9:
+            if front < self.near and min(obs[0], obs[7]) < self.near and self.last != 3:
+                return 3  # a dead end: turn round (never twice in a row)
+            return away
+        if side > self.lost_distance and diag > self.lost_distance:
+            return 0 if self.last == toward else toward
+        return 0
+
+    def _break_cycles(self, p) -> None:
+        """A deterministic follower that comes back to a pose it held, with the same side, would
+        repeat itself forever (in a passage too narrow for its 45 deg turns, or round a loop that
+        never meets the m-line closer to the goal): it follows the other side from there."""
+        key = (round(p[0] / 0.05), round(p[1] / 0.05), round(self.heading / (math.pi / 4)) % 8, self.side)
+        if key in self.seen:
+            self.side = -self.side
+            self.flips += 1
+            self.seen.clear()
+        self.seen.add(key)
+
+    def motion_action(self, obs) -> int:
+        p = self._position(obs)
+        if self.start is None:
+            self.start = p
+        if self.mode == "follow":
+            self.follow_steps += 1
+            offset = self._offset(p)
+            crossed = self.prev_offset is not None and (offset == 0.0 or (offset > 0) != (self.prev_offset > 0))
+            self.prev_offset = offset
+            if (self.follow_steps > self.min_follow_steps and (crossed or abs(offset) < self.mline_tolerance)
+                    and obs[8] < self.hit_distance - self.leave_margin):
+                self.mode = "goal"
+            else:
+                self._break_cycles(p)
+                return self._follow(obs)
+        if self._blocked_ahead(obs):
+            self.mode = "follow"
+            self.hits += 1
+            self.hit_distance = obs[8]
+            self.side = self._hit_side(obs)
+            self.follow_steps = 0
+            self.seen.clear()
+            self.prev_offset = self._offset(p)
+            return 2 if self.side > 0 else 1
+        return self._to_goal(obs)

@@ -42,6 +42,28 @@ class StraightToGoalConfig:
         require(0 < self.bearing_tolerance < math.pi, f"{prefix}.bearing_tolerance", "must be in (0, pi)")
 
 
+@dataclass(frozen=True)
+class Bug2Config:
+    """``evaluate.bug2``: the Bug2 reference (controllers.Bug2Controller)."""
+
+    near: float = 0.45  # [m] a front sonar (#3, #4; #2, #5 at 0.8 x this) nearer than this is a hit
+    follow_distance: float = 0.5  # [m] the wall-side diagonal (#1 or #6) nearer than 0.9 x this: turn away
+    lost_distance: float = 0.9  # [m] both wall-side sonars (#0 + #1 or #7 + #6) beyond this: the wall is lost
+    heading_tolerance: float = 0.4  # [rad] towards the goal: turn beyond this bearing
+    mline_tolerance: float = 0.15  # [m] within this of the start-goal line counts as meeting it
+    leave_margin: float = 0.3  # [m] leave only this much closer to the goal than the hit point
+    min_follow_steps: int = 3  # steps on the boundary before a leave
+
+    def check(self, prefix: str) -> None:
+        for key in ("near", "follow_distance", "lost_distance", "mline_tolerance"):
+            require(getattr(self, key) > 0, f"{prefix}.{key}", f"must be > 0 m, got {getattr(self, key)}")
+        require(self.lost_distance > self.follow_distance, f"{prefix}.lost_distance",
+                f"must be > follow_distance ({self.follow_distance}), got {self.lost_distance}")
+        require(0 < self.heading_tolerance < math.pi, f"{prefix}.heading_tolerance", "must be in (0, pi) rad")
+        require(self.leave_margin >= 0, f"{prefix}.leave_margin", "must be >= 0 m")
+        require(self.min_follow_steps >= 0, f"{prefix}.min_follow_steps", "must be >= 0")
+
+
 NOMINAL = "none"  # the sensor condition of the config itself
 
 
@@ -96,6 +118,7 @@ class EvaluateConfig:
     trajectory_worlds: int = 3  # the first k unseen worlds keep every method's (x, y) per step
     on_invalid_world: str = "skip"  # skip: report and go on; refuse: stop before running anything
     straight_to_goal: StraightToGoalConfig = StraightToGoalConfig()
+    bug2: Bug2Config = Bug2Config()
     # every method again under each sensor perturbation (the robustness table); [] for none
     perturbations: tuple[PerturbationConfig, ...] = DEFAULT_PERTURBATIONS
     # the pipeline's evaluate stage: the unseen test worlds (the default, what the report is
@@ -323,16 +346,16 @@ def write_results(outputs: EvalOutputs, episodes: pd.DataFrame, trajectories: pd
     atomic_write_json(outputs.summary, summary)
 
 
-def load_worlds_for_eval(paths, robot_radius: float, on_invalid: str = "skip"):
+def load_worlds_for_eval(paths, robot_radius: float, on_invalid: str = "skip", limits=None):
     """World files or folders -> [(name, World)], and the problems of the invalid ones. With
     ``refuse`` any invalid file stops it; with ``skip`` they are reported and left out."""
-    from .worlds import WorldError, load_world, world_files
+    from .worlds import WorldError, WorldLimits, load_world, world_files
 
     files = world_files(paths)
     loaded, bad = [], []
     for f in files:
         try:
-            w = load_world(f, robot_radius)
+            w = load_world(f, robot_radius, limits=limits or WorldLimits())
         except WorldError as exc:
             bad.append(str(exc))
             continue

@@ -44,6 +44,16 @@ def _straight(path, env_cfg, eval_cfg):
     return StraightToGoalController(env_cfg.goal_radius, s.near, s.bearing_tolerance)
 
 
+def _bug2(path, env_cfg, eval_cfg):
+    from .controllers import Bug2Controller
+    from .envs.config import ACTION_NAMES
+
+    b = eval_cfg.bug2
+    turns = [env_cfg.actions[n].omega * env_cfg.actions[n].duration for n in ACTION_NAMES]
+    return Bug2Controller(env_cfg.goal_radius, turns, b.near, b.follow_distance, b.lost_distance,
+                          b.heading_tolerance, b.mline_tolerance, b.leave_margin, b.min_follow_steps)
+
+
 def _random(path, env_cfg, eval_cfg):
     from .controllers import RandomController
 
@@ -66,6 +76,7 @@ METHODS = (
     Method("ann_only", "ANN only", "#17becf", "ann_only", _ann),
     Method("dqn", "DQN (SB3)", "#ff7f0e", "dqn", _dqn),
     Method("straight_to_goal", "straight-to-goal", "#8c564b", None, _straight),
+    Method("bug2", "Bug2 (no learning)", "#e377c2", None, _bug2),
     Method("random", "random", "#7f7f7f", None, _random),
 )
 OPTIMAL = Method("optimal", "optimal (planner)", "#2ca02c", None, None)  # in trajectories and figures only

@@ -14,8 +14,8 @@ from typing import Any
 from .config import from_mapping
 
 # The pipeline's stages in run order; dvc.yaml lists them in this order (a test checks it).
-STAGES = ("generate_worlds", "qlearn", "export_qtable", "train_ann", "retrain_ann", "ann_only", "train_dqn", "evaluate",
-          "report")
+STAGES = ("check_config", "generate_worlds", "qlearn", "export_qtable", "train_ann", "retrain_ann", "ann_only",
+          "train_dqn", "evaluate", "report")
 # The artefacts of one training seed: each in its folder's seed_<s>/
 PER_SEED = ("qtable", "tables", "samples", "validation_samples", "qann", "qann_retrained", "ann_only", "dqn")
 

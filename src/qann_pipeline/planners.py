@@ -1,19 +1,40 @@
 """Shortest collision-free paths for the disk robot on a known map.
 
-A visibility graph over the robot-inflated obstacles. Each obstacle's Minkowski sum with the
-robot's disk (radius r) is replaced by a convex polygon that *contains* it: the offset edges
-plus tangent pieces around each rounded corner (``geometry.inflate_polygon``). The free space is
-the world box shrunk by r minus these polygons. Shortest paths in such a space bend only at
-polygon vertices, so Dijkstra over the mutually visible vertices (plus start and goal) gives the
-exact shortest path in the approximated space.
+**The space.** Each obstacle's Minkowski sum with the robot's disk (radius r) is replaced by a
+convex polygon that *contains* it: the offset edges plus tangent pieces around each rounded
+corner (``geometry.inflate_polygon``). The free space is the world box shrunk by r minus these
+polygons. Shortest paths in such a space bend only at polygon vertices, so the shortest path in
+the visibility graph of the vertices (plus start and goal) is the exact shortest path in the
+approximated space.
 
-Accuracy: the approximation only adds length where a path wraps a corner, by a factor of at most
-tan(s/2)/(s/2) for the piece angle s (``max_step``, default pi/8: at most 1.3 % of the wrapped
-part), and it never admits a path that the exact shape forbids. Gaps narrower than 2r plus at
-most ``2 * max_slack`` may be reported closed: the conservative side for proving reachability.
+**Accuracy.** The approximation only adds length where a path wraps a corner, by a factor of at
+most tan(s/2)/(s/2) for the piece angle s (``max_step``, default pi/8: at most 1.3 % of the
+wrapped part), and it never admits a path that the exact shape forbids. Gaps narrower than 2r
+plus at most ``2 * max_slack`` may be reported closed: the conservative side for proving
+reachability.
 
-Used to prove that a world's goals are reachable (``worlds.world_problems``) and as the optimal-
-path reference of the evaluation (DESIGN.md section 5).
+**The search** (near-linear memory in the map's size; nothing is quadratic in the vertices):
+
+- the graph is never built: A* with the straight-line distance to the goal (admissible and
+  consistent, so the first time the goal is popped its distance is the graph's shortest) finds
+  a vertex's neighbours when it expands it. A neighbour must be a *tangent* edge at both ends
+  (the line leaves both polygon neighbours of each end vertex on one side: only such edges lie on
+  shortest paths), must improve on the neighbour's tentative distance, and must not be blocked;
+- blocked-segment tests walk a uniform grid of cells (Amanatides-Woo), each cell listing the
+  polygons whose bounding box meets it, and stop at the first polygon whose interior the segment
+  crosses (Cyrus-Beck clipping). Memory: the grid and the polygons, O(map);
+- a vertex's candidates are scanned in one compiled pass over the vertices, cheapest tests
+  first (closed, no improvement, the f-bound of the best goal distance so far, tangency at each
+  end), so the blocked test, the only costly one, runs on few; the scan is O(vertices) per
+  expansion, the one part that grows faster than the map (``qann bench planner`` prints it);
+- reachability is decided first by the free space's connected components (shapely, GEOS: the
+  box minus the union of the inflated polygons), so a goal cut off from its start costs one
+  lookup, not a search of the start's whole component. A component split only at a single
+  touching point counts as two: the conservative side.
+
+Numba compiles the kernels (``cache=True``: compiled once per machine). Used to prove that a
+world's goals are reachable (``worlds.world_problems``) and as the optimal-path reference of the
+evaluation (DESIGN.md section 5); ``qann bench planner`` measures its time and memory.
 """
 
 from __future__ import annotations
@@ -22,6 +43,7 @@ import heapq
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from . import geometry
@@ -29,7 +51,9 @@ from . import geometry
 MAX_STEP = math.pi / 8  # [rad] largest turn of one tangent piece around a corner
 MAX_SLACK = 0.01  # [m] largest bulge of the polygon beyond the exact rounded corner
 _EPS = 1e-7  # [m] touching a polygon's boundary does not count as entering it
-_CHUNK = 4096  # segments tested at once (memory: chunk * polygons * edges floats)
+_GRID_MARGIN = 1e-6  # [m] polygons are listed in the cells of their bounding box grown by this
+_MAX_CELLS = 1 << 20  # the grid's cell count stays under this, whatever the map's size
+_INF = math.inf
 
 
 @dataclass(frozen=True)
@@ -42,6 +66,224 @@ class PlanResult:
     @property
     def reachable(self) -> bool:
         return math.isfinite(self.length)
+
+
+# -- kernels ------------------------------------------------------------------------------------
+
+
+@numba.njit(cache=True)
+def _crosses(ax, ay, dx, dy, k, pstart, pn, pc):
+    """Whether the segment a + t d, t in [0, 1], enters the interior of polygon k (Cyrus-Beck)."""
+    t_enter = 0.0
+    t_exit = 1.0
+    for e in range(pstart[k], pstart[k + 1]):
+        num = pc[e] - (pn[e, 0] * ax + pn[e, 1] * ay)
+        den = pn[e, 0] * dx + pn[e, 1] * dy
+        if den == 0.0:
+            if num <= 0.0:
+                return False
+        elif den < 0.0:
+            t = num / den
+            if t > t_enter:
+                t_enter = t
+        else:
+            t = num / den
+            if t < t_exit:
+                t_exit = t
+        if t_enter >= t_exit:
+            return False
+    return t_enter < t_exit
+
+
+@numba.njit(cache=True)
+def _cell(x, h, n):
+    i = int(math.floor(x / h))
+    if i < 0:
+        return 0
+    if i >= n:
+        return n - 1
+    return i
+
+
+@numba.njit(cache=True)
+def _blocked(ax, ay, bx, by, h, nx, ny, cstart, citems, bbox, pstart, pn, pc, stamp, tick):
+    """Whether the segment a -> b crosses some polygon's interior. ``stamp``/``tick``: each
+    polygon is tested once per segment (``tick`` must be new for each call)."""
+    dx = bx - ax
+    dy = by - ay
+    sx0 = min(ax, bx)
+    sx1 = max(ax, bx)
+    sy0 = min(ay, by)
+    sy1 = max(ay, by)
+    ix = _cell(ax, h, nx)
+    iy = _cell(ay, h, ny)
+    jx = _cell(bx, h, nx)
+    jy = _cell(by, h, ny)
+    if dx > 0.0:
+        sx, tmx, tdx = 1, ((ix + 1) * h - ax) / dx, h / dx
+    elif dx < 0.0:
+        sx, tmx, tdx = -1, (ix * h - ax) / dx, -h / dx
+    else:
+        sx, tmx, tdx = 0, _INF, _INF
+    if dy > 0.0:
+        sy, tmy, tdy = 1, ((iy + 1) * h - ay) / dy, h / dy
+    elif dy < 0.0:
+        sy, tmy, tdy = -1, (iy * h - ay) / dy, -h / dy
+    else:
+        sy, tmy, tdy = 0, _INF, _INF
+    while True:
+        c = iy * nx + ix
+        for q in range(cstart[c], cstart[c + 1]):
+            k = citems[q]
+            if stamp[k] == tick:
+                continue
+            stamp[k] = tick
+            if bbox[k, 0] > sx1 or bbox[k, 2] < sx0 or bbox[k, 1] > sy1 or bbox[k, 3] < sy0:
+                continue
+            if _crosses(ax, ay, dx, dy, k, pstart, pn, pc):
+                return True
+        if ix == jx and iy == jy:
+            return False
+        if tmx <= tmy:
+            if tmx > 1.0:
+                return False
+            ix += sx
+            tmx += tdx
+        else:
+            if tmy > 1.0:
+                return False
+            iy += sy
+            tmy += tdy
+        if ix < 0 or ix >= nx or iy < 0 or iy >= ny:
+            return False
+
+
+@numba.njit(cache=True)
+def _inside_poly(x, y, k, pstart, pn, pc):
+    for e in range(pstart[k], pstart[k + 1]):
+        if pn[e, 0] * x + pn[e, 1] * y >= pc[e]:
+            return False
+    return True
+
+
+@numba.njit(cache=True)
+def _inside_any(xs, ys, skip, h, nx, ny, cstart, citems, pstart, pn, pc):
+    """Which points lie strictly inside some polygon other than ``skip[i]`` (-1: none)."""
+    out = np.zeros(len(xs), dtype=np.bool_)
+    for i in range(len(xs)):
+        c = _cell(ys[i], h, ny) * nx + _cell(xs[i], h, nx)
+        for q in range(cstart[c], cstart[c + 1]):
+            k = citems[q]
+            if k != skip[i] and _inside_poly(xs[i], ys[i], k, pstart, pn, pc):
+                out[i] = True
+                break
+    return out
+
+
+@numba.njit(cache=True)
+def _register(bbox, h, nx, ny, margin):
+    """The grid in CSR form: the polygons listed in each cell their grown bounding box meets."""
+    n_poly = bbox.shape[0]
+    counts = np.zeros(nx * ny + 1, dtype=np.int64)
+    for k in range(n_poly):
+        x0 = _cell(bbox[k, 0] - margin, h, nx)
+        x1 = _cell(bbox[k, 2] + margin, h, nx)
+        y0 = _cell(bbox[k, 1] - margin, h, ny)
+        y1 = _cell(bbox[k, 3] + margin, h, ny)
+        for iy in range(y0, y1 + 1):
+            for ix in range(x0, x1 + 1):
+                counts[iy * nx + ix + 1] += 1
+    cstart = np.cumsum(counts)
+    fill = cstart[:-1].copy()
+    citems = np.empty(cstart[-1], dtype=np.int64)
+    for k in range(n_poly):
+        x0 = _cell(bbox[k, 0] - margin, h, nx)
+        x1 = _cell(bbox[k, 2] + margin, h, nx)
+        y0 = _cell(bbox[k, 1] - margin, h, ny)
+        y1 = _cell(bbox[k, 3] + margin, h, ny)
+        for iy in range(y0, y1 + 1):
+            for ix in range(x0, x1 + 1):
+                c = iy * nx + ix
+                citems[fill[c]] = k
+                fill[c] += 1
+    return cstart, citems
+
+
+@numba.njit(cache=True)
+def _tangent(v, ox, oy, X, Y, PX, PY, QX, QY):
+    """Whether the line from vertex ``v`` to ``(ox, oy)`` leaves both of its polygon neighbours
+    (P: previous, Q: next) on one side."""
+    dx = ox - X[v]
+    dy = oy - Y[v]
+    pvx = PX[v] - X[v]
+    pvy = PY[v] - Y[v]
+    qvx = QX[v] - X[v]
+    qvy = QY[v] - Y[v]
+    c1 = dx * pvy - dy * pvx
+    c2 = dx * qvy - dy * qvx
+    scale = math.sqrt(dx * dx + dy * dy) * 1e-9
+    return c1 * c2 >= -scale * (abs(c1) + abs(c2))
+
+
+@numba.njit(cache=True)
+def _astar(X, Y, PX, PY, QX, QY, h, nx, ny, cstart, citems, bbox,
+           pstart, pn, pc, stamp, tick):
+    """A* from node n (the start) to node n + 1 (the goal) over the visibility graph of the
+    vertices 0..n-1, generated lazily. Returns (length, parent); length inf when unreachable."""
+    n = len(X) - 2
+    src = n
+    dst = n + 1
+    gx = X[dst]
+    gy = Y[dst]
+    g = np.full(n + 2, np.inf)
+    parent = np.full(n + 2, -1, dtype=np.int64)
+    closed = np.zeros(n + 2, dtype=np.bool_)
+    g[src] = 0.0
+    heap = [(math.hypot(X[src] - gx, Y[src] - gy), src)]
+    while len(heap) > 0:
+        f, u = heapq.heappop(heap)
+        if closed[u]:
+            continue
+        if u == dst:
+            break
+        closed[u] = True
+        ux = X[u]
+        uy = Y[u]
+        gu = g[u]
+        # u -> goal
+        dug = math.hypot(gx - ux, gy - uy)
+        if gu + dug < g[dst] and (u == src or _tangent(u, gx, gy, X, Y, PX, PY, QX, QY)):
+            tick[0] += 1
+            if not _blocked(ux, uy, gx, gy, h, nx, ny, cstart, citems, bbox, pstart, pn, pc, stamp, tick[0]):
+                g[dst] = gu + dug
+                parent[dst] = u
+                heapq.heappush(heap, (g[dst], dst))
+        # u -> vertices: candidates in the cells of the walk (see _candidates)
+        for v in range(n):
+            if closed[v]:
+                continue
+            vx = X[v]
+            vy = Y[v]
+            nd = gu + math.hypot(vx - ux, vy - uy)
+            if nd >= g[v]:
+                continue
+            hv = math.hypot(gx - vx, gy - vy)
+            if nd + hv >= g[dst]:
+                continue
+            if u != src and not _tangent(u, vx, vy, X, Y, PX, PY, QX, QY):
+                continue
+            if not _tangent(v, ux, uy, X, Y, PX, PY, QX, QY):
+                continue
+            tick[0] += 1
+            if _blocked(ux, uy, vx, vy, h, nx, ny, cstart, citems, bbox, pstart, pn, pc, stamp, tick[0]):
+                continue
+            g[v] = nd
+            parent[v] = u
+            heapq.heappush(heap, (nd + hv, v))
+    return g[dst], parent
+
+
+# -- the planner ---------------------------------------------------------------------------------
 
 
 class VisibilityGraphPlanner:
@@ -60,28 +302,39 @@ class VisibilityGraphPlanner:
             else:
                 polys.append(geometry.inflate_polygon(ob.vertices(), r, max_step, max_slack))
         self.polygons = polys
-        n_edges = max((len(p) for p in polys), default=1)
-        # Padded half-planes: padding rows (n = 0, c = 1) constrain nothing.
-        self._normals = np.zeros((len(polys), n_edges, 2))
-        self._offsets = np.ones((len(polys), n_edges))
-        for k, p in enumerate(polys):
-            n, c = geometry.half_planes(p)
-            self._normals[k, : len(p)] = n
-            self._offsets[k, : len(p)] = c - _EPS
-        self._build_vertices()
-        self._build_edges()
+        sizes = np.array([len(p) for p in polys], dtype=np.int64)
+        self._pstart = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+        if polys:
+            flat = np.concatenate(polys)
+            normals, offsets = zip(*(geometry.half_planes(p) for p in polys))
+            self._pn = np.ascontiguousarray(np.concatenate(normals))
+            self._pc = np.concatenate(offsets) - _EPS
+            self._bbox = np.array([[p[:, 0].min(), p[:, 1].min(), p[:, 0].max(), p[:, 1].max()] for p in polys])
+        else:
+            flat = np.zeros((0, 2))
+            self._pn = np.zeros((0, 2))
+            self._pc = np.zeros(0)
+            self._bbox = np.zeros((0, 4))
+        # The grid: about one polygon per cell, at most _MAX_CELLS cells.
+        area = max(width * height, 1e-12)
+        h = math.sqrt(area / max(len(polys), 1))
+        h = max(h, math.sqrt(area / _MAX_CELLS), 1e-6)
+        self._h = h
+        self._nx = max(1, math.ceil(width / h))
+        self._ny = max(1, math.ceil(height / h))
+        self._cstart, self._citems = _register(self._bbox, h, self._nx, self._ny, _GRID_MARGIN)
+        self._stamp = np.zeros(len(polys), dtype=np.int64)
+        self._tick = np.zeros(1, dtype=np.int64)
+        self._build_vertices(flat)
+        self._components = None  # shapely's free-space components, built on first need
+
+    def _grid(self):
+        return (self._h, self._nx, self._ny, self._cstart, self._citems)
+
+    def _polys(self):
+        return (self._pstart, self._pn, self._pc)
 
     # -- geometry -------------------------------------------------------------------------
-
-    def _inside_any(self, points: np.ndarray, skip: np.ndarray | None = None) -> np.ndarray:
-        """Which points lie strictly inside some polygon (optionally skipping one per point)."""
-        if not self.polygons:
-            return np.zeros(len(points), dtype=bool)
-        dots = np.einsum("pmk,sk->spm", self._normals, points)  # (S, P, M)
-        inside = np.all(dots < self._offsets[None], axis=2)  # (S, P)
-        if skip is not None:
-            inside[np.arange(len(points)), skip] = False
-        return inside.any(axis=1)
 
     def _in_box(self, points: np.ndarray) -> np.ndarray:
         x0, y0, x1, y1 = self.box
@@ -91,87 +344,55 @@ class VisibilityGraphPlanner:
             & (points[:, 1] >= y0 - tol) & (points[:, 1] <= y1 + tol)
         )
 
-    def _blocked(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """Which segments a->b pass through the interior of some polygon (Cyrus-Beck)."""
-        out = np.zeros(len(a), dtype=bool)
-        if not self.polygons or len(a) == 0:
-            return out
-        for lo in range(0, len(a), _CHUNK):
-            sa, sb = a[lo: lo + _CHUNK], b[lo: lo + _CHUNK]
-            d = sb - sa
-            num = self._offsets[None] - np.einsum("pmk,sk->spm", self._normals, sa)
-            den = np.einsum("pmk,sk->spm", self._normals, d)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                t = num / den
-            t_enter = np.max(np.where(den < 0, t, 0.0), axis=2)
-            t_exit = np.min(np.where(den > 0, t, 1.0), axis=2)
-            parallel_out = np.any((den == 0) & (num <= 0), axis=2)
-            hit = (t_enter < t_exit) & ~parallel_out
-            out[lo: lo + _CHUNK] = hit.any(axis=1)
-        return out
+    def _inside_any(self, points: np.ndarray, skip: np.ndarray | None = None) -> np.ndarray:
+        points = np.asarray(points, dtype=float).reshape(-1, 2)
+        skip = np.full(len(points), -1, dtype=np.int64) if skip is None else np.asarray(skip, dtype=np.int64)
+        return _inside_any(np.ascontiguousarray(points[:, 0]), np.ascontiguousarray(points[:, 1]), skip,
+                           *self._grid(), *self._polys())
 
-    # -- graph ----------------------------------------------------------------------------
+    def _blocked_one(self, a, b) -> bool:
+        self._tick[0] += 1
+        return bool(_blocked(float(a[0]), float(a[1]), float(b[0]), float(b[1]), *self._grid(), self._bbox,
+                             *self._polys(), self._stamp, self._tick[0]))
 
-    def _build_vertices(self) -> None:
-        pts, owner, prev_pts, next_pts = [], [], [], []
-        for k, p in enumerate(self.polygons):
-            pts.append(p)
-            owner.append(np.full(len(p), k))
-            prev_pts.append(np.roll(p, 1, axis=0))
-            next_pts.append(np.roll(p, -1, axis=0))
-        if pts:
-            pts_a = np.concatenate(pts)
-            owner_a = np.concatenate(owner)
-            keep = self._in_box(pts_a) & ~self._inside_any(pts_a, skip=owner_a)
-            self.vertices = pts_a[keep]
-            self._prev = np.concatenate(prev_pts)[keep]
-            self._next = np.concatenate(next_pts)[keep]
-        else:
-            self.vertices = np.zeros((0, 2))
-            self._prev = self._next = np.zeros((0, 2))
-
-    def _tangent_at(self, idx: np.ndarray, other: np.ndarray) -> np.ndarray:
-        """Whether the line from vertex ``idx`` to ``other`` leaves both of its polygon
-        neighbours on one side: only such edges can lie on a shortest path."""
-        v = self.vertices[idx]
-        d = other - v
-        pv = self._prev[idx] - v
-        nv = self._next[idx] - v
-        c1 = d[:, 0] * pv[:, 1] - d[:, 1] * pv[:, 0]
-        c2 = d[:, 0] * nv[:, 1] - d[:, 1] * nv[:, 0]
-        scale = np.hypot(d[:, 0], d[:, 1]) * 1e-9
-        return c1 * c2 >= -scale * (np.abs(c1) + np.abs(c2))
-
-    def _build_edges(self) -> None:
-        n = len(self.vertices)
-        self._adj: list[list[tuple[int, float]]] = [[] for _ in range(n)]
-        if n < 2:
-            return
-        i, j = np.triu_indices(n, k=1)
-        keep = self._tangent_at(i, self.vertices[j]) & self._tangent_at(j, self.vertices[i])
-        i, j = i[keep], j[keep]
-        free = ~self._blocked(self.vertices[i], self.vertices[j])
-        i, j = i[free], j[free]
-        w = np.hypot(*(self.vertices[i] - self.vertices[j]).T)
-        for a, b, length in zip(i.tolist(), j.tolist(), w.tolist()):
-            self._adj[a].append((b, length))
-            self._adj[b].append((a, length))
+    def _build_vertices(self, flat: np.ndarray) -> None:
+        owner = np.repeat(np.arange(len(self.polygons)), [len(p) for p in self.polygons])
+        prev = np.concatenate([np.roll(p, 1, axis=0) for p in self.polygons]) if self.polygons else flat
+        nxt = np.concatenate([np.roll(p, -1, axis=0) for p in self.polygons]) if self.polygons else flat
+        keep = self._in_box(flat) & ~self._inside_any(flat, skip=owner) if len(flat) else np.zeros(0, bool)
+        self.vertices = flat[keep]
+        self._owner = owner[keep].astype(np.int64)
+        self._prev = prev[keep]
+        self._next = nxt[keep]
 
     def point_is_free(self, point) -> bool:
         p = np.asarray([point], dtype=float)
         return bool(self._in_box(p)[0] and not self._inside_any(p)[0])
 
-    def _endpoint_edges(self, point: np.ndarray) -> list[tuple[int, float]]:
-        n = len(self.vertices)
-        if n == 0:
-            return []
-        idx = np.arange(n)
-        cand = self._tangent_at(idx, np.broadcast_to(point, (n, 2)))
-        idx = idx[cand]
-        free = ~self._blocked(np.broadcast_to(point, (len(idx), 2)), self.vertices[idx])
-        idx = idx[free]
-        w = np.hypot(*(self.vertices[idx] - point).T)
-        return list(zip(idx.tolist(), w.tolist()))
+    # -- reachability -------------------------------------------------------------------------
+
+    def _component_of(self, point) -> int | None:
+        """Index of the free-space component holding ``point`` (None: numerically on none)."""
+        import shapely
+
+        if self._components is None:
+            x0, y0, x1, y1 = self.box
+            free = shapely.box(x0, y0, x1, y1)
+            if self.polygons:
+                blocked = shapely.union_all([shapely.Polygon(p) for p in self.polygons])
+                free = shapely.difference(free, blocked)
+            parts = list(getattr(free, "geoms", [free]))
+            self._components = (parts, shapely.STRtree(parts))
+        parts, tree = self._components
+        hits = tree.query(shapely.Point(point), predicate="dwithin", distance=1e-9)
+        return int(hits[0]) if len(hits) == 1 else None
+
+    def connected(self, start, goal) -> bool:
+        """False when ``start`` and ``goal`` lie in different components of the free space."""
+        a, b = self._component_of(start), self._component_of(goal)
+        return a is None or b is None or a == b
+
+    # -- queries --------------------------------------------------------------------------
 
     def plan(self, start, goal) -> PlanResult:
         """Shortest path from ``start`` to ``goal`` (robot-centre points [m])."""
@@ -179,45 +400,25 @@ class VisibilityGraphPlanner:
         g = np.asarray(goal, dtype=float)
         if not (self.point_is_free(s) and self.point_is_free(g)):
             return PlanResult(math.inf, ())
-        if not self._blocked(s[None], g[None])[0]:
-            return PlanResult(float(np.hypot(*(g - s))), (tuple(s), tuple(g)))
-        n = len(self.vertices)
-        src, dst = n, n + 1
-        extra = {src: self._endpoint_edges(s)}
-        goal_edges = self._endpoint_edges(g)
-        to_goal = {v: w for v, w in goal_edges}
-        dist = {src: 0.0}
-        parent: dict[int, int] = {}
-        heap = [(0.0, src)]
-        done = set()
-        while heap:
-            d, u = heapq.heappop(heap)
-            if u in done:
-                continue
-            done.add(u)
-            if u == dst:
-                break
-            nbrs = extra[src] if u == src else self._adj[u]
-            for v, w in nbrs:
-                nd = d + w
-                if nd < dist.get(v, math.inf):
-                    dist[v] = nd
-                    parent[v] = u
-                    heapq.heappush(heap, (nd, v))
-            if u != src and u in to_goal:
-                nd = d + to_goal[u]
-                if nd < dist.get(dst, math.inf):
-                    dist[dst] = nd
-                    parent[dst] = u
-                    heapq.heappush(heap, (nd, dst))
-        if dst not in dist:
+        if not self._blocked_one(s, g):
+            return PlanResult(float(np.hypot(*(g - s))), (tuple(s.tolist()), tuple(g.tolist())))
+        if not self.connected(s, g):
             return PlanResult(math.inf, ())
-        path = [dst]
-        while path[-1] != src:
-            path.append(parent[path[-1]])
-        pts = {src: tuple(s.tolist()), dst: tuple(g.tolist())}
-        waypoints = tuple(pts[k] if k in pts else tuple(self.vertices[k].tolist()) for k in reversed(path))
-        return PlanResult(dist[dst], waypoints)
+        pts = np.concatenate([self.vertices, s[None], g[None]])
+        X = np.ascontiguousarray(pts[:, 0])
+        Y = np.ascontiguousarray(pts[:, 1])
+        length, parent = _astar(
+            X, Y, np.ascontiguousarray(self._prev[:, 0]), np.ascontiguousarray(self._prev[:, 1]),
+            np.ascontiguousarray(self._next[:, 0]), np.ascontiguousarray(self._next[:, 1]),
+            *self._grid(), self._bbox, *self._polys(), self._stamp, self._tick)
+        if not math.isfinite(length):
+            return PlanResult(math.inf, ())
+        n = len(self.vertices)
+        path = [n + 1]
+        while path[-1] != n:
+            path.append(int(parent[path[-1]]))
+        waypoints = tuple(tuple(pts[k].tolist()) for k in reversed(path))
+        return PlanResult(float(length), waypoints)
 
 
 def shortest_path(world, start, goal, robot_radius: float) -> PlanResult:

@@ -331,7 +331,7 @@ def build_report(cfg, paths, n_trajectory_figures: int = 3) -> dict:
     returns the claims' verdicts. ``cfg``: a composed config mapping or a PipelineConfig."""
     import os
 
-    from .claims import RULE, claim_lines, claims
+    from .claims import RULE, claim_lines, claims, context_lines
     from .io import (
         atomic_write_csv,
         atomic_write_dir,
@@ -382,6 +382,7 @@ def build_report(cfg, paths, n_trajectory_figures: int = 3) -> dict:
         "## The paper's claims",
         "",
         *claim_lines(ev),
+        *context_lines(ev),
         "",
         f"Rule: a claim {RULE}. {len(seeds)} training seeds ({', '.join(map(str, seeds))}) x {n_worlds} test worlds; "
         "every selection (kept table, early stopping, checkpoints, kept weights) was made on the validation worlds.",
@@ -393,7 +394,7 @@ def build_report(cfg, paths, n_trajectory_figures: int = 3) -> dict:
         "Each figure is the mean over training seeds of the per-seed figure; intervals: stratified two-level "
         "bootstrap (seeds, then worlds within each; Agarwal et al. 2021). SPL: success weighted by optimal / actual "
         "path length (Anderson et al. 2018). Path ratio: path length over the optimal (planner, robot radius "
-        "inflated) on successful episodes. The references (straight-to-goal, random) are not trained: one seed.",
+        "inflated) on successful episodes. The references (straight-to-goal, Bug2, random) are not trained: one seed.",
     ]
     if BASELINE in ev["methods"] and "unvisited_share" in ev["methods"][BASELINE]:
         u = ev.get("unvisited_tasks", {})

@@ -88,7 +88,8 @@ def run_pipeline(cfg: dict[str, Any], root: Path, progress: bool = False, stages
     from .stagecache import StageCache, job_key, stage_keys, stage_outs
 
     data = cfg
-    cfg = load_config(cfg)
+    cfg = load_config(cfg)  # the whole config: what dvc.yaml's check_config stage does, so it is not run
+    stages = [s for s in stages if s != "check_config"]
     root = Path(root)
     skip = skipped_stages(cfg)
     key = job_key(data, [s for s in stages if s not in skip]) if isinstance(data, dict) else None
@@ -231,6 +232,59 @@ class _QuietSacct(logging.Filter):
         return "Bypassing sacct error" not in record.getMessage()
 
 
+def precheck_jobs(launcher, job_overrides, initial_job_idx: int) -> int:
+    """Every job of a batch composed and validated in the launching process, before any job
+    starts: a bad job's one line comes at once, whatever the launcher (its own run then fails
+    alone with the same line and its failed.json, and the others go on). Returns the number of
+    bad jobs. A config that cannot be composed here is left to the job to report."""
+    from omegaconf import OmegaConf
+
+    bad = 0
+    for k, overrides in enumerate(job_overrides):
+        try:
+            cfg = launcher.hydra_context.config_loader.load_sweep_config(launcher.config, list(overrides))
+            data = OmegaConf.to_container(cfg, resolve=False)
+            data.pop("hydra", None)
+            load_config(OmegaConf.to_container(OmegaConf.create(data), resolve=True))
+        except QannError as exc:
+            bad += 1
+            print(f"[job #{initial_job_idx + k}: {' '.join(overrides)}] error: {exc} "
+                  "(checked before launching; the other jobs run)", file=sys.stderr, flush=True)
+        except Exception:  # noqa: BLE001 - not ours to judge here; the job reports it
+            continue
+    return bad
+
+
+def _checking_launchers():
+    """Hydra's launchers, each wrapped so that :func:`precheck_jobs` sees every batch first."""
+    from contextlib import contextmanager
+
+    from hydra.core.plugins import Plugins
+
+    @contextmanager
+    def patched():
+        original = Plugins.instantiate_launcher
+
+        def instantiate(self, *args, **kwargs):
+            launcher = original(self, *args, **kwargs)
+            launch = launcher.launch
+
+            def checked(job_overrides, initial_job_idx):
+                precheck_jobs(launcher, job_overrides, initial_job_idx)
+                return launch(job_overrides, initial_job_idx)
+
+            launcher.launch = checked
+            return launcher
+
+        Plugins.instantiate_launcher = instantiate
+        try:
+            yield
+        finally:
+            Plugins.instantiate_launcher = original
+
+    return patched()
+
+
 def hydra_sweep(argv: list[str], config_dir: str | Path = "conf") -> int:
     """``qann sweep`` : run Hydra on ``conf/`` with ``argv`` (``-m`` and overrides)."""
     import hydra
@@ -287,7 +341,8 @@ def hydra_sweep(argv: list[str], config_dir: str | Path = "conf") -> int:
     os.close(fd)
     os.environ[FAILURES_ENV] = failures  # the jobs (joblib's workers, submitit's on this host) append to it
     try:
-        _job()
+        with _checking_launchers():
+            _job()
         lines = Path(failures).read_text().splitlines()
     finally:
         sys.argv = saved

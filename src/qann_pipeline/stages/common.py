@@ -17,16 +17,20 @@ from ..seeds import jobs_of, per_seed, seeds_of
 
 def stage_main(run: Callable[..., dict], describe: Callable[[dict], str]) -> Callable[[], int]:
     """The DVC entry of a stage: read params.yaml, ``run`` it, print ``describe(metrics)``;
-    exit 2 with a one-line error on bad input (a bug keeps its traceback)."""
+    exit 2 with a one-line error on bad input (a bug keeps its traceback; so does bad input
+    with ``HYDRA_FULL_ERROR=1``, as in ``qann`` and Hydra)."""
 
     def main() -> int:
-        from ..config import load_params
+        from ..config import ConfigError, load_params
 
         try:
             cfg = load_params()
             metrics = run(cfg, Paths(cfg))
         except QannError as exc:
-            print(f"error: {exc}", file=sys.stderr)
+            if full_error():
+                raise
+            kind = "config error" if isinstance(exc, ConfigError) else "error"
+            print(f"{kind}: {exc}", file=sys.stderr)
             if isinstance(exc, MissingInputError):
                 print("hint: an upstream stage's output is missing: `dvc repro` rebuilds it", file=sys.stderr)
             return 2
@@ -34,6 +38,13 @@ def stage_main(run: Callable[..., dict], describe: Callable[[dict], str]) -> Cal
         return 0
 
     return main
+
+
+def full_error() -> bool:
+    """``HYDRA_FULL_ERROR=1``: user errors raise with their traceback instead of one line."""
+    import os
+
+    return os.environ.get("HYDRA_FULL_ERROR") == "1"
 
 
 class Timer:

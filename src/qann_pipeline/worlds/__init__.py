@@ -5,6 +5,7 @@
 from .fileformat import (
     SCHEMA,
     WorldError,
+    WorldLimits,
     load_world,
     parse_world,
     save_world,
@@ -36,7 +37,7 @@ from .splits import (
 
 __all__ = [
     "CLEARANCE_MARGIN", "DEFAULT_ROBOT_RADIUS", "SCHEMA", "SPLITS", "Circle", "GenerationError", "GeneratorConfig",
-    "Obstacle", "Polygon", "Rect", "ShapeMix", "SplitConfig", "Task", "World", "WorldError", "WorldsConfig",
+    "Obstacle", "Polygon", "Rect", "ShapeMix", "SplitConfig", "Task", "World", "WorldError", "WorldLimits", "WorldsConfig",
     "generate_split", "generate_world", "load_split", "load_world", "parse_world", "save_world", "split_rng",
     "split_summary", "task_cycle", "world_files", "world_from_json", "world_problems",
 ]

@@ -12,12 +12,14 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Iterable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from .. import geometry
+from ..config import require
 from ..errors import QannError
 from ..io import atomic_write_text
 from .model import (
@@ -32,6 +34,37 @@ from .model import (
 )
 
 SCHEMA = "qann-world/1"
+
+
+@dataclass(frozen=True)
+class WorldLimits:
+    """``worlds.limits``: the largest world a file may describe. A file over a limit is refused
+    with one line naming the field and the limit before it is parsed further, planned or
+    simulated, so that no input makes the process exhaust memory. Defaults are generous: the
+    pipeline's own worlds are 10 m rooms with 16 obstacles; ``qann bench planner`` plans 2,000
+    obstacles on 100 x 100 m in seconds."""
+
+    max_obstacles: int = 20_000  # obstacles in one world
+    max_polygon_vertices: int = 256  # vertices of one polygon obstacle
+    max_size: float = 1000.0  # [m] the world's width and height, and a circle's radius or a rect's side
+    max_tasks: int = 10_000  # tasks in one world
+    max_file_mb: float = 100.0  # [MB] a world file's size, checked before it is read
+    max_map_pixels: int = 64_000_000  # pixels of a ROS map's image (qann world import), checked on its header
+
+    def check(self, prefix: str) -> None:
+        for name in ("max_obstacles", "max_polygon_vertices", "max_tasks"):
+            require(getattr(self, name) >= 1, f"{prefix}.{name}", "must be >= 1")
+        require(self.max_polygon_vertices >= 3, f"{prefix}.max_polygon_vertices", "must be >= 3")
+        require(self.max_size > 0, f"{prefix}.max_size", "must be > 0")
+        require(self.max_file_mb > 0, f"{prefix}.max_file_mb", "must be > 0")
+        require(self.max_map_pixels >= 1, f"{prefix}.max_map_pixels", "must be >= 1")
+
+
+DEFAULT_LIMITS = WorldLimits()
+
+
+def _over(what: str, count: float, limit: float, key: str, unit: str = "") -> str:
+    return f"{count:,g}{unit} {what}, over the limit of {limit:,g}{unit} (worlds.limits.{key})"
 
 
 class WorldError(QannError, ValueError):
@@ -85,7 +118,7 @@ def _keys(obj: dict, fld: str, required: set[str], optional: set[str], probs: _P
     return ok
 
 
-def _obstacle(obj: Any, fld: str, probs: _Problems) -> Obstacle | None:
+def _obstacle(obj: Any, fld: str, probs: _Problems, limits: WorldLimits = DEFAULT_LIMITS) -> Obstacle | None:
     if not isinstance(obj, dict):
         probs.add(fld, f"expected an object, got {type(obj).__name__}")
         return None
@@ -96,12 +129,18 @@ def _obstacle(obj: Any, fld: str, probs: _Problems) -> Obstacle | None:
         c = _point(obj["center"], f"{fld}.center", probs)
         s = _point(obj["size"], f"{fld}.size", probs, positive=True)
         a = _number(obj.get("angle", 0.0), f"{fld}.angle", probs)
+        if s is not None and max(s) > limits.max_size:
+            probs.add(f"{fld}.size", _over("side", max(s), limits.max_size, "max_size", " m"))
+            return None
         return None if c is None or s is None or a is None else Rect(c, s, a)
     if kind == "circle":
         if not _keys(obj, fld, {"type", "center", "radius"}, set(), probs):
             return None
         c = _point(obj["center"], f"{fld}.center", probs)
         r = _number(obj["radius"], f"{fld}.radius", probs, positive=True)
+        if r is not None and r > limits.max_size:
+            probs.add(f"{fld}.radius", _over("radius", r, limits.max_size, "max_size", " m"))
+            return None
         return None if c is None or r is None else Circle(c, r)
     if kind == "polygon":
         if not _keys(obj, fld, {"type", "vertices"}, set(), probs):
@@ -109,6 +148,10 @@ def _obstacle(obj: Any, fld: str, probs: _Problems) -> Obstacle | None:
         verts = obj["vertices"]
         if not isinstance(verts, list):
             probs.add(f"{fld}.vertices", f"expected a list of [x, y] points, got {type(verts).__name__}")
+            return None
+        if len(verts) > limits.max_polygon_vertices:
+            probs.add(f"{fld}.vertices", _over("vertices", len(verts), limits.max_polygon_vertices,
+                                               "max_polygon_vertices"))
             return None
         pts = [_point(v, f"{fld}.vertices[{i}]", probs) for i, v in enumerate(verts)]
         if any(p is None for p in pts):
@@ -137,12 +180,37 @@ def _task(obj: Any, fld: str, probs: _Problems) -> Task | None:
     return None if s is None or g is None or h is None else Task(s, h, g)
 
 
-def parse_world(data: Any, probs: _Problems) -> World | None:
-    """Structure and types only; :func:`world_problems` adds the geometric checks."""
+def _limit_problems(data: dict, limits: WorldLimits) -> list[tuple[str, str]]:
+    """The counts over a limit, read before anything is parsed."""
+    out = []
+    for key, what, limit in (("obstacles", "obstacles", "max_obstacles"), ("tasks", "tasks", "max_tasks")):
+        items = data.get(key)
+        if isinstance(items, list) and len(items) > getattr(limits, limit):
+            out.append((key, _over(what, len(items), getattr(limits, limit), limit)))
+    size = data.get("size")
+    if isinstance(size, list):
+        big = [v for v in size if _is_num(v) and v > limits.max_size]
+        if big:
+            out.append(("size", _over("side", max(big), limits.max_size, "max_size", " m")))
+    return out
+
+
+def _is_num(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def parse_world(data: Any, probs: _Problems, limits: WorldLimits = DEFAULT_LIMITS) -> World | None:
+    """Structure and types only; :func:`world_problems` adds the geometric checks. A world over
+    ``limits`` is refused on its counts alone (the problems say which limit)."""
     if not isinstance(data, dict):
         probs.add("", f"expected a JSON object at the top level, got {type(data).__name__}")
         return None
-    _keys(data, "", {"schema", "size", "obstacles"}, {"tasks"}, probs)
+    over = _limit_problems(data, limits)
+    if over:
+        for fld, msg in over:
+            probs.add(fld, msg)
+        return None
+    _keys(data, "", {"schema", "size", "obstacles"}, {"tasks", "origin"}, probs)
     if "schema" in data and data["schema"] != SCHEMA:
         probs.add("schema", f"expected {json.dumps(SCHEMA)}, got {json.dumps(data['schema'])[:40]}")
     size = _point(data["size"], "size", probs, positive=True) if "size" in data else None
@@ -152,7 +220,7 @@ def parse_world(data: Any, probs: _Problems) -> World | None:
         probs.add("obstacles", f"expected a list, got {type(raw_obs).__name__}")
         raw_obs = []
     for i, o in enumerate(raw_obs):
-        ob = _obstacle(o, f"obstacles[{i}]", probs)
+        ob = _obstacle(o, f"obstacles[{i}]", probs, limits)
         if ob is not None:
             obstacles.append(ob)
     tasks: list[Task] = []
@@ -164,9 +232,10 @@ def parse_world(data: Any, probs: _Problems) -> World | None:
         task = _task(t, f"tasks[{i}]", probs)
         if task is not None:
             tasks.append(task)
-    if probs.items or size is None:
+    origin = _point(data["origin"], "origin", probs) if "origin" in data else (0.0, 0.0)
+    if probs.items or size is None or origin is None:
         return None
-    return World(size, tuple(obstacles), tuple(tasks))
+    return World(size, tuple(obstacles), tuple(tasks), origin)
 
 
 def world_problems(world: World, robot_radius: float = DEFAULT_ROBOT_RADIUS,
@@ -207,10 +276,10 @@ def world_problems(world: World, robot_radius: float = DEFAULT_ROBOT_RADIUS,
 
 
 def world_from_json(data: Any, source: str = "<world>", robot_radius: float = DEFAULT_ROBOT_RADIUS,
-                    check_reachable: bool = True) -> World:
+                    check_reachable: bool = True, limits: WorldLimits = DEFAULT_LIMITS) -> World:
     """Parse and validate; raise :class:`WorldError` listing every problem."""
     probs = _Problems()
-    world = parse_world(data, probs)
+    world = parse_world(data, probs, limits)
     if world is None:
         raise WorldError(source, probs.items or [("", "invalid world")])
     geo = world_problems(world, robot_radius, check_reachable)
@@ -220,9 +289,17 @@ def world_from_json(data: Any, source: str = "<world>", robot_radius: float = DE
 
 
 def load_world(path: str | Path, robot_radius: float = DEFAULT_ROBOT_RADIUS,
-               check_reachable: bool = True) -> World:
-    """Read and validate a world file; errors name the file and the field."""
+               check_reachable: bool = True, limits: WorldLimits = DEFAULT_LIMITS) -> World:
+    """Read and validate a world file; errors name the file and the field (or the limit)."""
     path = Path(path)
+    try:
+        mb = path.stat().st_size / 1e6
+    except FileNotFoundError:
+        raise WorldError(str(path), [("", "no such file")]) from None
+    except OSError as exc:
+        raise WorldError(str(path), [("", f"cannot read: {exc}")]) from None
+    if mb > limits.max_file_mb:
+        raise WorldError(str(path), [("", _over("file", round(mb, 1), limits.max_file_mb, "max_file_mb", " MB"))])
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
@@ -236,7 +313,9 @@ def load_world(path: str | Path, robot_radius: float = DEFAULT_ROBOT_RADIUS,
     except json.JSONDecodeError as exc:
         raise WorldError(str(path), [("", f"invalid JSON (truncated?): {exc.msg} at line {exc.lineno} "
                                           f"column {exc.colno}")]) from None
-    return world_from_json(data, str(path), robot_radius, check_reachable)
+    except RecursionError:
+        raise WorldError(str(path), [("", "invalid JSON: nested too deeply")]) from None
+    return world_from_json(data, str(path), robot_radius, check_reachable, limits)
 
 
 def save_world(world: World, path: str | Path) -> None:

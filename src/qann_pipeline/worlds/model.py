@@ -83,14 +83,20 @@ class World:
     size: tuple[float, float]
     obstacles: tuple[Obstacle, ...] = ()
     tasks: tuple[Task, ...] = ()
+    # [m] where the world's lower-left corner lies in the frame of the map it came from (a ROS
+    # map's `origin`, kept by `qann world import`); every coordinate of the world is relative to it
+    origin: tuple[float, float] = (0.0, 0.0)
 
     def to_json(self) -> dict:
-        return {
+        out = {
             "schema": SCHEMA,
             "size": list(self.size),
             "obstacles": [o.to_json() for o in self.obstacles],
             "tasks": [t.to_json() for t in self.tasks],
         }
+        if tuple(self.origin) != (0.0, 0.0):  # generated worlds' files stay as they were
+            out["origin"] = list(self.origin)
+        return out
 
     def clearance(self, point) -> float:
         """Distance [m] from ``point`` to the nearest obstacle or wall (negative inside)."""

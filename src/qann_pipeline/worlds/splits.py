@@ -13,7 +13,7 @@ import numpy as np
 
 from ..config import require
 from ..errors import MissingInputError
-from .fileformat import WorldError, load_world, world_files
+from .fileformat import WorldError, WorldLimits, load_world, world_files
 from .generator import GeneratorConfig, generate_world
 from .model import World
 
@@ -38,6 +38,7 @@ class WorldsConfig:
     test: SplitConfig = SplitConfig(100, 5, 1)  # the unseen worlds: read by evaluate and report only
     validation: SplitConfig = SplitConfig(20, 5, 1)  # every selection: kept tables, early stopping, checkpoints
     generator: GeneratorConfig = GeneratorConfig()
+    limits: WorldLimits = WorldLimits()  # the largest world file accepted (qann world validate, evaluate --worlds)
 
     def check(self, prefix: str) -> None:
         require(self.seed >= 0, f"{prefix}.seed", "must be >= 0")
