@@ -293,7 +293,7 @@ def print_planner(res: dict) -> None:
     print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for r in res["rows"]:
         print(f"| {r['obstacles']:,} | {r['vertices']:,} | {r['reachable']}/{r['tasks']} | {r['build_s']:.3f} | "
-              f"{r['plan_s']:.3f} | {r['total_s']:.3f} | {r['validate_s']:.3f} | {r['planner_mb']:.0f} | "
+              f"{r['plan_s']:.3f} | {r['total_s']:.3f} | {r['validate_s']:.3f} | {max(r['planner_mb'], 0.0):.0f} | "
               f"{r['peak_mb']:.0f} |")
     if "time_exponent" in res:
         print(f"growth exponent (least squares over >= 100 obstacles): time ~ n^{res['time_exponent']:.2f}, "
