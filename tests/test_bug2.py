@@ -104,7 +104,7 @@ def test_it_is_deterministic_and_every_method_shares_its_stop_rule():
 
 
 @pytest.mark.parametrize("key,value", [("near", 0.0), ("lost_distance", 0.3), ("heading_tolerance", 4.0),
-                                       ("min_follow_steps", -1)])
+                                       ("min_follow_steps", 0)])
 def test_its_parameters_are_checked(key, value):
     with pytest.raises(ConfigError, match=rf"^evaluate\.bug2\.{key}: "):
         parse(EvaluateConfig, {"bug2": {key: value}}, "evaluate")

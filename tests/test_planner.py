@@ -206,3 +206,27 @@ def test_a_large_world_never_admits_a_path_through_an_obstacle():
             pts = np.asarray(p) + s * (np.asarray(q) - np.asarray(p))
             gap = np.hypot(pts[:, None, 0] - centres[None, :, 0], pts[:, None, 1] - centres[None, :, 1]) - radii
             assert gap.min() >= R - 1e-6
+
+
+def test_a_gap_of_exactly_the_robot_width_is_open_to_every_query():
+    # Two walls 0.5 m apart (= 2r, as a 10-pixel gap of a 0.05 m ROS map): the inflated walls touch.
+    # The segment test lets the robot pass where they touch, and so must the free-space components,
+    # whether or not the straight line is free.
+    w = World((10.0, 10.0), (Rect((2.375, 5.0), (4.75, 0.4), 0.0), Rect((7.625, 5.0), (4.75, 0.4), 0.0)))
+    new, dense = VisibilityGraphPlanner(w, R), DensePlanner(w, R)
+    for s, g in [((5.0, 2.0), (5.0, 8.0)), ((3.0, 2.0), (7.0, 8.0)), ((4.99, 2.0), (5.01, 8.0))]:
+        a, b = new.plan(s, g), dense.plan(s, g)
+        assert b.reachable and a.length == pytest.approx(b.length, rel=1e-9), (s, g)
+
+
+def test_far_coordinates_neither_overflow_the_grid_nor_pass_validation():
+    from qann_pipeline.planners import _cell
+    from qann_pipeline.worlds import WorldError, world_from_json
+
+    # the cell index is clamped as a float: no integer overflow far outside the grid
+    assert (_cell(1e20, 1.0, 10), _cell(-1e20, 1.0, 10), _cell(9.5, 1.0, 10), _cell(10.0, 1.0, 10)) == (9, 0, 9, 9)
+    far = Polygon(((4.0, -1e19), (1e19, 0.0), (4.0, 1e19)))
+    data = dict(World((10.0, 10.0), (far,)).to_json(), tasks=[{"start": [1.0, 5.0], "goal": [2.0, 8.0]}])
+    with pytest.raises(WorldError, match=r"obstacles\[0\]\.vertices\[0\]\[1\]: coordinate -1e\+19 m is beyond "
+                                         r"\+-2,000 m \(2 x worlds.limits.max_size\)"):
+        world_from_json(data)

@@ -154,7 +154,7 @@ def test_the_office_example_imports_validates_and_is_reproducible(tmp_path):
     world = load_world(out)  # valid: clearance and reachability of every task
     assert len(world.tasks) == 4 and world.origin == (-2.5, -1.5)
     assert 20 <= len(world.obstacles) <= 100  # merged: the map has 20,000 occupied pixels
-    assert all(math.dist(t.start, t.goal) >= 0.4 * math.hypot(*world.size) for t in world.tasks)
+    assert all(math.dist(t.start, t.goal) >= 5.0 for t in world.tasks)  # the default: 0.4 x the free space's box
     again = tmp_path / "again.json"
     assert qann(["world", "import", str(OFFICE), "--out", str(again), "--tasks", "4", "--seed", "3"]) == 0
     assert again.read_bytes() == out.read_bytes()
@@ -204,7 +204,7 @@ def test_a_world_over_a_limit_gets_one_line_naming_the_field_and_the_limit(tmp_p
                      WorldLimits(), "obstacles[0].vertices: 300 vertices, over the limit of 256 "
                                     "(worlds.limits.max_polygon_vertices)"),
         "radius": (dict(base, obstacles=[{"type": "circle", "center": [5, 5], "radius": 1e9}]), WorldLimits(),
-                   "obstacles[0].radius: 1e+09 m radius, over the limit of 1,000 m (worlds.limits.max_size)"),
+                   "obstacles[0].radius: 1,000,000,000 m radius, over the limit of 1,000 m (worlds.limits.max_size)"),
     }
     for name, (data, limits, message) in cases.items():
         path = tmp_path / f"{name}.json"
@@ -246,3 +246,31 @@ def test_a_2000_obstacle_world_validates(tmp_path):
     loaded = load_world(path)  # every task proven reachable by the planner
     assert len(loaded.obstacles) == 2000 and len(loaded.tasks) == 5
     assert world_from_json(world.to_json()).tasks == world.tasks
+
+
+def test_a_room_in_a_large_unknown_canvas_gets_tasks_of_its_own_size(tmp_path):
+    px = np.full((400, 400), 205)  # 40 x 40 m of unknown space
+    px[100:200, 100:200] = 254  # a 10 x 10 m room
+    path = write_map(tmp_path, px)
+    world, _ = import_map(path, tasks=3, seed=0)
+    assert len(world.tasks) == 3
+    assert all(10.0 <= p[0] <= 20.0 and 20.0 <= p[1] <= 30.0 for t in world.tasks for p in (t.start, t.goal))
+    with pytest.raises(WorldError, match=r"start-goal distance of 30.0 m \(set it with --min-distance\)"):
+        import_map(path, tasks=1, seed=0, min_distance=30.0, max_attempts=20)
+    with pytest.raises(WorldError, match=r"tasks: 11 tasks, over the limit of 10 \(worlds.limits.max_tasks\)"):
+        import_map(path, tasks=11, limits=WorldLimits(max_tasks=10))
+
+
+def test_colour_pixels_are_the_mean_of_their_channels_as_map_server_reads_them(tmp_path):
+    from PIL import Image
+
+    rgb = np.full((10, 12, 3), 254, dtype=np.uint8)
+    rgb[0, 0] = (0, 255, 0)  # mean 85: p = 0.667 > 0.65, occupied (luma would say 150: unknown)
+    rgb[9, 11] = (255, 255, 150)  # mean 220: p = 0.137, free
+    Image.fromarray(rgb, "RGB").save(tmp_path / "c.png")
+    path = tmp_path / "c.yaml"
+    path.write_text("image: c.png\nresolution: 0.1\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n"
+                    "occupied_thresh: 0.65\nfree_thresh: 0.196\n")
+    world, summary = import_map(path, robot_radius=0.01, unknown="free")
+    assert summary["occupied_pixels"] == 1
+    assert [ob.center for ob in world.obstacles] == [pytest.approx((0.05, 0.95))]

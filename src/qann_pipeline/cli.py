@@ -331,7 +331,8 @@ def build_parser() -> argparse.ArgumentParser:
     im.add_argument("--unknown", choices=["occupied", "free"], default="occupied",
                     help="how to read unknown pixels (default: occupied)")
     im.add_argument("--min-distance", type=float, default=None,
-                    help="[m] least start-goal distance of sampled tasks (default: 0.4 x the map's diagonal)")
+                    help="[m] least start-goal distance of sampled tasks (default: 0.4 x the diagonal of the "
+                         "box round the free space clear for a task)")
     im.add_argument("--robot-radius", type=float, default=None)
     im.add_argument("--params", default=None)
     im.set_defaults(func=cmd_world_import)

@@ -61,7 +61,8 @@ class Bug2Config:
                 f"must be > follow_distance ({self.follow_distance}), got {self.lost_distance}")
         require(0 < self.heading_tolerance < math.pi, f"{prefix}.heading_tolerance", "must be in (0, pi) rad")
         require(self.leave_margin >= 0, f"{prefix}.leave_margin", "must be >= 0 m")
-        require(self.min_follow_steps >= 0, f"{prefix}.min_follow_steps", "must be >= 0")
+        require(self.min_follow_steps >= 1, f"{prefix}.min_follow_steps",
+                "must be >= 1 (a hit on the start-goal line would otherwise leave at once)")
 
 
 NOMINAL = "none"  # the sensor condition of the config itself

@@ -28,9 +28,10 @@ reachability.
   end), so the blocked test, the only costly one, runs on few; the scan is O(vertices) per
   expansion, the one part that grows faster than the map (``qann bench planner`` prints it);
 - reachability is decided first by the free space's connected components (shapely, GEOS: the
-  box minus the union of the inflated polygons), so a goal cut off from its start costs one
-  lookup, not a search of the start's whole component. A component split only at a single
-  touching point counts as two: the conservative side.
+  box minus the union of the inflated polygons, each shrunk by twice the segment test's
+  tolerance so that GEOS never closes a gap the search would pass), so a goal cut off from its
+  start costs one lookup, not a search of the start's whole component. Where GEOS says
+  connected, the search decides.
 
 Numba compiles the kernels (``cache=True``: compiled once per machine). Used to prove that a
 world's goals are reachable (``worlds.world_problems``) and as the optimal-path reference of the
@@ -97,12 +98,12 @@ def _crosses(ax, ay, dx, dy, k, pstart, pn, pc):
 
 @numba.njit(cache=True)
 def _cell(x, h, n):
-    i = int(math.floor(x / h))
-    if i < 0:
+    t = x / h  # clamped as a float: far coordinates must not overflow the integer
+    if t <= 0.0:
         return 0
-    if i >= n:
+    if t >= n:
         return n - 1
-    return i
+    return int(t)
 
 
 @numba.njit(cache=True)
@@ -318,7 +319,7 @@ class VisibilityGraphPlanner:
         # The grid: about one polygon per cell, at most _MAX_CELLS cells.
         area = max(width * height, 1e-12)
         h = math.sqrt(area / max(len(polys), 1))
-        h = max(h, math.sqrt(area / _MAX_CELLS), 1e-6)
+        h = max(h, max(width, height) / math.sqrt(_MAX_CELLS), 1e-6)
         self._h = h
         self._nx = max(1, math.ceil(width / h))
         self._ny = max(1, math.ceil(height / h))
@@ -379,8 +380,11 @@ class VisibilityGraphPlanner:
             x0, y0, x1, y1 = self.box
             free = shapely.box(x0, y0, x1, y1)
             if self.polygons:
-                blocked = shapely.union_all([shapely.Polygon(p) for p in self.polygons])
-                free = shapely.difference(free, blocked)
+                # Shrunk by twice the segment test's tolerance: an obstacle here lies inside the one
+                # the search sees, so "not connected" here implies no path for the search either
+                # (two polygons that only touch, as a gap of exactly 2r does, stay connected).
+                shapes = shapely.buffer([shapely.Polygon(p) for p in self.polygons], -2 * _EPS, join_style="mitre")
+                free = shapely.difference(free, shapely.union_all(shapes))
             parts = list(getattr(free, "geoms", [free]))
             self._components = (parts, shapely.STRtree(parts))
         parts, tree = self._components

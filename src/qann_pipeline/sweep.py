@@ -255,6 +255,19 @@ def precheck_jobs(launcher, job_overrides, initial_job_idx: int) -> int:
     return bad
 
 
+class _CheckedLaunch:
+    """A launcher's ``launch`` with :func:`precheck_jobs` first; a module-level class, so that a
+    launcher that pickles itself (submitit does) can still pickle it."""
+
+    def __init__(self, launcher):
+        self.launcher = launcher
+        self.launch = type(launcher).launch  # the class's function: pickled by name, never this wrapper
+
+    def __call__(self, job_overrides, initial_job_idx):
+        precheck_jobs(self.launcher, job_overrides, initial_job_idx)
+        return self.launch(self.launcher, job_overrides, initial_job_idx)
+
+
 def _checking_launchers():
     """Hydra's launchers, each wrapped so that :func:`precheck_jobs` sees every batch first."""
     from contextlib import contextmanager
@@ -267,13 +280,7 @@ def _checking_launchers():
 
         def instantiate(self, *args, **kwargs):
             launcher = original(self, *args, **kwargs)
-            launch = launcher.launch
-
-            def checked(job_overrides, initial_job_idx):
-                precheck_jobs(launcher, job_overrides, initial_job_idx)
-                return launch(job_overrides, initial_job_idx)
-
-            launcher.launch = checked
+            launcher.launch = _CheckedLaunch(launcher)
             return launcher
 
         Plugins.instantiate_launcher = instantiate

@@ -63,8 +63,24 @@ class WorldLimits:
 DEFAULT_LIMITS = WorldLimits()
 
 
+def _num_text(v: float) -> str:
+    return f"{int(v):,}" if float(v).is_integer() and abs(v) < 1e15 else f"{v:,g}"
+
+
 def _over(what: str, count: float, limit: float, key: str, unit: str = "") -> str:
-    return f"{count:,g}{unit} {what}, over the limit of {limit:,g}{unit} (worlds.limits.{key})"
+    return f"{_num_text(count)}{unit} {what}, over the limit of {_num_text(limit)}{unit} (worlds.limits.{key})"
+
+
+def _far(point, fld: str, probs: "_Problems", limits: WorldLimits) -> bool:
+    """A coordinate beyond 2 x ``max_size`` from the origin: refused (it would only be far
+    outside any world the limits allow)."""
+    bound = 2.0 * limits.max_size
+    for k, v in enumerate(point):
+        if abs(v) > bound:
+            probs.add(f"{fld}[{k}]", f"coordinate {_num_text(v)} m is beyond +-{_num_text(bound)} m "
+                                     "(2 x worlds.limits.max_size)")
+            return True
+    return False
 
 
 class WorldError(QannError, ValueError):
@@ -132,6 +148,8 @@ def _obstacle(obj: Any, fld: str, probs: _Problems, limits: WorldLimits = DEFAUL
         if s is not None and max(s) > limits.max_size:
             probs.add(f"{fld}.size", _over("side", max(s), limits.max_size, "max_size", " m"))
             return None
+        if c is not None and _far(c, f"{fld}.center", probs, limits):
+            return None
         return None if c is None or s is None or a is None else Rect(c, s, a)
     if kind == "circle":
         if not _keys(obj, fld, {"type", "center", "radius"}, set(), probs):
@@ -140,6 +158,8 @@ def _obstacle(obj: Any, fld: str, probs: _Problems, limits: WorldLimits = DEFAUL
         r = _number(obj["radius"], f"{fld}.radius", probs, positive=True)
         if r is not None and r > limits.max_size:
             probs.add(f"{fld}.radius", _over("radius", r, limits.max_size, "max_size", " m"))
+            return None
+        if c is not None and _far(c, f"{fld}.center", probs, limits):
             return None
         return None if c is None or r is None else Circle(c, r)
     if kind == "polygon":
@@ -155,6 +175,8 @@ def _obstacle(obj: Any, fld: str, probs: _Problems, limits: WorldLimits = DEFAUL
             return None
         pts = [_point(v, f"{fld}.vertices[{i}]", probs) for i, v in enumerate(verts)]
         if any(p is None for p in pts):
+            return None
+        if any(_far(p, f"{fld}.vertices[{i}]", probs, limits) for i, p in enumerate(pts)):
             return None
         reason = geometry.convexity_problem(np.array(pts, dtype=float).reshape(-1, 2))
         if reason:

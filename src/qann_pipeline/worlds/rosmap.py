@@ -11,7 +11,7 @@ A map is a YAML file::
     mode: trinary            # optional; only trinary (and scale, read as trinary) are supported
 
 with occupancy ``p = (255 - v) / 255`` for a pixel of grey value v (``v / 255`` when negated),
-as map_server reads it. Unknown pixels count as occupied by default (``--unknown free`` to treat
+as map_server reads it (a colour pixel's v is the mean of its channels, alpha included). Unknown pixels count as occupied by default (``--unknown free`` to treat
 them as free): a planner must not route through space nobody has seen.
 
 The world covers the image (``width x height`` pixels times the resolution) with its walls on
@@ -108,6 +108,19 @@ def read_map_yaml(path: str | Path) -> dict:
     return out
 
 
+def _grey(img) -> np.ndarray:
+    """The pixels' grey values as map_server reads them: the mean of the channels (alpha
+    included, as in its trinary mode); palette and 1-bit images through RGB(A) or L."""
+    if img.mode in ("1", "I;16", "I", "F"):
+        img = img.convert("L")
+    elif img.mode == "P":
+        img = img.convert("RGBA" if "transparency" in img.info else "RGB")
+    elif img.mode not in ("L", "LA", "RGB", "RGBA"):
+        img = img.convert("RGB")
+    a = np.asarray(img, dtype=float)
+    return a if a.ndim == 2 else a.mean(axis=2)
+
+
 def read_occupancy(meta: dict, source: str, unknown: str = "occupied",
                    limits: WorldLimits = DEFAULT_LIMITS) -> np.ndarray:
     """The map's image as a boolean grid (True: obstacle), row 0 at the top as in the image."""
@@ -131,7 +144,7 @@ def read_occupancy(meta: dict, source: str, unknown: str = "occupied",
             raise WorldError(source, [("image", _over("side", round(side, 3), limits.max_size, "max_size", " m")
                                        + f" ({w_px} x {h_px} pixels at {res} m)")])
         try:
-            grey = np.asarray(img.convert("L"), dtype=float)
+            grey = _grey(img)
         except (OSError, ValueError) as exc:
             raise WorldError(source, [("image", f"cannot decode {image} (truncated?): {exc}")]) from None
     p = grey / 255.0 if meta["negate"] else (255.0 - grey) / 255.0
@@ -164,21 +177,27 @@ def merge_rectangles(occupied: np.ndarray) -> list[tuple[int, int, int, int]]:
 
 
 def _sample_tasks(world: World, occupied: np.ndarray, res: float, n: int, seed: int, robot_radius: float,
-                  min_distance: float, clearance: float, max_attempts: int) -> list[Task]:
-    """``n`` tasks in free space: start and goal at least ``min_distance`` apart, each clear by the
-    robot radius + the margin + ``clearance``, the goal reachable (planner)."""
+                  min_distance: float | None, clearance: float, max_attempts: int) -> list[Task]:
+    """``n`` tasks in free space: start and goal at least ``min_distance`` apart (None: 0.4 x the
+    diagonal of the box round the pixels clear enough for a task, so that a room in a large
+    canvas of unknown space gets tasks of its own size), each clear by the robot radius + the
+    margin + ``clearance``, the goal reachable (planner)."""
     from scipy import ndimage
 
     from ..planners import VisibilityGraphPlanner
 
     need = robot_radius + CLEARANCE_MARGIN + clearance
-    # Distance from each free pixel's centre to the nearest occupied pixel's edge or the border,
-    # less half a pixel's diagonal: a lower bound on the clearance anywhere in the pixel.
+    # Distance between pixel centres to the nearest occupied pixel (or the border), less a pixel's
+    # diagonal (half for the occupied pixel's extent, half for the point's place in its own):
+    # a lower bound on the clearance anywhere in the pixel. The exact check follows.
     padded = np.pad(~occupied, 1, constant_values=False)
-    dist = ndimage.distance_transform_edt(padded)[1:-1, 1:-1] * res - 0.5 * res - math.sqrt(0.5) * res
+    dist = ndimage.distance_transform_edt(padded)[1:-1, 1:-1] * res - math.sqrt(2.0) * res
     rows, cols = np.nonzero(dist >= need)
     if len(rows) == 0:
         raise WorldError("tasks", [("", f"no free space with clearance {need:.3f} m for a task")])
+    if min_distance is None:
+        extent = ((cols.max() - cols.min() + 1) * res, (rows.max() - rows.min() + 1) * res)
+        min_distance = round(0.4 * math.hypot(*extent), 2)
     rng = np.random.default_rng(seed)
     planner = VisibilityGraphPlanner(world, robot_radius)
     h_px = occupied.shape[0]
@@ -187,8 +206,9 @@ def _sample_tasks(world: World, occupied: np.ndarray, res: float, n: int, seed: 
     while len(tasks) < n:
         attempts += 1
         if attempts > max_attempts * n:
-            raise WorldError("tasks", [("", f"found {len(tasks)} of {n} tasks in {attempts - 1} tries (free space "
-                                            f"too small or too fragmented for min distance {min_distance} m)")])
+            raise WorldError("tasks", [("", f"found {len(tasks)} of {n} tasks in {attempts - 1} tries: the free space "
+                                            f"is too small or too fragmented for a start-goal distance of "
+                                            f"{min_distance} m (set it with --min-distance)")])
         k = rng.integers(len(rows), size=2)
         pts = [((cols[j] + rng.uniform()) * res, (h_px - rows[j] - rng.uniform()) * res) for j in k]
         if math.dist(*pts) < min_distance or min(world.clearance(p) for p in pts) < need:
@@ -225,9 +245,9 @@ def import_map(yaml_path: str | Path, *, tasks: int = 0, seed: int = 0, given: l
         sx, sy, gx, gy = (float(v) for v in t[:4])
         heading = float(t[4]) if len(t) > 4 else math.atan2(gy - sy, gx - sx)
         task_list.append(Task((sx - ox, sy - oy), heading, (gx - ox, gy - oy)))
+    if len(given) + tasks > limits.max_tasks:
+        raise WorldError(source, [("tasks", _over("tasks", len(given) + tasks, limits.max_tasks, "max_tasks"))])
     if tasks:
-        if min_distance is None:
-            min_distance = 0.4 * math.hypot(*size)
         try:
             task_list += _sample_tasks(world, occupied, res, tasks, seed, robot_radius, min_distance, clearance,
                                        max_attempts)
