@@ -274,3 +274,44 @@ def test_colour_pixels_are_the_mean_of_their_channels_as_map_server_reads_them(t
     world, summary = import_map(path, robot_radius=0.01, unknown="free")
     assert summary["occupied_pixels"] == 1
     assert [ob.center for ob in world.obstacles] == [pytest.approx((0.05, 0.95))]
+
+
+def test_validation_reads_only_nearby_obstacles_and_says_the_same(tmp_path):
+    # The clearance checks look only at obstacles whose bounding box lies within the needed
+    # clearance of the point: the messages equal those of the check against every obstacle.
+    from qann_pipeline.worlds import Circle, Polygon, Rect, Task, World
+    from qann_pipeline.worlds.fileformat import world_problems
+    from qann_pipeline.worlds.model import CLEARANCE_MARGIN
+
+    def every_obstacle(world, r=0.25):
+        out, need = [], r + CLEARANCE_MARGIN
+        for i, t in enumerate(world.tasks):
+            for name, p in (("start", t.start), ("goal", t.goal)):
+                inside = [k for k, ob in enumerate(world.obstacles) if ob.signed_distance(p) < 0]
+                if inside:
+                    out.append((f"tasks[{i}].{name}", f"{list(p)} lies inside obstacles[{inside[0]}]"))
+                elif world.clearance(p) < need:
+                    out.append((f"tasks[{i}].{name}", f"{list(p)} has clearance {world.clearance(p):.3f} m; the robot "
+                                                      f"needs {need:.3f} m (radius {r} + margin {CLEARANCE_MARGIN})"))
+        return out
+
+    rng = np.random.default_rng(0)
+    found = 0
+    for _ in range(10):
+        obs = []
+        for _ in range(40):
+            c, kind = tuple(rng.uniform(0, 10, 2).tolist()), rng.integers(3)
+            if kind == 0:
+                obs.append(Circle(c, float(rng.uniform(0.1, 0.8))))
+            elif kind == 1:
+                obs.append(Rect(c, tuple(rng.uniform(0.2, 2, 2).tolist()), float(rng.uniform(-3, 3))))
+            else:
+                obs.append(Polygon(tuple((c[0] + 0.5 * math.cos(a), c[1] + 0.5 * math.sin(a))
+                                         for a in np.sort(rng.uniform(0, 6.28, 5)))))
+        tasks = tuple(Task(tuple(rng.uniform(0.05, 9.95, 2).tolist()), 0.0, tuple(rng.uniform(0.05, 9.95, 2).tolist()))
+                      for _ in range(30))
+        world = World((10.0, 10.0), tuple(obs), tasks)
+        got = world_problems(world, check_reachable=False)
+        assert got == every_obstacle(world)
+        found += len(got)
+    assert found > 50  # many points inside or too near obstacles were checked

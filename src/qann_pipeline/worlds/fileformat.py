@@ -260,12 +260,26 @@ def parse_world(data: Any, probs: _Problems, limits: WorldLimits = DEFAULT_LIMIT
     return World(size, tuple(obstacles), tuple(tasks), origin)
 
 
+def _bounding_boxes(obstacles) -> np.ndarray:
+    """(n, 4) [x0, y0, x1, y1] of each obstacle."""
+    out = np.zeros((len(obstacles), 4))
+    for k, ob in enumerate(obstacles):
+        if ob.type == "circle":
+            (cx, cy), r = ob.center, ob.radius
+            out[k] = (cx - r, cy - r, cx + r, cy + r)
+        else:
+            v = ob.vertices()
+            out[k] = (*v.min(axis=0), *v.max(axis=0))
+    return out
+
+
 def world_problems(world: World, robot_radius: float = DEFAULT_ROBOT_RADIUS,
                    check_reachable: bool = True) -> list[tuple[str, str]]:
     """Geometric problems of a structurally valid world: clearance and reachability."""
     probs: list[tuple[str, str]] = []
     need = robot_radius + CLEARANCE_MARGIN
     planner = None
+    boxes = _bounding_boxes(world.obstacles)
     for i, task in enumerate(world.tasks):
         bad = False
         for name, p in (("start", task.start), ("goal", task.goal)):
@@ -275,12 +289,17 @@ def world_problems(world: World, robot_radius: float = DEFAULT_ROBOT_RADIUS,
                 probs.append((fld, f"{list(p)} lies outside the world [0, {w}] x [0, {h}]"))
                 bad = True
                 continue
-            inside = [k for k, ob in enumerate(world.obstacles) if ob.signed_distance(p) < 0]
+            # Only an obstacle whose bounding box lies within `need` of p can contain p or come
+            # nearer than `need`: the exact distances of those decide (in index order, as before).
+            near = np.flatnonzero((boxes[:, 0] - need <= p[0]) & (p[0] <= boxes[:, 2] + need)
+                                  & (boxes[:, 1] - need <= p[1]) & (p[1] <= boxes[:, 3] + need)).tolist()
+            dist = [world.obstacles[k].signed_distance(p) for k in near]
+            inside = [k for k, d in zip(near, dist) if d < 0]
             if inside:
                 probs.append((fld, f"{list(p)} lies inside obstacles[{inside[0]}]"))
                 bad = True
                 continue
-            c = world.clearance(p)
+            c = min([geometry.box_clearance(p, world.size), *dist])
             if c < need:
                 probs.append((fld, f"{list(p)} has clearance {c:.3f} m; the robot needs "
                                    f"{need:.3f} m (radius {robot_radius} + margin {CLEARANCE_MARGIN})"))
