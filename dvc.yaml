@@ -36,6 +36,7 @@ stages:
       - src/qann_pipeline/stages/generate_worlds.py
       - src/qann_pipeline/__init__.py
       - src/qann_pipeline/config.py
+      - src/qann_pipeline/core
       - src/qann_pipeline/envs
       - src/qann_pipeline/errors.py
       - src/qann_pipeline/geometry.py
@@ -67,6 +68,7 @@ stages:
       - src/qann_pipeline/stages/qlearn.py
       - src/qann_pipeline/__init__.py
       - src/qann_pipeline/config.py
+      - src/qann_pipeline/core
       - src/qann_pipeline/controllers.py
       - src/qann_pipeline/envs
       - src/qann_pipeline/errors.py
@@ -128,6 +130,7 @@ stages:
       - src/qann_pipeline/stages/export_qtable.py
       - src/qann_pipeline/__init__.py
       - src/qann_pipeline/config.py
+      - src/qann_pipeline/core
       - src/qann_pipeline/controllers.py
       - src/qann_pipeline/envs
       - src/qann_pipeline/errors.py
@@ -170,6 +173,7 @@ stages:
       - src/qann_pipeline/ann.py
       - src/qann_pipeline/ann_data.py
       - src/qann_pipeline/config.py
+      - src/qann_pipeline/core
       - src/qann_pipeline/controllers.py
       - src/qann_pipeline/envs
       - src/qann_pipeline/errors.py
@@ -218,6 +222,7 @@ stages:
       - src/qann_pipeline/__init__.py
       - src/qann_pipeline/ann.py
       - src/qann_pipeline/config.py
+      - src/qann_pipeline/core
       - src/qann_pipeline/controllers.py
       - src/qann_pipeline/envs
       - src/qann_pipeline/errors.py
@@ -273,6 +278,7 @@ stages:
       - src/qann_pipeline/__init__.py
       - src/qann_pipeline/ann.py
       - src/qann_pipeline/config.py
+      - src/qann_pipeline/core
       - src/qann_pipeline/controllers.py
       - src/qann_pipeline/envs
       - src/qann_pipeline/errors.py
@@ -319,6 +325,7 @@ stages:
       - src/qann_pipeline/stages/train_dqn.py
       - src/qann_pipeline/__init__.py
       - src/qann_pipeline/config.py
+      - src/qann_pipeline/core
       - src/qann_pipeline/controllers.py
       - src/qann_pipeline/dqn.py
       - src/qann_pipeline/envs
@@ -362,6 +369,7 @@ stages:
       - src/qann_pipeline/__init__.py
       - src/qann_pipeline/ann.py
       - src/qann_pipeline/config.py
+      - src/qann_pipeline/core
       - src/qann_pipeline/controllers.py
       - src/qann_pipeline/dqn.py
       - src/qann_pipeline/envs
@@ -415,6 +423,7 @@ stages:
       - src/qann_pipeline/ann.py
       - src/qann_pipeline/claims.py
       - src/qann_pipeline/config.py
+      - src/qann_pipeline/core
       - src/qann_pipeline/controllers.py
       - src/qann_pipeline/dqn.py
       - src/qann_pipeline/envs

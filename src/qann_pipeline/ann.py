@@ -39,6 +39,7 @@ and, optionally, W_ij takes the gradient step of eq. (6) towards the chosen acti
 
 from __future__ import annotations
 
+import io
 import math
 import pickle
 from dataclasses import dataclass
@@ -53,6 +54,7 @@ from .config import require
 from .errors import MissingInputError, QannError
 from .io import atomic_torch_save
 from .observation import N_OBS, transform
+from .core.safezip import UNPICKLE_ERRORS, ZIP_ERRORS, ZipLimits, open_model_zip, reason, short
 from .reproducible import deterministic_torch
 
 N_INPUTS = N_OBS
@@ -426,33 +428,95 @@ def save_model(model: QANN, path: str | Path, extra: dict | None = None) -> None
     atomic_torch_save(path, payload)
 
 
+MAX_HIDDEN = 1000  # hidden units a model file may declare (eq. 1 with a <= 10 gives 14)
+MAX_MODEL_FILE = 4 << 20  # [bytes] a model file (a 1000-unit model: about 70 KB; the paper's 8: 4 KB)
+MODEL_LIMITS = ZipLimits(members=64, member=1 << 20, total=MAX_MODEL_FILE,  # torch's zip: 14 members
+                         why=f" (a model of {MAX_HIDDEN:,} hidden units holds under 100 KB)")
+
+
 def load_model(path: str | Path) -> tuple[QANN, dict]:
     """Load and check a model file (``weights_only=True``: nothing but tensors and plain data is
-    ever unpickled); any problem is a :class:`ModelFileError` naming the file."""
+    ever unpickled): at most :data:`MAX_MODEL_FILE` bytes, its zip's declared sizes within
+    :data:`MODEL_LIMITS` and every record's CRC good before torch reads it, then the state dict's
+    keys, shapes and values against the architecture it declares. Any problem is a
+    :class:`ModelFileError` naming the file and the field."""
     path = Path(path)
     if not path.is_file():
         raise MissingInputError(path, "no such model file")
+    with open(path, "rb") as fh:
+        data = fh.read(MAX_MODEL_FILE + 1)
+    if len(data) > MAX_MODEL_FILE:
+        raise ModelFileError(f"{path}: over the limit of {MAX_MODEL_FILE:,} bytes for a model file")
+    if data[:2] != b"PK":  # torch's legacy format or another file: only a zip's sizes can be checked first
+        raise ModelFileError(f"{path}: not a model saved by this project: not a zip archive (torch's format), so "
+                             "it is never unpickled")
     try:
-        payload = torch.load(path, map_location="cpu", weights_only=True)
+        with open_model_zip(data, str(path), MODEL_LIMITS, ModelFileError) as zf:
+            for info in zf.infolist():  # torch's reader does not check the CRCs: zipfile does, on reading
+                zf.read(info)
+        payload = torch.load(io.BytesIO(data), map_location="cpu", weights_only=True)
+    except ModelFileError:
+        raise
     except pickle.UnpicklingError:  # it holds objects other than weights: refused, not run
         raise ModelFileError(f"{path}: not a model saved by this project: it holds pickled objects other than "
                              "weights, which are never unpickled") from None
-    except (RuntimeError, EOFError, OSError, ValueError) as exc:  # truncated or altered zip
-        raise ModelFileError(f"{path}: unreadable model file, truncated or altered ({type(exc).__name__}: "
-                             f"{str(exc).splitlines()[0][:200]})") from None
+    except (*ZIP_ERRORS, *UNPICKLE_ERRORS) as exc:  # truncated or altered
+        raise ModelFileError(f"{path}: unreadable model file, truncated or altered ({reason(exc)})") from None
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
         raise ModelFileError(f"{path}: not a {FORMAT} model file")
-    try:
-        arch = payload["arch"]
-        n_hidden = int(arch["n_hidden"])
-        if (arch["n_inputs"], arch["n_outputs"]) != (N_INPUTS, N_OUTPUTS) or not 1 <= n_hidden <= 1000:
-            raise ValueError(f"architecture {arch}")
-        sd = payload["state_dict"]
-        model = QANN(n_hidden, sd["input_low"], sd["input_high"], float(sd["score_scale"]))
-        model.load_state_dict(sd, strict=True)
-    except (KeyError, TypeError, ValueError, RuntimeError) as exc:  # missing keys, shapes that do not fit
-        raise ModelFileError(f"{path}: inconsistent model file ({type(exc).__name__}: "
-                             f"{str(exc).splitlines()[0][:200]})") from None
-    if not all(torch.isfinite(v).all() for v in model.state_dict().values()):
-        raise ModelFileError(f"{path}: model weights hold non-finite values")
-    return model, dict(payload.get("meta", {}))
+    n_hidden = _n_hidden(path, payload.get("arch"))
+    sd = payload.get("state_dict")
+    _check_state_dict(path, sd, n_hidden)
+    meta = payload.get("meta", {})
+    if not isinstance(meta, dict):
+        raise ModelFileError(f"{path}: meta must be a dict, got {type(meta).__name__}")
+    model = QANN(n_hidden, sd["input_low"], sd["input_high"], float(sd["score_scale"]))
+    model.load_state_dict(sd, strict=True)
+    return model, dict(meta)
+
+
+def _n_hidden(path: Path, arch) -> int:
+    """The hidden size that ``arch`` declares, once it is a 10-n-5 network with 1 <= n <= :data:`MAX_HIDDEN`."""
+    if not isinstance(arch, dict):
+        raise ModelFileError(f"{path}: inconsistent model file: arch must be a dict, got {type(arch).__name__}")
+    for key, ok in (("n_inputs", lambda v: v == N_INPUTS), ("n_outputs", lambda v: v == N_OUTPUTS),
+                    ("n_hidden", lambda v: 1 <= v <= MAX_HIDDEN)):
+        value = arch.get(key)
+        if not (type(value) is int and ok(value)):
+            expected = {"n_inputs": N_INPUTS, "n_outputs": N_OUTPUTS}.get(key, f"an integer in [1, {MAX_HIDDEN}]")
+            raise ModelFileError(f"{path}: inconsistent model file: arch.{key} is {short(value)}, expected {expected}")
+    return arch["n_hidden"]
+
+
+def _check_state_dict(path: Path, sd, n_hidden: int) -> None:
+    """``sd`` against a ``n_hidden`` network's: the same keys and shapes, finite float tensors,
+    input bounds with high > low (the input map divides by high - low), 0/1 flags, beta > 0."""
+    if not isinstance(sd, dict):
+        raise ModelFileError(f"{path}: inconsistent model file: state_dict must be a dict, got {type(sd).__name__}")
+    blank = QANN(n_hidden, np.zeros(N_INPUTS), np.ones(N_INPUTS))
+    expected = {k: tuple(v.shape) for k, v in blank.state_dict().items()}
+    missing, extra = sorted(set(expected) - set(sd), key=str), sorted(set(sd) - set(expected), key=str)
+    if missing or extra:
+        raise ModelFileError(f"{path}: inconsistent model file: state_dict lacks {short(missing)}, has unknown "
+                             f"{short(extra)}")
+    for key, shape in expected.items():
+        v = sd[key]
+        if not (isinstance(v, torch.Tensor) and v.layout == torch.strided and v.is_floating_point()):
+            raise ModelFileError(f"{path}: inconsistent model file: state_dict.{key} is not a float tensor")
+        if tuple(v.shape) != shape:
+            raise ModelFileError(f"{path}: inconsistent model file: state_dict.{key} has shape {tuple(v.shape)}, "
+                                 f"expected {shape} for n_hidden {n_hidden}")
+        bad = (~torch.isfinite(v)).nonzero()
+        if len(bad):
+            at = f"[{', '.join(map(str, bad[0].tolist()))}]" if v.dim() else ""
+            raise ModelFileError(f"{path}: state_dict.{key}{at} holds non-finite values ({float(v[tuple(bad[0])]):g})")
+    low, high = sd["input_low"].double(), sd["input_high"].double()
+    for i in range(N_INPUTS):
+        if not (high[i] > low[i] and torch.isfinite(sd["input_high"][i] - sd["input_low"][i])):
+            raise ModelFileError(f"{path}: state_dict.input_high[{i}] = {float(high[i]):g} is not above input_low[{i}] "
+                                 f"= {float(low[i]):g}: the input map divides by their difference")
+    for key in ("input_log", "input_clip"):
+        if not torch.all((sd[key] == 0) | (sd[key] == 1)):
+            raise ModelFileError(f"{path}: state_dict.{key} must hold 0 or 1")
+    if not float(sd["score_scale"]) > 0:
+        raise ModelFileError(f"{path}: state_dict.score_scale must be > 0, got {float(sd['score_scale']):g}")

@@ -13,6 +13,7 @@
     qann sweep-report DIR                       a multirun's jobs as one table and figures
     qann sweep-best DIR --out FILE              a sweep's best point as a config file
     qann params                                 compose params.yaml from conf/ (as DVC does)
+    qann cache verify|prune DIR                 check a stage cache's entries; trim it by age or size
 
 Commands that need config read the ``params.yaml`` of the current folder when there is one
 (``--params`` names another), else they compose ``conf/`` (of the current folder, or of the
@@ -30,6 +31,48 @@ from .config import ConfigError, load_params
 from .errors import QannError
 
 REPO_CONF = Path(__file__).resolve().parents[2] / "conf"  # an editable install's repository
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, with its errors in one line (``qann world validate: error: argument
+    --robot-radius: ...``) instead of the usage block and the line."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def _number(text: str, low: float | None, strict: bool, integer: bool, what: str):
+    import math
+
+    try:
+        value = int(text, 10) if integer else float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected {what}, got {text[:40]!r}") from None
+    if not math.isfinite(value) or (low is not None and (value <= low if strict else value < low)):
+        raise argparse.ArgumentTypeError(f"expected {what}, got {text[:40]!r}")
+    return value
+
+
+def positive_float(text: str) -> float:
+    """A finite number > 0 (a radius, a distance)."""
+    return _number(text, 0.0, True, False, "a finite number > 0")
+
+
+def nonneg_float(text: str) -> float:
+    return _number(text, 0.0, False, False, "a finite number >= 0")
+
+
+def finite_float(text: str) -> float:
+    return _number(text, None, False, False, "a finite number")
+
+
+def nonneg_int(text: str) -> int:
+    """An integer >= 0 (a seed, a count that may be zero)."""
+    return _number(text, 0, False, True, "an integer >= 0")
+
+
+def positive_int(text: str) -> int:
+    return _number(text, 0, True, True, "an integer >= 1")
 
 
 def config_dir() -> Path:
@@ -123,9 +166,6 @@ def cmd_world_import(args) -> int:
 
     cfg = _world_sections(_params(args.params))
     radius = args.robot_radius if args.robot_radius is not None else cfg.env.robot.radius
-    if args.tasks < 0:
-        print(f"error: --tasks must be >= 0, got {args.tasks}", file=sys.stderr)
-        return 2
     for t in args.task:
         if len(t) not in (4, 5):
             print(f"error: --task takes SX SY GX GY [HEADING], got {len(t)} numbers", file=sys.stderr)
@@ -205,8 +245,11 @@ def cmd_evaluate(args) -> int:
     )
     from .paths import Paths
 
+    from .io import check_writable
+
     params = _params(args.params)
     cfg = _config_of(params)
+    check_writable(args.out)  # before any work, not after the whole evaluation
     e_data = dict(params.get("evaluate") or {})
     if args.methods:
         e_data["methods"] = [m.strip() for m in args.methods.split(",") if m.strip()]
@@ -273,15 +316,59 @@ def cmd_sweep_best(args) -> int:
     return 0
 
 
+def _cache(folder: str):
+    from .errors import MissingInputError
+    from .stagecache import StageCache
+
+    if not Path(folder).is_dir():
+        raise MissingInputError(folder, "no such folder (a stage cache: sweep.cache)")
+    return StageCache(folder)
+
+
+def cmd_cache_verify(args) -> int:
+    store = _cache(args.dir)
+    bad = store.verify(drop=args.drop)
+    for entry, problem in bad:
+        print(f"{entry}: {problem}" + ("; dropped" if args.drop else ""))
+    leftovers = store.leftovers()
+    print(f"{len(store.entries())} entries, {len(bad)} bad{' (dropped)' if args.drop and bad else ''}, "
+          f"{len(leftovers)} unfinished temporary folders (`qann cache prune` removes them)", file=sys.stderr)
+    return 1 if bad and not args.drop else 0
+
+
+def cmd_cache_prune(args) -> int:
+    if args.unused_days is None and args.max_size is None:
+        print("error: give --unused-days, --max-size or both", file=sys.stderr)
+        return 2
+    store = _cache(args.dir)
+    max_bytes = None if args.max_size is None else int(args.max_size * 1e9)
+    removed = store.prune(unused_days=args.unused_days, max_bytes=max_bytes)
+    for entry, size in removed:
+        print(f"removed {entry} ({size / 1e6:.1f} MB)")
+    print(f"{len(removed)} entries removed ({sum(s for _, s in removed) / 1e6:.1f} MB), "
+          f"{len(store.entries())} kept", file=sys.stderr)
+    return 0
+
+
 def compose_params(config_dir: str | Path = "conf", overrides: list[str] | None = None) -> str:
     """The YAML that DVC's Hydra composition writes to params.yaml (compose, resolve, dump)."""
     from hydra import compose, initialize_config_dir
     from omegaconf import OmegaConf
 
-    with initialize_config_dir(str(Path(config_dir).resolve()), version_base=None):
-        cfg = compose(config_name="config", overrides=list(overrides or []))
-    OmegaConf.resolve(cfg)
+    from hydra.errors import HydraException
+    from omegaconf.errors import OmegaConfBaseException
+
+    try:
+        with initialize_config_dir(str(Path(config_dir).resolve()), version_base=None):
+            cfg = compose(config_name="config", overrides=list(overrides or []))
+        OmegaConf.to_container(cfg, resolve=True)  # its errors name the key; resolve's do not
+        OmegaConf.resolve(cfg)
+    except (HydraException, OmegaConfBaseException) as exc:
+        from .config import omegaconf_message
+
+        raise ConfigError(omegaconf_message(exc)) from None
     return OmegaConf.to_yaml(cfg)
+
 
 
 def cmd_params(args) -> int:
@@ -301,21 +388,21 @@ def cmd_params(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="qann", description="Q-ANN path planning pipeline")
+    p = _Parser(prog="qann", description="Q-ANN path planning pipeline")
     sub = p.add_subparsers(dest="command", required=True)
 
     world = sub.add_parser("world", help="make, check and draw world files").add_subparsers(dest="sub", required=True)
     g = world.add_parser("generate", help="write a valid random world")
-    g.add_argument("--seed", type=int, required=True)
+    g.add_argument("--seed", type=nonneg_int, required=True)
     g.add_argument("--out", required=True)
-    g.add_argument("--goals", type=int, default=5, help="distinct goals (default 5)")
-    g.add_argument("--starts-per-goal", type=int, default=1, help="start points per goal (default 1)")
+    g.add_argument("--goals", type=positive_int, default=5, help="distinct goals (default 5)")
+    g.add_argument("--starts-per-goal", type=positive_int, default=1, help="start points per goal (default 1)")
     g.add_argument("--params", help="params file for worlds.generator and env.robot (default ./params.yaml)")
     g.set_defaults(func=cmd_world_generate)
 
     v = world.add_parser("validate", help="check world files; exit 1 if any is invalid")
     v.add_argument("files", nargs="+", help="world files or folders of *.json")
-    v.add_argument("--robot-radius", type=float, help="[m] default env.robot.radius")
+    v.add_argument("--robot-radius", type=positive_float, help="[m] default env.robot.radius")
     v.add_argument("--no-reachability", action="store_true", help="skip the planner's reachability proof")
     v.add_argument("--quiet", "-q", action="store_true", help="print problems only")
     v.add_argument("--params")
@@ -324,48 +411,48 @@ def build_parser() -> argparse.ArgumentParser:
     im = world.add_parser("import", help="a ROS map_server map (YAML + PGM/PNG) as a world file")
     im.add_argument("map", help="the map's YAML (image, resolution, origin, negate, occupied_thresh, free_thresh)")
     im.add_argument("--out", required=True, help="the world file to write (JSON)")
-    im.add_argument("--tasks", type=int, default=0, help="tasks to sample in free space (default 0)")
-    im.add_argument("--seed", type=int, default=0, help="the sampling seed")
-    im.add_argument("--task", type=float, nargs="+", action="append", default=[], metavar="V",
+    im.add_argument("--tasks", type=nonneg_int, default=0, help="tasks to sample in free space (default 0)")
+    im.add_argument("--seed", type=nonneg_int, default=0, help="the sampling seed")
+    im.add_argument("--task", type=finite_float, nargs="+", action="append", default=[], metavar="V",
                     help="a task SX SY GX GY [HEADING] in the map frame [m, rad]; repeat for more")
     im.add_argument("--unknown", choices=["occupied", "free"], default="occupied",
                     help="how to read unknown pixels (default: occupied)")
-    im.add_argument("--min-distance", type=float, default=None,
+    im.add_argument("--min-distance", type=nonneg_float, default=None,
                     help="[m] least start-goal distance of sampled tasks (default: 0.4 x the diagonal of the "
                          "box round the free space clear for a task)")
-    im.add_argument("--robot-radius", type=float, default=None)
+    im.add_argument("--robot-radius", type=positive_float, default=None)
     im.add_argument("--params", default=None)
     im.set_defaults(func=cmd_world_import)
     r = world.add_parser("render", help="draw a world file to PNG")
     r.add_argument("file")
     r.add_argument("--out", required=True)
     r.add_argument("--no-paths", action="store_true", help="leave out the optimal paths")
-    r.add_argument("--robot-radius", type=float)
+    r.add_argument("--robot-radius", type=positive_float)
     r.add_argument("--params")
     r.set_defaults(func=cmd_world_render)
 
     bench = sub.add_parser("bench", help="benchmarks").add_subparsers(dest="sub", required=True)
     be = bench.add_parser("env", help="env steps/s against the raw pymunk loop")
-    be.add_argument("--steps", type=int, default=50_000)
-    be.add_argument("--repeats", type=int, default=3)
-    be.add_argument("--seed", type=int, default=0)
+    be.add_argument("--steps", type=positive_int, default=50_000)
+    be.add_argument("--repeats", type=positive_int, default=3)
+    be.add_argument("--seed", type=nonneg_int, default=0)
     be.set_defaults(func=cmd_bench_env)
     bq = bench.add_parser("qlearn", help="Q-learning steps/s against the env's raw step rate")
-    bq.add_argument("--episodes", type=int, default=300)
-    bq.add_argument("--repeats", type=int, default=3)
-    bq.add_argument("--seed", type=int, default=0)
+    bq.add_argument("--episodes", type=positive_int, default=300)
+    bq.add_argument("--repeats", type=positive_int, default=3)
+    bq.add_argument("--seed", type=nonneg_int, default=0)
     bq.add_argument("--preset", choices=["paper", "signed"], default="paper")
     bq.set_defaults(func=cmd_bench_qlearn)
     ba = bench.add_parser("ann", help="ANN inference per step against the env step")
-    ba.add_argument("--steps", type=int, default=20_000)
-    ba.add_argument("--repeats", type=int, default=3)
-    ba.add_argument("--seed", type=int, default=0)
+    ba.add_argument("--steps", type=positive_int, default=20_000)
+    ba.add_argument("--repeats", type=positive_int, default=3)
+    ba.add_argument("--seed", type=nonneg_int, default=0)
     ba.set_defaults(func=cmd_bench_ann)
     bp = bench.add_parser("planner", help="planner time and memory against the number of obstacles")
-    bp.add_argument("--sizes", type=int, nargs="+", default=[15, 100, 500, 2000], metavar="N",
+    bp.add_argument("--sizes", type=positive_int, nargs="+", default=[15, 100, 500, 2000], metavar="N",
                     help="obstacle counts, each on a 100 x 100 m world (default: 15 100 500 2000)")
-    bp.add_argument("--repeats", type=int, default=3)
-    bp.add_argument("--seed", type=int, default=0)
+    bp.add_argument("--repeats", type=positive_int, default=3)
+    bp.add_argument("--seed", type=nonneg_int, default=0)
     bp.set_defaults(func=cmd_bench_planner)
 
     ev = sub.add_parser("evaluate", help="evaluate the methods on any world files")
@@ -408,6 +495,18 @@ def build_parser() -> argparse.ArgumentParser:
     pa.add_argument("--out", default="params.yaml")
     pa.add_argument("--check", action="store_true", help="exit 1 if the file differs from a fresh composition")
     pa.set_defaults(func=cmd_params)
+
+    ca = sub.add_parser("cache", help="check and trim a sweep's stage cache").add_subparsers(dest="sub", required=True)
+    cv = ca.add_parser("verify", help="check every entry against its checksums (exit 1 if one is bad)")
+    cv.add_argument("dir", help="the stage cache folder (sweep.cache, e.g. multirun/stage_cache)")
+    cv.add_argument("--drop", action="store_true", help="remove the bad entries (a job recomputes them)")
+    cv.set_defaults(func=cmd_cache_verify)
+    cp = ca.add_parser("prune", help="remove entries unused for a while, or the oldest beyond a size")
+    cp.add_argument("dir", help="the stage cache folder")
+    cp.add_argument("--unused-days", type=nonneg_float, help="remove entries not used for this many days")
+    cp.add_argument("--max-size", type=nonneg_float, metavar="GB",
+                    help="then remove the least recently used entries until the cache holds at most this")
+    cp.set_defaults(func=cmd_cache_prune)
     return p
 
 
@@ -430,6 +529,11 @@ def main(argv: list[str] | None = None) -> int:
         if os.environ.get("HYDRA_FULL_ERROR") == "1":  # the traceback, as Hydra's entries show it
             raise
         print(f"{'config error' if isinstance(exc, ConfigError) else 'error'}: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # the file system refused a write (read-only, full, no permission)
+        if exc.filename is None:
+            raise
+        print(f"error: {exc.filename}: {exc.strerror}", file=sys.stderr)
         return 2
 
 

@@ -154,6 +154,15 @@ def to_dict(obj: Any) -> Any:
     return obj
 
 
+def omegaconf_message(exc: Exception) -> str:
+    """A Hydra or OmegaConf error in one line, the key first where it names one
+    (``ann.a: Recursive interpolation detected``)."""
+    key = getattr(exc, "full_key", None)
+    text = " ".join(str(getattr(exc, "msg", None) or exc).split())
+    text = text.split(" full_key:")[0]
+    return f"{key}: {text}"[:300] if key else text[:300]
+
+
 def load_params(path: str | Path = "params.yaml") -> dict[str, Any]:
     """Read DVC's ``params.yaml`` (composed from ``conf/``) into a plain dict."""
     path = Path(path)

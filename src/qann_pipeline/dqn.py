@@ -13,6 +13,9 @@ torch state_dict, ``weights_only=True``) into a Q-network built from that JSON.
 from __future__ import annotations
 
 import io
+import json
+import math
+import pickle
 import re
 import tempfile
 import time
@@ -30,6 +33,7 @@ from .controllers import Controller
 from .envs.config import N_MOTION_ACTIONS
 from .errors import MissingInputError, QannError
 from .observation import N_OBS, obs_bounds, scale
+from .core.safezip import UNPICKLE_ERRORS, ZIP_ERRORS, ZipLimits, open_model_zip, read_member, reason, short
 from .reproducible import deterministic_torch
 from .worlds import task_cycle
 
@@ -63,6 +67,13 @@ class DQNConfig:
             require(k in allowed, f"{prefix}.hyperparams.{k}", f"not a DQN hyperparameter we pass (allowed: {sorted(allowed)})")
         pk = self.hyperparams.get("policy_kwargs", {}) or {}
         require(set(pk) <= {"net_arch"}, f"{prefix}.hyperparams.policy_kwargs", "only net_arch is supported")
+        arch, key = pk.get("net_arch", [64, 64]), f"{prefix}.hyperparams.policy_kwargs.net_arch"
+        # what load_policy accepts, so that no config trains a file the loader then refuses
+        require(isinstance(arch, (list, tuple)) and 1 <= len(arch) <= MAX_LAYERS
+                and all(type(u) is int and 1 <= u <= MAX_WIDTH for u in arch), key,
+                f"must be 1 to {MAX_LAYERS} integers in [1, {MAX_WIDTH}], got {str(arch)[:60]}")
+        require(n_params(list(arch)) <= MAX_PARAMS, key,
+                f"{n_params(list(arch)):,} parameters, over the limit of {MAX_PARAMS:,}")
 
 
 def net_arch(cfg: DQNConfig) -> list[int]:
@@ -158,6 +169,7 @@ def train_dqn(worlds, env_cfg, reward_cfg, cfg: DQNConfig, progress: bool = Fals
 
 
 META_NAME = "qann_meta.json"
+META_FORMAT = "qann-dqn/1"
 
 
 # SB3 stores these for resuming training; they hold wall-clock times (the Monitor's episode
@@ -172,8 +184,6 @@ def save_dqn(model, path: str | Path, input_low, input_high, arch: list[int]) ->
     """SB3's zip, plus ``qann_meta.json`` inside it: the input scaling and the network shape, so
     that :func:`load_policy` rebuilds the Q-network without unpickling anything. Written with
     fixed member timestamps and without SB3's wall-clock fields, so it is reproducible."""
-    import json
-
     from .io import atomic_write_bytes
 
     raw = io.BytesIO()
@@ -185,7 +195,7 @@ def save_dqn(model, path: str | Path, input_low, input_high, arch: list[int]) ->
         # reads the ":serialized:" entries), and dropped so that the bytes do not vary.
         members = [(i.filename, ADDRESS.sub(b"", src.read(i)) if i.filename == "data" else src.read(i))
                    for i in src.infolist()]
-        members.append((META_NAME, json.dumps({"format": "qann-dqn/1", "input_low": list(map(float, input_low)),
+        members.append((META_NAME, json.dumps({"format": META_FORMAT, "input_low": list(map(float, input_low)),
                                                "input_high": list(map(float, input_high)),
                                                "net_arch": list(arch)}).encode()))
         for name, data in members:
@@ -197,47 +207,175 @@ class DQNFileError(QannError, ValueError):
     """A DQN zip is truncated, altered or does not match the configured network."""
 
 
-def load_policy(path: str | Path):
-    """The trained Q-network and its input bounds from the zip, reading only ``policy.pth``
-    (a torch state_dict, ``weights_only=True``) and ``qann_meta.json``; SB3's ``DQN.load`` would
-    unpickle the zip's ``data``."""
-    import json
-    import pickle
+MAX_LAYERS = 8  # hidden layers a DQN file's net_arch may declare
+MAX_WIDTH = 4096  # units per hidden layer
+MAX_PARAMS = 2_000_000  # weights and biases of one Q-network (the project's [64, 64]: 5,060)
+MAX_META = 1 << 16  # [bytes] qann_meta.json (the project's: about 200)
+PTH_OVERHEAD = 1 << 16  # [bytes] a torch file's pickle, record headers and alignment beside its tensors
 
-    import torch
+
+def n_params(arch: list[int]) -> int:
+    """Weights and biases of the 10-...-4 Q-network of hidden sizes ``arch``."""
+    dims = [N_OBS, *arch, N_MOTION_ACTIONS]
+    return sum(i * o + o for i, o in zip(dims, dims[1:]))
+
+
+def policy_bytes(params: int) -> int:
+    """[bytes] The most a ``policy.pth`` of two such networks (q_net, q_net_target) may hold: 8
+    bytes a parameter (float64; SB3 saves float32) plus :data:`PTH_OVERHEAD`."""
+    return 2 * params * 8 + PTH_OVERHEAD
+
+
+# The zip: SB3's 6 members and ours; policy.optimizer.pth (Adam's two moments of q_net) is as large as
+# policy.pth, and the rest (SB3's ``data`` JSON, versions) a few KB. Every member is checked against
+# the largest architecture allowed; policy.pth then against the one qann_meta.json declares.
+DQN_LIMITS = ZipLimits(members=64, member=policy_bytes(MAX_PARAMS), total=4 * policy_bytes(MAX_PARAMS) + (1 << 20),
+                       why=f" (the largest net_arch a DQN file may declare: {MAX_PARAMS:,} parameters)")
+# policy.pth, itself torch's zip: 2 networks x 2 tensors a layer, plus 6 records
+POLICY_MEMBERS = 2 * 2 * (MAX_LAYERS + 1) + 6
+
+
+def load_policy(path: str | Path):
+    """The trained Q-network and its input bounds from the zip, reading only ``qann_meta.json``
+    and ``policy.pth`` (a torch state_dict, ``weights_only=True``); SB3's ``DQN.load`` would
+    unpickle the zip's ``data``. Each is read only once its declared size is within bounds: the
+    zip's directory and members within :data:`DQN_LIMITS`, the JSON (checked field by field) at
+    most :data:`MAX_META` bytes, ``policy.pth`` at most the size of the architecture it declares;
+    its tensors' shapes are checked against that architecture before the policy is built. Any
+    problem is a :class:`DQNFileError` naming the file and the field or limit."""
     from stable_baselines3.dqn.policies import DQNPolicy
 
     path = Path(path)
     if not path.is_file():
         raise MissingInputError(path, "no such DQN model file")
+    where = str(path)
     try:
-        with zipfile.ZipFile(path) as zf:
-            blob = zf.read("policy.pth")
-            meta = json.loads(zf.read(META_NAME))
-        state = torch.load(io.BytesIO(blob), map_location="cpu", weights_only=True)
+        with open_model_zip(path, where, DQN_LIMITS, DQNFileError) as zf:
+            arch, low, high = _read_meta(path, read_member(zf, META_NAME, MAX_META, where, DQNFileError))
+            params = n_params(arch)
+            limit = policy_bytes(params)
+            blob = read_member(zf, "policy.pth", limit, where, DQNFileError,
+                               f" for net_arch {arch} (2 x {params:,} parameters x 8 bytes + {PTH_OVERHEAD:,})")
+        state = _read_state(path, blob, limit)
+    except KeyError as exc:  # a member is missing
+        raise DQNFileError(f"{path}: not a DQN zip saved by this project ({str(exc.args[0])[:100]})") from None
+    except ZIP_ERRORS as exc:
+        raise DQNFileError(f"{path}: unreadable DQN model file, truncated or altered ({reason(exc)})") from None
+    _check_state(path, state, arch)
+    policy = DQNPolicy(spaces.Box(0.0, 1.0, shape=(N_OBS,), dtype=np.float32), spaces.Discrete(N_MOTION_ACTIONS),
+                       lr_schedule=lambda _: 0.0, net_arch=arch)
+    policy.load_state_dict(state)
+    policy.set_training_mode(False)
+    return policy, low, high
+
+
+def _no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    """``json.loads``'s object hook: a key given twice is an error (json would keep the last)."""
+    out = {}
+    for k, v in pairs:
+        if k in out:
+            raise ValueError(f"duplicate key {short(k)}")
+        out[k] = v
+    return out
+
+
+def _read_meta(path: Path, raw: bytes) -> tuple[list[int], list[float], list[float]]:
+    """(net_arch, input_low, input_high) of ``qann_meta.json``, every field checked: its format,
+    1 to :data:`MAX_WIDTH` units in at most :data:`MAX_LAYERS` layers and :data:`MAX_PARAMS`
+    parameters, and 10 finite bounds a side with high > low (the input scaling divides by
+    high - low)."""
+    where = f"{path}: {META_NAME}"
+    try:
+        meta = json.loads(raw, object_pairs_hook=_no_duplicates)
+    except (ValueError, RecursionError) as exc:  # not JSON, not UTF-8, a 5000-digit number, nested too deep
+        raise DQNFileError(f"{where}: not valid JSON ({reason(exc)})") from None
+    if not isinstance(meta, dict):
+        raise DQNFileError(f"{where}: must be a JSON object, got {type(meta).__name__}")
+    if meta.get("format") != META_FORMAT:
+        raise DQNFileError(f"{where}: format is {short(meta.get('format'))}, expected {META_FORMAT!r}")
+    arch = meta.get("net_arch")
+    if not isinstance(arch, list) or len(arch) > MAX_LAYERS:
+        raise DQNFileError(f"{where}: net_arch must be a list of at most {MAX_LAYERS} layer sizes, got {short(arch)}")
+    for k, units in enumerate(arch):
+        if type(units) is not int or not 1 <= units <= MAX_WIDTH:
+            raise DQNFileError(f"{where}: net_arch[{k}] is {short(units)}, expected an integer in [1, {MAX_WIDTH}]")
+    params = n_params(arch)
+    if params > MAX_PARAMS:
+        raise DQNFileError(f"{where}: net_arch {arch} has {params:,} parameters, over the limit of {MAX_PARAMS:,}")
+    low, high = (_bounds(where, meta.get(key), key) for key in ("input_low", "input_high"))
+    for i in range(N_OBS):
+        if not (high[i] > low[i] and math.isfinite(high[i] - low[i])):
+            raise DQNFileError(f"{where}: input_high[{i}] = {high[i]:g} is not above input_low[{i}] = {low[i]:g}: "
+                               "the input scaling divides by their difference")
+    return arch, low, high
+
+
+def _bounds(where: str, values, key: str) -> list[float]:
+    """An input bound: a list of :data:`N_OBS` finite numbers."""
+    if not isinstance(values, list) or len(values) != N_OBS:
+        raise DQNFileError(f"{where}: {key} must be a list of {N_OBS} numbers, got {short(values)}")
+    for i, v in enumerate(values):
+        if not _finite(v):
+            raise DQNFileError(f"{where}: {key}[{i}] is {short(v)}, expected a finite number")
+    return [float(v) for v in values]
+
+
+def _finite(value) -> bool:
+    """A JSON number that a float holds finite (not a bool, not an integer of 400 digits)."""
+    try:
+        return type(value) in (int, float) and math.isfinite(value)
+    except OverflowError:  # an integer beyond a float's range
+        return False
+
+
+def _read_state(path: Path, blob: bytes, limit: int) -> dict:
+    """``policy.pth``'s state dict: torch's zip, its declared sizes within ``limit`` [bytes] and
+    every record's CRC good, before torch reads it with ``weights_only=True``."""
+    import torch
+
+    where = f"{path}: policy.pth"
+    if blob[:2] != b"PK":  # torch's legacy format or another file: only a zip's sizes can be checked first
+        raise DQNFileError(f"{where}: not a zip archive (torch's format), so it is never unpickled")
+    with open_model_zip(blob, where, ZipLimits(POLICY_MEMBERS, limit, limit), DQNFileError) as zf:
+        for info in zf.infolist():  # torch's reader does not check the CRCs: zipfile does, on reading
+            zf.read(info)
+    try:
+        return torch.load(io.BytesIO(blob), map_location="cpu", weights_only=True)
     except pickle.UnpicklingError:
         raise DQNFileError(f"{path}: not a DQN saved by this project: its policy.pth holds pickled objects other "
                            "than weights, which are never unpickled") from None
-    except KeyError as exc:  # a member is missing
-        raise DQNFileError(f"{path}: not a DQN zip saved by this project ({exc.args[0]})") from None
-    except (zipfile.BadZipFile, json.JSONDecodeError, RuntimeError, EOFError, OSError, ValueError) as exc:
-        raise DQNFileError(f"{path}: unreadable DQN model file, truncated or altered ({type(exc).__name__}: "
-                           f"{str(exc).splitlines()[0][:200] if str(exc) else ''})") from None
-    try:
-        arch = [int(n) for n in meta["net_arch"]]
-        low, high = [float(v) for v in meta["input_low"]], [float(v) for v in meta["input_high"]]
-    except (KeyError, TypeError, ValueError) as exc:
-        raise DQNFileError(f"{path}: {META_NAME} is malformed ({type(exc).__name__}: {exc})") from None
-    if len(low) != N_OBS or len(high) != N_OBS:
-        raise DQNFileError(f"{path}: {META_NAME}: input bounds must have {N_OBS} values")
-    policy = DQNPolicy(spaces.Box(0.0, 1.0, shape=(N_OBS,), dtype=np.float32), spaces.Discrete(N_MOTION_ACTIONS),
-                       lr_schedule=lambda _: 0.0, net_arch=arch)
-    try:
-        policy.load_state_dict(state)
-    except (RuntimeError, KeyError, TypeError) as exc:
-        raise DQNFileError(f"{path}: policy.pth does not match net_arch {arch} ({type(exc).__name__})") from None
-    policy.set_training_mode(False)
-    return policy, low, high
+    except UNPICKLE_ERRORS as exc:
+        raise DQNFileError(f"{where}: unreadable, truncated or altered ({reason(exc)})") from None
+
+
+def _check_state(path: Path, state, arch: list[int]) -> None:
+    """``state`` against the state dict of ``DQNPolicy(net_arch=arch)``: q_net and q_net_target,
+    each SB3's ``nn.Sequential`` of Linear layers (at 0, 2, 4 ...) and ReLUs; finite float tensors."""
+    import torch
+
+    where = f"{path}: policy.pth"
+    if not isinstance(state, dict):
+        raise DQNFileError(f"{where}: not a state dict ({type(state).__name__})")
+    dims = [N_OBS, *arch, N_MOTION_ACTIONS]
+    expected = {}
+    for net in ("q_net", "q_net_target"):
+        for k, (n_in, n_out) in enumerate(zip(dims, dims[1:])):
+            expected[f"{net}.q_net.{2 * k}.weight"] = (n_out, n_in)
+            expected[f"{net}.q_net.{2 * k}.bias"] = (n_out,)
+    missing, extra = sorted(set(expected) - set(state), key=str), sorted(set(state) - set(expected), key=str)
+    if missing or extra:
+        raise DQNFileError(f"{where}: does not match net_arch {arch}: lacks {short(missing)}, has unknown "
+                           f"{short(extra)}")
+    for key, shape in expected.items():
+        v = state[key]
+        if not (isinstance(v, torch.Tensor) and v.layout == torch.strided and v.is_floating_point()):
+            raise DQNFileError(f"{where}: {key} is not a float tensor")
+        if tuple(v.shape) != shape:
+            raise DQNFileError(f"{where}: {key} has shape {tuple(v.shape)}, expected {shape} for net_arch {arch}")
+        bad = (~torch.isfinite(v)).nonzero()
+        if len(bad):
+            raise DQNFileError(f"{where}: {key}[{', '.join(map(str, bad[0].tolist()))}] holds non-finite values "
+                               f"({float(v[tuple(bad[0])]):g})")
 
 
 class DQNController(Controller):

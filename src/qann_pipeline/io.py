@@ -17,6 +17,9 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+from .core.lifeline import check_parent
+from .errors import QannError
+
 
 def _umask() -> int:
     mask = os.umask(0)
@@ -32,6 +35,7 @@ def _finish(tmp: str | Path, path: Path, mode: int = 0o666) -> None:
         os.fsync(fd)
     finally:
         os.close(fd)
+    check_parent()  # a worker whose stage was killed publishes nothing
     os.replace(tmp, path)
 
 
@@ -103,6 +107,7 @@ def atomic_write_dir(path: str | Path, fill: Callable[[Path], None]) -> None:
     try:
         fill(tmp)
         os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp makes it 0700
+        check_parent()
         old = None
         if path.exists():
             old = path.with_name(f".{path.name}.old.{os.getpid()}")
@@ -133,3 +138,33 @@ def atomic_save_npz(path: str | Path, **arrays) -> None:
                 info.compress_type = zipfile.ZIP_DEFLATED
                 with zf.open(info, "w", force_zip64=True) as fh:
                     np.lib.format.write_array(fh, arr, allow_pickle=False)
+
+
+class OutputError(QannError):
+    """An output folder that cannot be written."""
+
+
+def check_writable(folder: str | Path, probe_bytes: int = 1 << 20) -> None:
+    """Write (then remove) a ``probe_bytes`` file in ``folder``, so that a read-only, full or
+    forbidden file system is one line before the work, not a traceback after it. Folders made for
+    the probe are removed again: a run that fails later leaves no empty output folder behind."""
+    folder = Path(folder)
+    made = []
+    try:
+        for parent in [*reversed(folder.parents), folder]:
+            if not parent.exists():
+                parent.mkdir()
+                made.append(parent)
+        fd, tmp = tempfile.mkstemp(dir=folder, prefix=".qann-probe.")
+        try:
+            with os.fdopen(fd, "wb") as fh:
+                fh.write(b"\0" * probe_bytes)
+                fh.flush()
+                os.fsync(fh.fileno())
+        finally:
+            Path(tmp).unlink(missing_ok=True)
+    except OSError as exc:
+        raise OutputError(f"{folder}: cannot write here ({exc.strerror or type(exc).__name__})") from None
+    finally:
+        for d in reversed(made):
+            d.rmdir()

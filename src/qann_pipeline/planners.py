@@ -48,6 +48,8 @@ import numba
 import numpy as np
 
 from . import geometry
+from .errors import QannError
+from .worlds.model import check_robot_radius
 
 MAX_STEP = math.pi / 8  # [rad] largest turn of one tangent piece around a corner
 MAX_SLACK = 0.01  # [m] largest bulge of the polygon beyond the exact rounded corner
@@ -287,21 +289,70 @@ def _astar(X, Y, PX, PY, QX, QY, h, nx, ny, cstart, citems, bbox,
 # -- the planner ---------------------------------------------------------------------------------
 
 
+def _world_size(world) -> tuple[float, float]:
+    """The world's width and height [m], refused unless finite and > 0: NaN or inf would reach
+    the kernels' cell arithmetic (an out-of-bounds index). A world read from a file has passed
+    this already; this guards one built in Python."""
+    width, height = (float(v) for v in world.size)
+    if not all(math.isfinite(v) and v > 0 for v in (width, height)):
+        raise QannError(f"world size: must be finite and > 0 [m], got {[width, height]}")
+    return width, height
+
+
+def _bounds(ob, k: int) -> tuple[float, float, float, float]:
+    """Obstacle ``k``'s bounding box [m], refused unless the numbers that define it (a rect's
+    angle among them) are finite (see :func:`_world_size`)."""
+    if ob.type == "circle":
+        numbers = [*ob.center, ob.radius]
+    elif ob.type == "rect":
+        numbers = [*ob.center, *ob.size, ob.angle]
+    else:
+        numbers = [v for p in ob.points for v in p]
+    if not all(math.isfinite(v) for v in numbers):
+        raise QannError(f"world obstacles[{k}]: a number of the {ob.type} is not finite")
+    if ob.type == "circle":
+        (cx, cy), rad = ob.center, ob.radius
+        return (cx - rad, cy - rad, cx + rad, cy + rad)
+    v = ob.vertices()
+    return (*v.min(axis=0).tolist(), *v.max(axis=0).tolist())
+
+
+def _meets(ob, k: int, width: float, height: float, margin: float) -> bool:
+    """Whether obstacle ``k``'s bounding box meets the world [0, width] x [0, height] grown by
+    ``margin`` [m]."""
+    x0, y0, x1, y1 = _bounds(ob, k)
+    return x0 <= width + margin and y0 <= height + margin and x1 >= -margin and y1 >= -margin
+
+
+def _inflate(ob, k: int, r: float, max_step: float, max_slack: float) -> np.ndarray:
+    """Obstacle ``k`` grown by the robot radius ``r`` [m] into a convex polygon; refused unless it
+    keeps an area (a rect whose corners coincide in floating point leaves no polygon)."""
+    if ob.type == "circle":
+        poly = geometry.inflate_circle(ob.center, ob.radius + r, max_step, max_slack)
+    else:
+        poly = geometry.inflate_polygon(ob.vertices(), r, max_step, max_slack)
+    if poly.ndim != 2 or len(poly) < 3 or not np.all(np.isfinite(poly)):
+        raise QannError(f"world obstacles[{k}]: the {ob.type} is no shape of positive size")
+    return poly
+
+
 class VisibilityGraphPlanner:
-    """Build once per world and robot radius; query :meth:`plan` for any start and goal."""
+    """Build once per world and robot radius; query :meth:`plan` for any start and goal. A
+    radius that is not finite and > 0, or a world with a number that is not finite, is refused
+    in one line (a :class:`~.errors.QannError`): the kernels index their grid by coordinates,
+    and NaN there is an out-of-bounds write."""
 
     def __init__(self, world, robot_radius: float, max_step: float = MAX_STEP,
                  max_slack: float = MAX_SLACK):
-        self.robot_radius = float(robot_radius)
-        width, height = world.size
-        r = self.robot_radius
+        self.robot_radius = r = check_robot_radius(robot_radius)
+        width, height = _world_size(world)
         self.box = (r, r, width - r, height - r)  # free box for the robot's centre
-        polys = []
-        for ob in world.obstacles:
-            if ob.type == "circle":
-                polys.append(geometry.inflate_circle(ob.center, ob.radius + r, max_step, max_slack))
-            else:
-                polys.append(geometry.inflate_polygon(ob.vertices(), r, max_step, max_slack))
+        # Only obstacles that meet the world can meet the free box (an inflated polygon lies
+        # within r + max_slack of its obstacle), and a robot that fits nowhere needs none:
+        # inflating the others would only cost vertices (a huge radius makes millions).
+        fits = 2 * r <= min(width, height) + 2e-9
+        near = [(k, ob) for k, ob in enumerate(world.obstacles) if _meets(ob, k, width, height, 2 * max_slack)]
+        polys = [_inflate(ob, k, r, max_step, max_slack) for k, ob in near] if fits else []
         self.polygons = polys
         sizes = np.array([len(p) for p in polys], dtype=np.int64)
         self._pstart = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
@@ -360,7 +411,11 @@ class VisibilityGraphPlanner:
         owner = np.repeat(np.arange(len(self.polygons)), [len(p) for p in self.polygons])
         prev = np.concatenate([np.roll(p, 1, axis=0) for p in self.polygons]) if self.polygons else flat
         nxt = np.concatenate([np.roll(p, -1, axis=0) for p in self.polygons]) if self.polygons else flat
-        keep = self._in_box(flat) & ~self._inside_any(flat, skip=owner) if len(flat) else np.zeros(0, bool)
+        # Only the vertices in the box can be path vertices: test those alone against the other
+        # polygons (obstacles far outside the world have many vertices, none of them useful).
+        keep = self._in_box(flat)
+        if keep.any():
+            keep[keep] = ~self._inside_any(flat[keep], skip=owner[keep])
         self.vertices = flat[keep]
         self._owner = owner[keep].astype(np.int64)
         self._prev = prev[keep]

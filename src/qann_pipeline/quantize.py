@@ -21,6 +21,7 @@ import numpy as np
 from .config import require
 
 VARIABLES = tuple(f"sonar{i}" for i in range(8)) + ("goal_distance", "goal_bearing")
+MAX_STATES = 1_000_000  # a table's states (the finest preset, fine: 183,708); the Q-table loader's limit too
 
 
 @dataclass(frozen=True)
@@ -42,6 +43,8 @@ class QuantizationConfig:
         edges_ok(self.goal_distance_edges, "goal_distance_edges", 0.0, math.inf)
         lo = -math.pi if self.bearing_signed else 0.0
         edges_ok(self.bearing_edges, "bearing_edges", lo, math.pi)
+        n = (len(self.sonar_edges) + 1) ** 8 * (len(self.goal_distance_edges) + 1) * (len(self.bearing_edges) + 1)
+        require(n <= MAX_STATES, prefix, f"{n:,} states, over the limit of {MAX_STATES:,} (a table the loader refuses)")
 
 
 class Quantizer:

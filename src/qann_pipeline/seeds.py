@@ -35,7 +35,8 @@ def jobs_of(cfg: Any) -> int:
 
 def per_seed(fn: Callable[[int], Any], seeds: Sequence[int], jobs: int, desc: str = "", progress: bool = False) -> list:
     """``[fn(s) for s in seeds]``, on ``min(jobs, len(seeds))`` worker processes (a line per
-    finished seed when ``progress``)."""
+    finished seed when ``progress``). The workers die with this process
+    (:mod:`qann_pipeline.core.lifeline`): a killed stage leaves none behind to write outputs."""
     n = min(jobs, len(seeds))
     if n <= 1:
         out = []
@@ -44,6 +45,12 @@ def per_seed(fn: Callable[[int], Any], seeds: Sequence[int], jobs: int, desc: st
             if progress:
                 print(f"{desc}: seed {s} done", flush=True)
         return out
+    import os
+
     from joblib import Parallel, delayed
 
-    return Parallel(n_jobs=n, backend="loky", verbose=10 if progress else 0)(delayed(fn)(s) for s in seeds)
+    from .core.lifeline import in_worker
+
+    parent = os.getpid()
+    return Parallel(n_jobs=n, backend="loky", verbose=10 if progress else 0)(
+        delayed(in_worker)(fn, s, parent) for s in seeds)

@@ -7,7 +7,9 @@ reads, as dvc.yaml declares it (the stage's ``params``, its source files, and th
 stages whose outputs it depends on), and copies a stage's outputs from
 the cache where another job (of this sweep or an earlier one) already computed them under the
 same key, instead of running it again. An entry is written atomically (a folder renamed into
-place) under a lock, so two jobs that need the same key at once compute it once.
+place) under a lock, so two jobs that need the same key at once compute it once; its record,
+written last, holds every file's SHA-256, checked before the files are used (a damaged entry is
+dropped and recomputed).
 
 ``sweep.objective`` is the figure a job returns to the sweeper (Optuna maximises it).
 """
@@ -20,7 +22,6 @@ import json
 import os
 import re
 import shutil
-import tempfile
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -31,7 +32,7 @@ from .config import ConfigError
 PACKAGE = Path(__file__).resolve().parent
 DVC_YAML = PACKAGE.parents[1] / "dvc.yaml"
 OBJECTIVE_METRICS = ("success_rate", "spl", "collision_rate", "path_ratio")
-CACHE_FORMAT = 2  # of an entry (2: every file a stage writes, plots and metrics included)
+CACHE_FORMAT = 3  # of an entry (2: every file a stage writes, plots and metrics included; 3: checksums)
 
 
 @dataclass(frozen=True)
@@ -152,19 +153,6 @@ def stage_outs(cfg: dict[str, Any], stage: str) -> list[str]:
 # -- the cache --------------------------------------------------------------------------------
 
 
-@contextlib.contextmanager
-def _locked(lock: Path):
-    import fcntl
-
-    lock.parent.mkdir(parents=True, exist_ok=True)
-    with open(lock, "a") as fh:
-        fcntl.flock(fh, fcntl.LOCK_EX)
-        try:
-            yield
-        finally:
-            fcntl.flock(fh, fcntl.LOCK_UN)
-
-
 def _copy(src: Path, dst: Path) -> None:
     if src.is_dir():
         shutil.copytree(src, dst, dirs_exist_ok=True)
@@ -173,9 +161,34 @@ def _copy(src: Path, dst: Path) -> None:
         shutil.copy2(src, dst)
 
 
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def _manifest(folder: Path) -> dict[str, dict[str, Any]]:
+    """Every file under ``folder``: its relative path -> size [bytes] and SHA-256."""
+    if not folder.is_dir():
+        return {}
+    return {f.relative_to(folder).as_posix(): {"size": f.stat().st_size, "sha256": _sha256(f)}
+            for f in sorted(folder.rglob("*")) if f.is_file()}
+
+
+class CorruptEntry(Exception):
+    """A cache entry whose record is missing, unreadable or does not match its files."""
+
+
 class StageCache:
-    """Outputs of stages by key, under ``root``/<stage>/<key>/ (the outputs at their relative
-    paths, and ``entry.json``: the stage's metrics)."""
+    """Outputs of stages by key, under ``root``/<stage>/<key>/: the outputs at their relative paths
+    under ``outs/``, and ``entry.json``, written last: the stage's metrics and the size and SHA-256
+    of every file under ``outs/``. An entry is built in a temporary folder and renamed into place,
+    so a folder without a readable ``entry.json`` is not an entry; before its files are used they
+    are checked against the record, and a bad entry (a truncated file, an edited one, a file
+    missing or added, a damaged record) is dropped with one line saying so and the stage runs
+    again. ``qann cache verify`` and ``qann cache prune`` keep a cache in check."""
 
     def __init__(self, root: str | Path):
         self.root = Path(root)
@@ -183,17 +196,66 @@ class StageCache:
     def entry(self, stage: str, key: str) -> Path:
         return self.root / stage / key
 
+    def lock(self, stage: str, key: str) -> Path:
+        return self.root / stage / f"{key}.lock"
+
     @contextlib.contextmanager
     def hold(self, stage: str, key: str):
         """The lock of one entry: a second job that needs it waits, then finds it filled."""
-        with _locked(self.root / stage / f"{key}.lock"):
+        from .core.locks import waiting
+
+        with waiting(self.lock(stage, key)):
             yield
 
-    def restore(self, stage: str, key: str, outs: list[str], job_root: Path) -> dict | None:
-        """Copy a filled entry's outputs into ``job_root`` and return its metrics; None if empty."""
-        entry = self.entry(stage, key)
+    @staticmethod
+    def check(entry: Path) -> dict:
+        """An entry's record, after its files are checked against it; :class:`CorruptEntry` naming
+        the first problem otherwise."""
         meta = entry / "entry.json"
-        if not meta.is_file():
+        try:
+            record = json.loads(meta.read_text(encoding="utf-8"))
+        except FileNotFoundError:
+            raise CorruptEntry("entry.json: missing (an unfinished entry)") from None
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+            raise CorruptEntry(f"entry.json: unreadable ({type(exc).__name__})") from None
+        if (not isinstance(record, dict) or record.get("format") != CACHE_FORMAT
+                or not isinstance(record.get("metrics"), dict) or not isinstance(record.get("files"), dict)):
+            raise CorruptEntry("entry.json: not a record of this cache format")
+        found = _manifest(entry / "outs")
+        for rel, want in record["files"].items():
+            got = found.get(rel)
+            if got is None:
+                raise CorruptEntry(f"outs/{rel}: missing")
+            if got != want:
+                raise CorruptEntry(f"outs/{rel}: {got['size']} bytes, SHA-256 {got['sha256'][:12]}..., recorded "
+                                   f"{want.get('size')} bytes, {str(want.get('sha256'))[:12]}...")
+        extra = sorted(set(found) - set(record["files"]))
+        if extra:
+            raise CorruptEntry(f"outs/{extra[0]}: not in the record")
+        return record
+
+    def drop(self, entry: Path) -> None:
+        """Remove an entry (renamed aside first, so that no reader finds half of it)."""
+        if entry.exists():
+            aside = entry.with_name(f".{entry.name}.dropped.{os.getpid()}")
+            os.replace(entry, aside)
+            shutil.rmtree(aside, ignore_errors=True)
+
+    def restore(self, stage: str, key: str, outs: list[str], job_root: Path) -> dict | None:
+        """Copy a filled entry's outputs into ``job_root`` and return its metrics; None if there is
+        no entry, or if the entry was bad (dropped, with one line on stderr: the caller recomputes).
+        Call it holding the entry's lock (:meth:`hold`)."""
+        import sys
+
+        entry = self.entry(stage, key)
+        if not entry.exists():
+            return None
+        try:
+            record = self.check(entry)
+        except CorruptEntry as exc:
+            print(f"[{job_root}] {stage}: the stage cache's entry {entry} is damaged ({exc}): dropped, "
+                  "the stage runs again", file=sys.stderr, flush=True)
+            self.drop(entry)
             return None
         for rel in outs:
             src = entry / "outs" / rel
@@ -202,28 +264,105 @@ class StageCache:
                 if dst.is_dir():
                     shutil.rmtree(dst)
                 _copy(src, dst)
-        return json.loads(meta.read_text())["metrics"]
+        os.utime(entry / "entry.json")  # the entry's last use, for `qann cache prune --unused-days`
+        return record["metrics"]
 
     def store(self, stage: str, key: str, outs: list[str], job_root: Path, metrics: dict) -> None:
-        """Copy a stage's outputs from ``job_root`` into a new entry (renamed into place)."""
+        """Copy a stage's outputs from ``job_root`` into a new entry (renamed into place): the files
+        first, then their record, fsynced, then the rename."""
+        from .io import atomic_write_dir, atomic_write_text
+
         entry = self.entry(stage, key)
         if (entry / "entry.json").is_file():
             return
-        entry.parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=f".{key}.", dir=entry.parent))
-        try:
+
+        def fill(tmp: Path) -> None:
             for rel in outs:
                 src = job_root / rel
                 if src.exists():
                     _copy(src, tmp / "outs" / rel)
-            (tmp / "entry.json").write_text(json.dumps({"stage": stage, "key": key, "job": str(job_root),
-                                                        "metrics": metrics}, default=str))
-            if entry.exists():
-                shutil.rmtree(entry)
-            os.replace(tmp, entry)
-        finally:
-            if tmp.exists():
-                shutil.rmtree(tmp, ignore_errors=True)
+            record = {"format": CACHE_FORMAT, "stage": stage, "key": key, "job": str(job_root),
+                      "files": _manifest(tmp / "outs"), "metrics": metrics}
+            atomic_write_text(tmp / "entry.json", json.dumps(record, default=str))
+
+        atomic_write_dir(entry, fill)
+
+    # -- upkeep: qann cache verify / prune ------------------------------------------------------
+
+    def entries(self) -> list[tuple[str, Path]]:
+        """Every (stage, entry folder) of the cache, finished or not (temporary folders apart)."""
+        if not self.root.is_dir():
+            return []
+        return [(d.name, e) for d in sorted(self.root.iterdir()) if d.is_dir() and not d.name.startswith(".")
+                for e in sorted(d.iterdir()) if e.is_dir() and not e.name.startswith(".")]
+
+    def leftovers(self) -> list[Path]:
+        """Temporary folders that no live process is filling (a job killed while storing)."""
+        from .core.locks import is_held
+
+        out = []
+        if not self.root.is_dir():
+            return out
+        for d in sorted(self.root.iterdir()):
+            if not d.is_dir():
+                continue
+            for tmp in sorted(d.glob(".*")):
+                key = tmp.name[1:].split(".", 1)[0]
+                if tmp.is_dir() and not is_held(d / f"{key}.lock"):
+                    out.append(tmp)
+        return out
+
+    def verify(self, drop: bool = False) -> list[tuple[Path, str]]:
+        """Check every entry against its record; ``drop``: remove the bad ones (each under its lock,
+        skipping one a job holds). Returns (entry, problem) for every bad entry."""
+        bad = []
+        for stage, entry in self.entries():
+            try:
+                self.check(entry)
+            except CorruptEntry as exc:
+                bad.append((entry, str(exc)))
+                if drop:
+                    self._drop_unheld(stage, entry)
+        return bad
+
+    def _drop_unheld(self, stage: str, entry: Path) -> bool:
+        import fcntl
+
+        lock = self.lock(stage, entry.name)
+        with open(lock, "a") as fh:
+            try:
+                fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                return False  # a job is using it now
+            self.drop(entry)  # the lock file stays: a job may be waiting on it
+        return True
+
+    def prune(self, unused_days: float | None = None, max_bytes: int | None = None,
+              now: float | None = None) -> list[tuple[Path, int]]:
+        """Remove the entries not used for ``unused_days`` (the time of their last store or restore),
+        then the least recently used ones until the cache holds at most ``max_bytes``, and every
+        leftover temporary folder; an entry a job holds is kept. Returns (entry, bytes) removed."""
+        import time
+
+        now = time.time() if now is None else now
+        items = []
+        for stage, entry in self.entries():
+            meta = entry / "entry.json"
+            used = meta.stat().st_mtime if meta.is_file() else entry.stat().st_mtime
+            size = sum(f.stat().st_size for f in entry.rglob("*") if f.is_file())
+            items.append((used, stage, entry, size))
+        items.sort(key=lambda t: (t[0], str(t[2])))
+        total = sum(t[3] for t in items)
+        removed = []
+        for used, stage, entry, size in items:
+            old = unused_days is not None and now - used > unused_days * 86400.0
+            over = max_bytes is not None and total > max_bytes
+            if (old or over) and self._drop_unheld(stage, entry):
+                removed.append((entry, size))
+                total -= size
+        for tmp in self.leftovers():
+            shutil.rmtree(tmp, ignore_errors=True)
+        return removed
 
 
 def job_key(cfg: dict[str, Any], stages) -> str:

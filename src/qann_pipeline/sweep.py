@@ -17,11 +17,18 @@ failures (``HYDRA_FULL_ERROR=1`` raises instead, with the traceback). A finished
 is skipped, and stages shared between jobs come from the stage cache
 (:mod:`qann_pipeline.stagecache`).
 
+Concurrent sweeps never mix results: ``qann sweep`` holds its sweep folder (a kernel lock,
+:mod:`qann_pipeline.core.locks`) from its first batch to its end, so a second sweep on the same
+folder (a named study run twice at once, two default folders stamped in the same second) is
+refused in one line naming the folder and the holder; each job also holds its own folder. The jobs
+that run as children of ``qann sweep`` die with it (:mod:`qann_pipeline.core.lifeline`).
+
 ``qann sweep-report DIR`` (:mod:`qann_pipeline.sweep_report`) gathers a multirun's jobs.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import math
@@ -223,6 +230,33 @@ def job_summary(metrics: dict[str, Any]) -> dict[str, Any]:
 
 
 FAILURES_ENV = "QANN_SWEEP_FAILURES"  # the file a sweep's jobs name their failures in
+SWEEP_PID_ENV = "QANN_SWEEP_PID"  # the pid of the `qann sweep` process that launched the jobs
+
+
+def _resolved(cfg) -> dict[str, Any]:
+    """A job's config as plain data; an interpolation that cannot be resolved (a loop such as
+    ``ann.a=${ann.a}``) is a :class:`~qann_pipeline.config.ConfigError` naming the key."""
+    from omegaconf import OmegaConf
+    from omegaconf.errors import OmegaConfBaseException
+
+    from .config import ConfigError, omegaconf_message
+
+    try:
+        return OmegaConf.to_container(cfg, resolve=True)
+    except OmegaConfBaseException as exc:
+        raise ConfigError(omegaconf_message(exc)) from None
+
+
+def _die_with_sweep() -> None:
+    """A job that is a child of the ``qann sweep`` process (joblib's workers, submitit_local's)
+    ends when that process dies (:mod:`qann_pipeline.core.lifeline`); a job the launcher started
+    elsewhere (a SLURM node, a ray worker, or in-process) is left to its launcher: a cluster's jobs
+    outlive their submitter by design (``scancel`` stops them), and ray stops a dead driver's tasks."""
+    from .core.lifeline import watch_parent
+
+    pid = os.environ.get(SWEEP_PID_ENV, "")
+    if pid.isdigit() and int(pid) != os.getpid() and os.getppid() == int(pid):
+        watch_parent(int(pid))
 
 
 class _QuietSacct(logging.Filter):
@@ -238,6 +272,9 @@ def precheck_jobs(launcher, job_overrides, initial_job_idx: int) -> int:
     alone with the same line and its failed.json, and the others go on). Returns the number of
     bad jobs. A config that cannot be composed here is left to the job to report."""
     from omegaconf import OmegaConf
+    from omegaconf.errors import OmegaConfBaseException
+
+    from .config import omegaconf_message
 
     bad = 0
     for k, overrides in enumerate(job_overrides):
@@ -246,48 +283,105 @@ def precheck_jobs(launcher, job_overrides, initial_job_idx: int) -> int:
             data = OmegaConf.to_container(cfg, resolve=False)
             data.pop("hydra", None)
             load_config(OmegaConf.to_container(OmegaConf.create(data), resolve=True))
-        except QannError as exc:
+        except (QannError, OmegaConfBaseException) as exc:
             bad += 1
-            print(f"[job #{initial_job_idx + k}: {' '.join(overrides)}] error: {exc} "
+            text = exc if isinstance(exc, QannError) else omegaconf_message(exc)
+            print(f"[job #{initial_job_idx + k}: {' '.join(overrides)}] error: {text} "
                   "(checked before launching; the other jobs run)", file=sys.stderr, flush=True)
         except Exception:  # noqa: BLE001 - not ours to judge here; the job reports it
             continue
     return bad
 
 
+class _Refused(BaseException):
+    """A sweep refused before any job is launched. A BaseException, so that it passes Hydra's own
+    report of errors (which adds its traceback hint) and :func:`hydra_sweep` prints it in one line."""
+
+
+class _SweepFolders:
+    """The sweep folders this process launches into, each held (:func:`~.core.locks.exclusive`)
+    from its first batch until :func:`hydra_sweep` returns: a second sweep on the same folder is
+    refused at once, naming the folder and this process, instead of writing its jobs' results
+    into the folders of this one's (a lock dies with its holder, ``kill -9`` included)."""
+
+    def __init__(self):
+        self.stack = contextlib.ExitStack()
+        self.held: set[Path] = set()
+
+    def hold(self, folder: Path) -> None:
+        from .core.locks import FolderInUse, exclusive
+
+        folder = folder.resolve()
+        if folder not in self.held:
+            try:
+                self.stack.enter_context(exclusive(folder, "sweep folder"))
+            except FolderInUse as exc:
+                raise _Refused(str(exc)) from None
+            self.held.add(folder)
+
+    def release(self) -> None:
+        self.stack.close()
+        self.held.clear()
+
+
+_FOLDERS = _SweepFolders()
+
+
 class _CheckedLaunch:
-    """A launcher's ``launch`` with :func:`precheck_jobs` first; a module-level class, so that a
-    launcher that pickles itself (submitit does) can still pickle it."""
+    """A launcher's ``launch`` with :func:`precheck_jobs` first; a
+    module-level class, so that a launcher that pickles itself (submitit does) can still pickle it.
+    A first batch whose every job fails the check launches nothing: the sweep stops at once."""
 
     def __init__(self, launcher):
         self.launcher = launcher
         self.launch = type(launcher).launch  # the class's function: pickled by name, never this wrapper
 
     def __call__(self, job_overrides, initial_job_idx):
-        precheck_jobs(self.launcher, job_overrides, initial_job_idx)
+        bad = precheck_jobs(self.launcher, job_overrides, initial_job_idx)
+        if job_overrides and bad == len(job_overrides) and initial_job_idx == 0:
+            raise _Refused(f"every job of the sweep ({bad}) failed its config check: nothing was launched")
+        _no_idle_workers(self.launcher, len(job_overrides))
         return self.launch(self.launcher, job_overrides, initial_job_idx)
 
 
+def _no_idle_workers(launcher, n_jobs: int) -> None:
+    """Hydra's joblib launcher starts ``n_jobs`` workers (default: one per core) whatever the batch:
+    a worker that never runs a job never watches ``qann sweep`` (:func:`_die_with_sweep`), so it would
+    outlive a killed sweep, idle, for loky's five minutes. At most one worker per job of the batch."""
+    from collections.abc import MutableMapping
+
+    kwargs = getattr(launcher, "joblib", None)
+    if isinstance(kwargs, MutableMapping) and n_jobs > 0:
+        from joblib import effective_n_jobs
+
+        kwargs["n_jobs"] = min(effective_n_jobs(kwargs.get("n_jobs", -1)), n_jobs)
+
+
 def _checking_launchers():
-    """Hydra's launchers, each wrapped so that :func:`precheck_jobs` sees every batch first."""
+    """Hydra's sweepers and launchers, wrapped: the sweep folder is held before the sweeper writes
+    into it (its ``multirun.yaml``), and :func:`precheck_jobs` sees every batch first."""
     from contextlib import contextmanager
 
     from hydra.core.plugins import Plugins
 
     @contextmanager
     def patched():
-        original = Plugins.instantiate_launcher
+        original, original_sweeper = Plugins.instantiate_launcher, Plugins.instantiate_sweeper
 
         def instantiate(self, *args, **kwargs):
             launcher = original(self, *args, **kwargs)
             launcher.launch = _CheckedLaunch(launcher)
             return launcher
 
-        Plugins.instantiate_launcher = instantiate
+        def instantiate_sweeper(self, *, config, **kwargs):
+            _FOLDERS.hold(Path(str(config.hydra.sweep.dir)))
+            return original_sweeper(self, config=config, **kwargs)
+
+        Plugins.instantiate_launcher, Plugins.instantiate_sweeper = instantiate, instantiate_sweeper
         try:
             yield
         finally:
-            Plugins.instantiate_launcher = original
+            Plugins.instantiate_launcher, Plugins.instantiate_sweeper = original, original_sweeper
 
     return patched()
 
@@ -313,16 +407,20 @@ def hydra_sweep(argv: list[str], config_dir: str | Path = "conf") -> int:
     def _job(cfg) -> float | None:
         from hydra.core.hydra_config import HydraConfig
 
+        from .core.locks import exclusive
+
         hc = HydraConfig.get()
         out = Path(hc.runtime.output_dir)
-        data = OmegaConf.to_container(cfg, resolve=True)
-        sweep = (data.get("sweep") or {})
-        cache = sweep.get("cache")
-        if cache is not None and not Path(cache).is_absolute():
-            cache = Path(hc.runtime.cwd) / cache
-        (out / "failed.json").unlink(missing_ok=True)  # of an earlier run of this job
+        _die_with_sweep()
         try:
-            summary = run_pipeline(data, out, progress=False, cache=cache)
+            data = _resolved(cfg)
+            sweep = (data.get("sweep") or {})
+            cache = sweep.get("cache")
+            if cache is not None and not Path(cache).is_absolute():
+                cache = Path(hc.runtime.cwd) / cache
+            with exclusive(out, "job folder"):  # another sweep's job in this folder: this one fails alone
+                (out / "failed.json").unlink(missing_ok=True)  # of an earlier run of this job
+                summary = run_pipeline(data, out, progress=False, cache=cache)
         except QannError as exc:  # a bad value or input: this job fails with one line, the others go on
             if os.environ.get("HYDRA_FULL_ERROR") == "1":
                 raise
@@ -342,21 +440,27 @@ def hydra_sweep(argv: list[str], config_dir: str | Path = "conf") -> int:
 
     import tempfile
 
-    saved, saved_env = sys.argv, os.environ.get(FAILURES_ENV)
+    saved, saved_env = sys.argv, {k: os.environ.get(k) for k in (FAILURES_ENV, SWEEP_PID_ENV)}
     sys.argv = ["qann-sweep"] + args
     fd, failures = tempfile.mkstemp(prefix="qann-sweep-failures-", suffix=".txt")
     os.close(fd)
     os.environ[FAILURES_ENV] = failures  # the jobs (joblib's workers, submitit's on this host) append to it
+    os.environ[SWEEP_PID_ENV] = str(os.getpid())
     try:
         with _checking_launchers():
             _job()
         lines = Path(failures).read_text().splitlines()
+    except _Refused as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     finally:
+        _FOLDERS.release()
         sys.argv = saved
-        if saved_env is None:
-            os.environ.pop(FAILURES_ENV, None)
-        else:
-            os.environ[FAILURES_ENV] = saved_env
+        for k, v in saved_env.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
         Path(failures).unlink(missing_ok=True)
     if lines:
         print(f"{len(lines)} job(s) failed (each folder holds failed.json; HYDRA_FULL_ERROR=1 shows the traceback):",

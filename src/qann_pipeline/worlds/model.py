@@ -6,11 +6,14 @@ Metres and radians, origin at the lower-left corner (DESIGN.md section 4). The f
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
+from numbers import Real
 
 import numpy as np
 
 from .. import geometry
+from ..config import ConfigError
 from ..envs.config import RobotConfig
 
 SCHEMA = "qann-world/1"  # the file format's name, written into every world file (see .fileformat)
@@ -18,6 +21,24 @@ SCHEMA = "qann-world/1"  # the file format's name, written into every world file
 # that passes this check is never inside the planner's (slightly larger) inflated obstacles.
 CLEARANCE_MARGIN = 0.02
 DEFAULT_ROBOT_RADIUS = RobotConfig.radius  # [m] the Pioneer 3 of env.robot.radius
+RADIUS_KEY = "env.robot.radius (--robot-radius)"  # where a robot radius comes from, for its errors
+
+
+def check_robot_radius(radius: float, max_size: float = math.inf) -> float:
+    """``radius`` [m] as a float when it is a finite number in (0, ``max_size`` / 2), else a
+    one-line :class:`~..config.ConfigError` naming the key and the option. NaN or inf would reach
+    the planner's compiled kernels (a crash), a radius <= 0 passes every clearance check, and a
+    robot of ``max_size`` / 2 or more fits in no world whose sides are at most ``max_size`` [m]
+    (``worlds.limits.max_size``)."""
+    if isinstance(radius, bool) or not isinstance(radius, Real):
+        raise ConfigError(f"{RADIUS_KEY}: expected a number [m], got {type(radius).__name__}")
+    r = float(radius)
+    if not (math.isfinite(r) and r > 0):
+        raise ConfigError(f"{RADIUS_KEY}: must be a finite number > 0 [m], got {r:g}")
+    if r >= max_size / 2:
+        raise ConfigError(f"{RADIUS_KEY}: {r:g} m fits in no world within worlds.limits.max_size "
+                          f"({max_size:g} m): must be < {max_size / 2:g} m")
+    return r
 
 
 @dataclass(frozen=True)
