@@ -4,6 +4,7 @@ folder, a job folder is held by one job, a lock dies with its holder."""
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -78,6 +79,43 @@ def test_workers_of_a_killed_parent_die_and_publish_nothing(tmp_path):
         assert not list(tmp_path.glob("out_*")), "an orphaned worker wrote its output"
     finally:
         proc.kill()
+
+
+def test_a_worker_run_in_its_parent_watches_nothing(tmp_path):
+    """joblib's sequential fallback (no process pool: JOBLIB_MULTIPROCESSING=0) runs the seeds in the
+    caller itself: the watch must not take it for an orphan and end it."""
+    script = "from qann_pipeline.seeds import per_seed; print(per_seed(abs, [1, 2], 2))"
+    res = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120,
+                         env={**os.environ, "JOBLIB_MULTIPROCESSING": "0"})
+    assert res.returncode == 0 and res.stdout.strip() == "[1, 2]", res.stderr[-2000:]
+
+
+def test_a_grandchild_dies_with_the_ancestor_it_watches(tmp_path):
+    """submitit_local's tasks are children of its controller, not of `qann sweep`: a task watching
+    the sweep as an ancestor ends when the sweep is killed although its parent lives on."""
+    task = ("import sys, time; from pathlib import Path; from qann_pipeline.core.lifeline import watch_ancestor; "
+            "watch_ancestor(int(sys.argv[1])) and Path(sys.argv[2]).write_text('watching'); time.sleep(60)")
+    controller = ("import subprocess, sys, time; p = subprocess.Popen([sys.executable, '-c', sys.argv[1], sys.argv[2], "
+                  "sys.argv[3] + '.watching']); open(sys.argv[3], 'w').write(str(p.pid)); time.sleep(60)")
+    top = ("import os, subprocess, sys, time; subprocess.Popen([sys.executable, '-c', sys.argv[1], sys.argv[2], "
+           "str(os.getpid()), sys.argv[3]], start_new_session=True); time.sleep(60)")
+    pids = tmp_path / "task.pid"
+    sweep = subprocess.Popen([sys.executable, "-c", top, controller, task, str(pids)], stdout=subprocess.PIPE)
+    try:
+        assert _wait(lambda: pids.is_file() and pids.read_text().strip(), 60)
+        child = int(pids.read_text())
+        controllers = [p for p in _children(sweep.pid)]
+        assert _wait(lambda: _alive(child), 10) and controllers
+        assert _wait(lambda: (tmp_path / "task.pid.watching").is_file(), 30), "the task does not watch the sweep"
+        os.kill(sweep.pid, signal.SIGKILL)
+        sweep.wait()
+        assert _wait(lambda: not _alive(child), 5.0), "the task outlived the sweep it watched"
+        assert all(_alive(c) for c in controllers)  # its parent lives on: the ancestor is what it watched
+    finally:
+        sweep.kill()
+        for c in _children(sweep.pid) + locals().get("controllers", []):
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(c, signal.SIGKILL)
 
 
 @pytest.mark.slow
@@ -195,3 +233,25 @@ def test_a_sweep_whose_every_job_is_bad_launches_nothing(tmp_path):
     assert "ann.a: Recursive interpolation detected" in lines[1]
     assert lines[2] == "error: every job of the sweep (2) failed its config check: nothing was launched"
     assert not (sweep_dir / "0").exists() and not (sweep_dir / "1").exists()
+
+
+def test_a_file_system_without_flock_warns_once_and_runs_unlocked(tmp_path, monkeypatch, capsys):
+    """Some cluster mounts answer flock with ENOLCK: the run goes on, with one warning line, instead
+    of a traceback that would end the sweep."""
+    import errno
+    import fcntl
+
+    from qann_pipeline.core import locks
+
+    def no_locks(fd, flags):
+        raise OSError(errno.ENOLCK, "No locks available")
+
+    monkeypatch.setattr(fcntl, "flock", no_locks)
+    with locks.exclusive(tmp_path, "sweep folder"):
+        pass
+    with locks.waiting(tmp_path / "x.lock"):
+        pass
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"warning: {tmp_path / name}: the file system cannot lock files (No locks available): concurrent "
+                   "runs on it are not kept apart" for name in (".qann.lock", "x.lock")]
+    assert not locks.is_held(tmp_path / ".qann.lock")

@@ -263,6 +263,24 @@ def test_qann_evaluate_refuses_a_bad_dqn_in_one_line(dqn_zip, tmp_path):
         f"error: {folder / 'dqn.zip'}: qann_meta.json: net_arch[0] is -1, expected an integer in [1, 4096]"]
 
 
+def test_qann_evaluate_checks_the_models_before_the_worlds(dqn_zip, tmp_path):
+    """A bad model file is refused before any world is read and planned (a large map can take
+    seconds): with a broken world and `--on-invalid refuse` beside it, the model's line is the one
+    (before: the world's)."""
+    folder = tmp_path / "models"
+    folder.mkdir()
+    with_meta(dqn_zip, folder / "dqn.zip", {**meta_of(dqn_zip), "net_arch": [-1]})
+    broken = tmp_path / "broken.json"
+    broken.write_text('{"schema": "qann-world/1", "size": [10, 10], "obstacles": [')
+    qann = Path(sys.executable).with_name("qann")
+    proc = subprocess.run([str(qann), "evaluate", "--worlds", str(broken), "--on-invalid", "refuse", "--models",
+                           str(folder), "--methods", "dqn", "--out", str(tmp_path / "out"), "-q"],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 1 and "Traceback" not in proc.stderr
+    assert proc.stderr.strip().splitlines() == [
+        f"error: {folder / 'dqn.zip'}: qann_meta.json: net_arch[0] is -1, expected an integer in [1, 4096]"]
+
+
 # -- the Q-ANN's .pt -------------------------------------------------------------------------------
 
 

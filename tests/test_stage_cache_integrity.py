@@ -16,6 +16,8 @@ import pytest
 from qann_pipeline.stagecache import StageCache
 
 OUTS = ["data/qtable", "reports/plots/qlearn_curve.csv", "reports/metrics/qlearn.json"]
+K1 = "0123456789abcdef01234567"  # an entry's key: 24 hex digits, as stage_keys makes them
+KEYS = {"old": "a" * 24, "mid": "b" * 24, "new": "c" * 24}
 
 
 def _job(root: Path, tag: str = "a") -> Path:
@@ -31,19 +33,19 @@ def _job(root: Path, tag: str = "a") -> Path:
 def _stored(tmp_path) -> tuple[StageCache, Path]:
     store = StageCache(tmp_path / "cache")
     job = _job(tmp_path / "job")
-    with store.hold("qlearn", "k1"):
-        store.store("qlearn", "k1", OUTS, job, {"seeds": {"0": {"success": 0.5}}})
+    with store.hold("qlearn", K1):
+        store.store("qlearn", K1, OUTS, job, {"seeds": {"0": {"success": 0.5}}})
     return store, job
 
 
 def _restore(store, dest: Path):
-    with store.hold("qlearn", "k1"):
-        return store.restore("qlearn", "k1", OUTS, dest)
+    with store.hold("qlearn", K1):
+        return store.restore("qlearn", K1, OUTS, dest)
 
 
 def test_an_intact_entry_restores_byte_for_byte(tmp_path):
     store, job = _stored(tmp_path)
-    record = json.loads((store.entry("qlearn", "k1") / "entry.json").read_text())
+    record = json.loads((store.entry("qlearn", K1) / "entry.json").read_text())
     assert set(record["files"]) == {"data/qtable/seed_0/qtable.npz", "reports/plots/qlearn_curve.csv",
                                     "reports/metrics/qlearn.json"}
     assert _restore(store, tmp_path / "b") == {"seeds": {"0": {"success": 0.5}}}
@@ -61,6 +63,10 @@ def test_an_intact_entry_restores_byte_for_byte(tmp_path):
     (lambda e: (e / "entry.json").write_text(""), r"entry\.json: unreadable \(JSONDecodeError\)"),
     (lambda e: (e / "entry.json").write_text("[1, 2]"), r"entry\.json: not a record of this cache format"),
     (lambda e: (e / "entry.json").unlink(), r"entry\.json: missing \(an unfinished entry\)"),
+    (lambda e: _edit_record(e, lambda r: r["files"].update({k: "x" for k in r["files"]})),
+     r"entry\.json: not a record of this cache format"),
+    (lambda e: _edit_record(e, lambda r: r["metrics"]["seeds"]["0"].update(success=0.9)),
+     r"entry\.json: its content does not match its digest"),
 ])
 def test_a_damaged_entry_is_dropped_with_one_line_and_recomputed(tmp_path, capsys, damage, problem):
     """Before: a truncated CSV was copied silently, a truncated npz failed every later job, an empty
@@ -68,17 +74,23 @@ def test_a_damaged_entry_is_dropped_with_one_line_and_recomputed(tmp_path, capsy
     import re
 
     store, job = _stored(tmp_path)
-    entry = store.entry("qlearn", "k1")
+    entry = store.entry("qlearn", K1)
     damage(entry)
-    assert [p for _, p in store.verify()] and re.search(problem, store.verify()[0][1])
+    assert [p for _, p, _ in store.verify()] and re.search(problem, store.verify()[0][1])
     assert _restore(store, tmp_path / "b") is None  # the caller runs the stage again
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and re.search(rf"qlearn: the stage cache's entry {re.escape(str(entry))} is damaged "
                                        rf"\({problem}.*\): dropped, the stage runs again", err[0]), err
     assert not entry.exists() and not (tmp_path / "b").exists()
-    with store.hold("qlearn", "k1"):  # the recomputed stage's outputs make a good entry again
-        store.store("qlearn", "k1", OUTS, job, {"seeds": {}})
+    with store.hold("qlearn", K1):  # the recomputed stage's outputs make a good entry again
+        store.store("qlearn", K1, OUTS, job, {"seeds": {}})
     assert _restore(store, tmp_path / "c") == {"seeds": {}} and store.verify() == []
+
+
+def _edit_record(entry: Path, change) -> None:
+    record = json.loads((entry / "entry.json").read_text())
+    change(record)
+    (entry / "entry.json").write_text(json.dumps(record))
 
 
 def _truncate(path: Path) -> None:
@@ -117,25 +129,29 @@ def test_a_job_on_a_damaged_cache_recomputes_and_matches_an_uncached_run(tmp_pat
 def test_prune_by_age_and_by_size_keeps_a_held_entry_and_removes_leftovers(tmp_path):
     store = StageCache(tmp_path / "cache")
     now = time.time()
-    for i, key in enumerate(("old", "mid", "new")):
-        job = _job(tmp_path / f"job_{key}", key)
+    for i, (name, key) in enumerate(KEYS.items()):
+        job = _job(tmp_path / f"job_{name}", name)
         store.store("qlearn", key, OUTS, job, {})
         t = now - (10 - 4 * i) * 86400  # used 10, 6 and 2 days ago
         os.utime(store.entry("qlearn", key) / "entry.json", (t, t))
-    (tmp_path / "cache/qlearn/.gone.x1y2").mkdir()  # a killed job's temporary folder
+    (tmp_path / f"cache/qlearn/.{KEYS['old']}.x1y2z3w4").mkdir()  # a killed job's temporary folder
+    (tmp_path / "cache/qlearn/.keep").mkdir()  # not ours: never touched
+    (tmp_path / "cache/notes").mkdir()  # not a stage: never touched
     removed = store.prune(unused_days=7, now=now)
-    assert [e.name for e, _ in removed] == ["old"] and not (tmp_path / "cache/qlearn/.gone.x1y2").exists()
-    size = sum(f.stat().st_size for f in store.entry("qlearn", "new").rglob("*") if f.is_file())
-    with store.hold("qlearn", "mid"):  # a job is using "mid", the least recent: the next one goes instead
+    assert [e.name for e, _ in removed] == [KEYS["old"]]
+    assert not (tmp_path / f"cache/qlearn/.{KEYS['old']}.x1y2z3w4").exists()
+    size = sum(f.stat().st_size for f in store.entry("qlearn", KEYS["new"]).rglob("*") if f.is_file())
+    with store.hold("qlearn", KEYS["mid"]):  # a job is using "mid", the least recent: the next one goes instead
         removed = store.prune(max_bytes=size, now=now)
-    assert [e.name for e, _ in removed] == ["new"]
-    assert [e.name for _, e in store.entries()] == ["mid"]
-    assert [e.name for e, _ in store.prune(max_bytes=0, now=now)] == ["mid"] and store.entries() == []
+    assert [e.name for e, _ in removed] == [KEYS["new"]]
+    assert [e.name for _, e in store.entries()] == [KEYS["mid"]]
+    assert [e.name for e, _ in store.prune(max_bytes=0, now=now)] == [KEYS["mid"]] and store.entries() == []
+    assert (tmp_path / "cache/qlearn/.keep").is_dir() and (tmp_path / "cache/notes").is_dir()
 
 
 def test_qann_cache_verify_and_prune_on_the_command_line(tmp_path):
     store, _ = _stored(tmp_path)
-    _truncate(store.entry("qlearn", "k1") / "outs/reports/plots/qlearn_curve.csv")
+    _truncate(store.entry("qlearn", K1) / "outs/reports/plots/qlearn_curve.csv")
 
     def qann(*args):
         return subprocess.run([sys.executable, "-m", "qann_pipeline.cli", "cache", *args], capture_output=True,
@@ -143,14 +159,23 @@ def test_qann_cache_verify_and_prune_on_the_command_line(tmp_path):
 
     res = qann("verify", str(tmp_path / "cache"))
     assert res.returncode == 1 and "Traceback" not in res.stderr
-    assert res.stdout.startswith(f"{store.entry('qlearn', 'k1')}: outs/reports/plots/qlearn_curve.csv: ")
-    assert "1 entries, 1 bad" in res.stderr
+    assert res.stdout.startswith(f"{store.entry('qlearn', K1)}: outs/reports/plots/qlearn_curve.csv: ")
+    assert "1 entries, 1 bad (0 dropped)" in res.stderr
     res = qann("verify", "--drop", str(tmp_path / "cache"))
     assert res.returncode == 0 and res.stdout.rstrip().endswith("; dropped")
-    assert not store.entry("qlearn", "k1").exists()
+    assert not store.entry("qlearn", K1).exists()
     res = qann("prune", str(tmp_path / "nowhere"), "--unused-days", "1")
     assert res.returncode == 2 and res.stderr.strip() == (f"error: {tmp_path / 'nowhere'}: no such folder "
                                                           "(a stage cache: sweep.cache)")
+    multirun = tmp_path / "multirun" / "2026-12-16" / "11-00-00" / "0"  # a folder that is not a cache
+    multirun.mkdir(parents=True)
+    for args in (["verify", "--drop"], ["prune", "--max-size", "0"]):
+        res = qann(*args, str(tmp_path / "multirun"))
+        assert res.returncode == 2 and res.stderr.strip() == (f"error: {tmp_path / 'multirun'}: not a stage cache "
+                                                              "(no .qann-stage-cache file; sweep.cache names the folder)")
+    assert multirun.is_dir()  # nothing removed
+    res = qann("prune", str(tmp_path / "cache"), "--max-size", "1e300")  # no limit, no overflow
+    assert res.returncode == 0 and "0 entries removed" in res.stderr
     res = qann("prune", str(tmp_path / "cache"), "--max-size", "-1")
     assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1
     assert "argument --max-size: expected a finite number >= 0, got '-1'" in res.stderr

@@ -239,6 +239,7 @@ def cmd_evaluate(args) -> int:
         EvaluateConfig,
         EvaluationError,
         PerturbationConfig,
+        check_models,
         load_worlds_for_eval,
         model_files,
         run_evaluation,
@@ -267,6 +268,7 @@ def cmd_evaluate(args) -> int:
         files = {s: model_files(paths.seed(s)) for s in seeds_of(params)}
     outputs = EvalOutputs.in_dir(paths, args.out)
     try:
+        check_models(files, cfg.env, e_cfg)  # a bad model file: one line before the worlds are planned
         worlds, bad = load_worlds_for_eval(args.worlds, cfg.env.robot.radius, e_cfg.on_invalid_world,
                                           limits=cfg.worlds.limits)
         for line in bad:
@@ -317,23 +319,26 @@ def cmd_sweep_best(args) -> int:
 
 
 def _cache(folder: str):
-    from .errors import MissingInputError
-    from .stagecache import StageCache
+    from .errors import MissingInputError, QannError
+    from .stagecache import MARKER, StageCache
 
     if not Path(folder).is_dir():
         raise MissingInputError(folder, "no such folder (a stage cache: sweep.cache)")
-    return StageCache(folder)
+    store = StageCache(folder)
+    if not store.is_cache():  # never remove anything from a folder that is not one (a multirun, a home)
+        raise QannError(f"{folder}: not a stage cache (no {MARKER} file; sweep.cache names the folder)")
+    return store
 
 
 def cmd_cache_verify(args) -> int:
     store = _cache(args.dir)
     bad = store.verify(drop=args.drop)
-    for entry, problem in bad:
-        print(f"{entry}: {problem}" + ("; dropped" if args.drop else ""))
-    leftovers = store.leftovers()
-    print(f"{len(store.entries())} entries, {len(bad)} bad{' (dropped)' if args.drop and bad else ''}, "
-          f"{len(leftovers)} unfinished temporary folders (`qann cache prune` removes them)", file=sys.stderr)
-    return 1 if bad and not args.drop else 0
+    for entry, problem, dropped in bad:
+        print(f"{entry}: {problem}" + ("; dropped" if dropped else "; kept: a job holds it" if args.drop else ""))
+    kept = sum(1 for *_, dropped in bad if not dropped)
+    print(f"{len(store.entries())} entries, {len(bad)} bad ({len(bad) - kept} dropped), {len(store.leftovers())} "
+          "unfinished temporary folders (`qann cache prune` removes them)", file=sys.stderr)
+    return 1 if kept else 0
 
 
 def cmd_cache_prune(args) -> int:
@@ -341,7 +346,7 @@ def cmd_cache_prune(args) -> int:
         print("error: give --unused-days, --max-size or both", file=sys.stderr)
         return 2
     store = _cache(args.dir)
-    max_bytes = None if args.max_size is None else int(args.max_size * 1e9)
+    max_bytes = None if args.max_size is None else int(min(args.max_size * 1e9, 2.0 ** 62))
     removed = store.prune(unused_days=args.unused_days, max_bytes=max_bytes)
     for entry, size in removed:
         print(f"removed {entry} ({size / 1e6:.1f} MB)")

@@ -178,6 +178,7 @@ META_FORMAT = "qann-dqn/1"
 TIME_DEPENDENT = ("ep_info_buffer", "ep_success_buffer", "start_time")
 ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 ADDRESS = re.compile(rb" at 0x[0-9a-f]+")
+HOST_OS = re.compile(rb"^- OS: .*$", re.MULTILINE)  # system_info.txt's kernel build: differs from host to host
 
 
 def save_dqn(model, path: str | Path, input_low, input_high, arch: list[int]) -> None:
@@ -193,8 +194,9 @@ def save_dqn(model, path: str | Path, input_low, input_high, arch: list[int]) ->
         # SB3's ``data`` JSON also holds human-readable reprs of the policy class's functions,
         # with their memory addresses ("<function ... at 0x7f...>"): informational only (loading
         # reads the ":serialized:" entries), and dropped so that the bytes do not vary.
-        members = [(i.filename, ADDRESS.sub(b"", src.read(i)) if i.filename == "data" else src.read(i))
-                   for i in src.infolist()]
+        # And system_info.txt names the host's kernel build (the rest, the library versions, stays).
+        clean = {"data": lambda b: ADDRESS.sub(b"", b), "system_info.txt": lambda b: HOST_OS.sub(b"- OS: Linux", b)}
+        members = [(i.filename, clean.get(i.filename, lambda b: b)(src.read(i))) for i in src.infolist()]
         members.append((META_NAME, json.dumps({"format": META_FORMAT, "input_low": list(map(float, input_low)),
                                                "input_high": list(map(float, input_high)),
                                                "net_arch": list(arch)}).encode()))

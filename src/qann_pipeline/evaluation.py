@@ -173,6 +173,15 @@ def load_controllers(methods, files: dict[str, Path], env_cfg, cfg: EvaluateConf
         raise EvaluationError(str(exc)) from None
 
 
+def check_models(files_by_seed: dict[int, dict[str, Path]], env_cfg, cfg: EvaluateConfig) -> None:
+    """Load every learned method's file of every seed once, so that a bad model file is one line
+    before the worlds are read and planned (the files are small: loading them again per seed's
+    evaluation costs milliseconds)."""
+    learned = [m for m in cfg.methods if BY_NAME[m].artefact is not None]
+    for files in files_by_seed.values():
+        load_controllers(learned, files, env_cfg, cfg)
+
+
 def conditions(env_cfg, cfg: EvaluateConfig) -> list[tuple[str, object]]:
     """(name, env config) of every sensor condition: the nominal one, then each perturbation."""
     return [(NOMINAL, env_cfg)] + [(p.name, replace(env_cfg, sonar=p.apply(env_cfg.sonar))) for p in cfg.perturbations]

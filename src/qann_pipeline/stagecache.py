@@ -181,6 +181,22 @@ class CorruptEntry(Exception):
     """A cache entry whose record is missing, unreadable or does not match its files."""
 
 
+MARKER = ".qann-stage-cache"  # at a cache's root: what `qann cache` needs before it removes anything
+KEY = re.compile(r"[0-9a-f]{24}")  # an entry's folder name (stage_keys)
+TEMPORARY = re.compile(r"\.[0-9a-f]{24}\.(?:[a-z0-9_]{8}|old\.\d+|dropped\.\d+)")  # atomic_write_dir's and drop's
+
+
+def _digest(record: dict) -> str:
+    """The SHA-256 of a record's content but its digest (sorted JSON), so that an edited metric
+    is caught as surely as an edited file."""
+    body = {k: v for k, v in record.items() if k != "digest"}
+    return hashlib.sha256(json.dumps(body, sort_keys=True, default=str).encode()).hexdigest()
+
+
+def _is_file_record(want: Any) -> bool:
+    return (isinstance(want, dict) and type(want.get("size")) is int and isinstance(want.get("sha256"), str))
+
+
 class StageCache:
     """Outputs of stages by key, under ``root``/<stage>/<key>/: the outputs at their relative paths
     under ``outs/``, and ``entry.json``, written last: the stage's metrics and the size and SHA-256
@@ -219,9 +235,15 @@ class StageCache:
         except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
             raise CorruptEntry(f"entry.json: unreadable ({type(exc).__name__})") from None
         if (not isinstance(record, dict) or record.get("format") != CACHE_FORMAT
-                or not isinstance(record.get("metrics"), dict) or not isinstance(record.get("files"), dict)):
+                or not isinstance(record.get("metrics"), dict) or not isinstance(record.get("files"), dict)
+                or not all(_is_file_record(w) for w in record["files"].values())):
             raise CorruptEntry("entry.json: not a record of this cache format")
-        found = _manifest(entry / "outs")
+        if record.get("digest") != _digest(record):
+            raise CorruptEntry("entry.json: its content does not match its digest (edited or damaged)")
+        try:
+            found = _manifest(entry / "outs")
+        except OSError as exc:
+            raise CorruptEntry(f"outs: unreadable ({exc.strerror or type(exc).__name__})") from None
         for rel, want in record["files"].items():
             got = found.get(rel)
             if got is None:
@@ -257,6 +279,9 @@ class StageCache:
                   "the stage runs again", file=sys.stderr, flush=True)
             self.drop(entry)
             return None
+        from .core.lifeline import check_parent
+
+        check_parent()  # an orphaned job copies nothing into its folder
         for rel in outs:
             src = entry / "outs" / rel
             if src.exists():
@@ -281,59 +306,59 @@ class StageCache:
                 src = job_root / rel
                 if src.exists():
                     _copy(src, tmp / "outs" / rel)
-            record = {"format": CACHE_FORMAT, "stage": stage, "key": key, "job": str(job_root),
-                      "files": _manifest(tmp / "outs"), "metrics": metrics}
-            atomic_write_text(tmp / "entry.json", json.dumps(record, default=str))
+            record = json.loads(json.dumps({"format": CACHE_FORMAT, "stage": stage, "key": key, "job": str(job_root),
+                                            "files": _manifest(tmp / "outs"), "metrics": metrics}, default=str))
+            record["digest"] = _digest(record)
+            atomic_write_text(tmp / "entry.json", json.dumps(record))
 
+        marker = self.root / MARKER
+        if not marker.is_file():
+            atomic_write_text(marker, f"a qann-pipeline stage cache (format {CACHE_FORMAT}): `qann cache verify|prune`\n")
         atomic_write_dir(entry, fill)
 
     # -- upkeep: qann cache verify / prune ------------------------------------------------------
 
-    def entries(self) -> list[tuple[str, Path]]:
-        """Every (stage, entry folder) of the cache, finished or not (temporary folders apart)."""
+    def is_cache(self) -> bool:
+        """Whether ``root`` is a stage cache (its marker, written with its first entry)."""
+        return (self.root / MARKER).is_file()
+
+    def _stages(self) -> list[Path]:
         if not self.root.is_dir():
             return []
-        return [(d.name, e) for d in sorted(self.root.iterdir()) if d.is_dir() and not d.name.startswith(".")
-                for e in sorted(d.iterdir()) if e.is_dir() and not e.name.startswith(".")]
+        return [d for d in sorted(self.root.iterdir()) if d.is_dir() and d.name in stage_specs()]
+
+    def entries(self) -> list[tuple[str, Path]]:
+        """Every (stage, entry folder) of the cache, finished or not: folders named like a key under
+        a folder named like a stage of dvc.yaml (nothing else is ever counted, or removed)."""
+        return [(d.name, e) for d in self._stages() for e in sorted(d.iterdir()) if e.is_dir() and KEY.fullmatch(e.name)]
 
     def leftovers(self) -> list[Path]:
-        """Temporary folders that no live process is filling (a job killed while storing)."""
+        """Temporary folders (named as :func:`~qann_pipeline.io.atomic_write_dir` and :meth:`drop` name
+        them) that no live process is filling: a job killed while storing."""
         from .core.locks import is_held
 
-        out = []
-        if not self.root.is_dir():
-            return out
-        for d in sorted(self.root.iterdir()):
-            if not d.is_dir():
-                continue
-            for tmp in sorted(d.glob(".*")):
-                key = tmp.name[1:].split(".", 1)[0]
-                if tmp.is_dir() and not is_held(d / f"{key}.lock"):
-                    out.append(tmp)
-        return out
+        return [tmp for d in self._stages() for tmp in sorted(d.glob(".*"))
+                if tmp.is_dir() and TEMPORARY.fullmatch(tmp.name) and not is_held(d / f"{tmp.name[1:25]}.lock")]
 
-    def verify(self, drop: bool = False) -> list[tuple[Path, str]]:
+    def verify(self, drop: bool = False) -> list[tuple[Path, str, bool]]:
         """Check every entry against its record; ``drop``: remove the bad ones (each under its lock,
-        skipping one a job holds). Returns (entry, problem) for every bad entry."""
+        skipping one a job holds). Returns (entry, problem, dropped) for every bad entry."""
         bad = []
         for stage, entry in self.entries():
             try:
                 self.check(entry)
             except CorruptEntry as exc:
-                bad.append((entry, str(exc)))
-                if drop:
-                    self._drop_unheld(stage, entry)
+                bad.append((entry, str(exc), drop and self._drop_unheld(stage, entry)))
         return bad
 
     def _drop_unheld(self, stage: str, entry: Path) -> bool:
-        import fcntl
+        """Remove ``entry`` unless a job holds its lock now; whether it was removed."""
+        from .core.locks import try_hold
 
-        lock = self.lock(stage, entry.name)
-        with open(lock, "a") as fh:
-            try:
-                fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
-                return False  # a job is using it now
+        fh = try_hold(self.lock(stage, entry.name))
+        if fh is None:
+            return False  # a job is using it now
+        with fh:
             self.drop(entry)  # the lock file stays: a job may be waiting on it
         return True
 
@@ -347,9 +372,12 @@ class StageCache:
         now = time.time() if now is None else now
         items = []
         for stage, entry in self.entries():
-            meta = entry / "entry.json"
-            used = meta.stat().st_mtime if meta.is_file() else entry.stat().st_mtime
-            size = sum(f.stat().st_size for f in entry.rglob("*") if f.is_file())
+            try:  # an entry a job drops meanwhile is skipped
+                meta = entry / "entry.json"
+                used = meta.stat().st_mtime if meta.is_file() else entry.stat().st_mtime
+                size = sum(f.stat().st_size for f in entry.rglob("*") if f.is_file())
+            except FileNotFoundError:
+                continue
             items.append((used, stage, entry, size))
         items.sort(key=lambda t: (t[0], str(t[2])))
         total = sum(t[3] for t in items)

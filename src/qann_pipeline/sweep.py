@@ -233,6 +233,14 @@ FAILURES_ENV = "QANN_SWEEP_FAILURES"  # the file a sweep's jobs name their failu
 SWEEP_PID_ENV = "QANN_SWEEP_PID"  # the pid of the `qann sweep` process that launched the jobs
 
 
+def _log_failure(line: str) -> None:
+    """A failed job's line in the file that ``qann sweep`` lists at its end (jobs on this host)."""
+    log = os.environ.get(FAILURES_ENV)
+    if log:
+        with open(log, "a") as fh:
+            fh.write(line + "\n")
+
+
 def _resolved(cfg) -> dict[str, Any]:
     """A job's config as plain data; an interpolation that cannot be resolved (a loop such as
     ``ann.a=${ann.a}``) is a :class:`~qann_pipeline.config.ConfigError` naming the key."""
@@ -248,15 +256,16 @@ def _resolved(cfg) -> dict[str, Any]:
 
 
 def _die_with_sweep() -> None:
-    """A job that is a child of the ``qann sweep`` process (joblib's workers, submitit_local's)
-    ends when that process dies (:mod:`qann_pipeline.core.lifeline`); a job the launcher started
-    elsewhere (a SLURM node, a ray worker, or in-process) is left to its launcher: a cluster's jobs
-    outlive their submitter by design (``scancel`` stops them), and ray stops a dead driver's tasks."""
-    from .core.lifeline import watch_parent
+    """A job that descends from the ``qann sweep`` process (joblib's workers are its children,
+    submitit_local's tasks the children of submitit's controller) ends when that process dies
+    (:mod:`qann_pipeline.core.lifeline`); a job the launcher started elsewhere (a SLURM node, a ray
+    worker) or in the sweep's own process is left to its launcher: a cluster's jobs outlive their
+    submitter by design (``scancel`` stops them), and ray stops a dead driver's tasks."""
+    from .core.lifeline import watch_ancestor
 
     pid = os.environ.get(SWEEP_PID_ENV, "")
-    if pid.isdigit() and int(pid) != os.getpid() and os.getppid() == int(pid):
-        watch_parent(int(pid))
+    if pid.isdigit() and int(pid) != os.getpid():
+        watch_ancestor(int(pid))
 
 
 class _QuietSacct(logging.Filter):
@@ -407,7 +416,7 @@ def hydra_sweep(argv: list[str], config_dir: str | Path = "conf") -> int:
     def _job(cfg) -> float | None:
         from hydra.core.hydra_config import HydraConfig
 
-        from .core.locks import exclusive
+        from .core.locks import FolderInUse, exclusive
 
         hc = HydraConfig.get()
         out = Path(hc.runtime.output_dir)
@@ -421,15 +430,16 @@ def hydra_sweep(argv: list[str], config_dir: str | Path = "conf") -> int:
             with exclusive(out, "job folder"):  # another sweep's job in this folder: this one fails alone
                 (out / "failed.json").unlink(missing_ok=True)  # of an earlier run of this job
                 summary = run_pipeline(data, out, progress=False, cache=cache)
+        except FolderInUse as exc:  # another run's folder: say so, and leave its files (no failed.json there)
+            print(f"[{out}] error: {exc}", file=sys.stderr, flush=True)
+            _log_failure(f"{out}: {exc}")
+            return float("nan")
         except QannError as exc:  # a bad value or input: this job fails with one line, the others go on
             if os.environ.get("HYDRA_FULL_ERROR") == "1":
                 raise
             print(f"[{out}] error: {exc}", file=sys.stderr, flush=True)
             atomic_write_json(out / "failed.json", {"error": str(exc), "overrides": list(hc.overrides.task)})
-            log = os.environ.get(FAILURES_ENV)
-            if log:
-                with open(log, "a") as fh:
-                    fh.write(f"{out}: {exc}\n")
+            _log_failure(f"{out}: {exc}")
             return float("nan")
         objective = sweep.get("objective") or SweepConfig().objective
         shown = {k: v for k, v in summary.items() if k.startswith("verdict.")} or {
