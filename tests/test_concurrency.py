@@ -142,7 +142,8 @@ def test_a_killed_stage_leaves_no_worker_behind(tmp_path):
         assert _wait(lambda: not any(_alive(k) for k in kids), 5.0), \
             f"left behind: {[k for k in kids if _alive(k)]}"
         paths = yaml.safe_load(text)["paths"]
-        assert not list((tmp_path / paths["dqn_dir"]).rglob("*.zip")) if (tmp_path / paths["dqn_dir"]).exists() else True
+        time.sleep(1.0)  # past the next poll of any worker that was still alive
+        assert not list(tmp_path.glob(f"{paths['dqn_dir']}/**/*.zip")), "a killed stage's worker wrote a model"
     finally:
         stage.kill()
 

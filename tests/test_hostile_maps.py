@@ -161,16 +161,21 @@ def test_a_map_in_8_or_16_bits_is_the_same_map(tmp_path, negate):
     assert grids["16.pgm", "occupied"].sum() > grids["16.pgm", "free"].sum()  # the unknown band is kept
 
 
-def test_a_pgm_is_checked_against_its_header_before_its_pixels_are_read(tmp_path):
-    (tmp_path / "t.pgm").write_bytes(b"P5\n8000 8000\n255\n" + b"\xfe" * 100)
-    path = write_yaml(tmp_path, "image: t.pgm\n" + KEYS.replace("0.1", "0.01"))
+def refused_with_peak(path):
+    """import_map(path)'s WorldError and the peak of Python allocations [bytes] on the way to it."""
     tracemalloc.start()
     try:
         with pytest.raises(WorldError) as exc:
             import_map(path)
-        peak = tracemalloc.get_traced_memory()[1]
+        return exc, tracemalloc.get_traced_memory()[1]
     finally:
         tracemalloc.stop()
+
+
+def test_a_pgm_is_checked_against_its_header_before_its_pixels_are_read(tmp_path):
+    (tmp_path / "t.pgm").write_bytes(b"P5\n8000 8000\n255\n" + b"\xfe" * 100)
+    path = write_yaml(tmp_path, "image: t.pgm\n" + KEYS.replace("0.1", "0.01"))
+    exc, peak = refused_with_peak(path)
     assert one_line(exc) == (f"{path}: image: cannot decode {tmp_path / 't.pgm'}: truncated, 100 of the 64,000,000 "
                              "bytes of pixels its header declares (8000 x 8000, maxval 255)")
     assert peak < 5e6  # nothing the size of the declared image
@@ -182,13 +187,7 @@ def test_a_pgm_is_checked_against_its_header_before_its_pixels_are_read(tmp_path
 def test_a_checkerboard_is_refused_from_its_runs_before_any_rectangle_is_built(tmp_path):
     Image.fromarray((np.indices((1000, 1000)).sum(axis=0) % 2 * 254).astype(np.uint8)).save(tmp_path / "c.png")
     path = write_yaml(tmp_path, "image: c.png\n" + KEYS)
-    tracemalloc.start()
-    try:
-        with pytest.raises(WorldError) as exc:
-            import_map(path)
-        peak = tracemalloc.get_traced_memory()[1]
-    finally:
-        tracemalloc.stop()
+    exc, peak = refused_with_peak(path)
     assert re.fullmatch(rf"{re.escape(str(path))}: image: at least [0-9,]+ rectangles, over the limit of 20,000 "
                         r"\(worlds.limits.max_obstacles\) after merging the occupied pixels \(counted to row \d+ of "
                         r"1,000\)", one_line(exc))

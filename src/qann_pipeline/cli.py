@@ -166,11 +166,7 @@ def cmd_world_import(args) -> int:
 
     cfg = _world_sections(_params(args.params))
     radius = args.robot_radius if args.robot_radius is not None else cfg.env.robot.radius
-    for t in args.task:
-        if len(t) not in (4, 5):
-            print(f"error: --task takes SX SY GX GY [HEADING], got {len(t)} numbers", file=sys.stderr)
-            return 2
-    try:
+    try:  # import_map checks every argument (--task's count included) before any work
         world, summary = import_map(args.map, tasks=args.tasks, seed=args.seed, given=args.task, robot_radius=radius,
                                     unknown=args.unknown, min_distance=args.min_distance,
                                     clearance=cfg.worlds.generator.start_clearance,
