@@ -5,7 +5,13 @@ same for all and lives in one place, :meth:`Controller.act`. The environment app
 and ends the episode, so a controller's ``stop`` never competes with its motion choice.
 
 ``run_episode`` drives any controller through one task of an env and returns what the evaluation
-and the training curves need.
+and the training curves need; ``run_episodes`` drives it through many tasks at once on the batched
+rollout engine (:mod:`.envs.engine`), through the controller's batch form.
+
+The batch form, defined here once: :meth:`Controller.batch` returns a :class:`BatchPolicy` for N
+slots (per-slot ``reset(slot)``, ``motion_actions(obs[n, 10], slots[n]) -> actions[n]``, per-slot
+``observe``), or None, and then the engine runs that controller one episode at a time through
+``act`` and ``observe``, so a controller written for one robot needs no change.
 """
 
 from __future__ import annotations
@@ -50,6 +56,95 @@ class Controller:
     def observe(self, obs, action: int, reward: float, next_obs, done: bool) -> None:
         """Called after each step (learning controllers use it)."""
 
+    def batch(self, n_slots: int) -> "BatchPolicy | None":
+        """The batch form of this controller for ``n_slots`` robots, or None: the engine then
+        runs it one episode at a time."""
+        return None
+
+
+class BatchPolicy:
+    """A controller's batch form: ``n_slots`` robots at once, each slot one episode at a time.
+
+    - ``reset(slot)``: a new episode starts in ``slot``;
+    - ``motion_actions(obs, slots)``: ``obs`` (n, 10) float64 (the env's float32 observation,
+      widened, as ``Controller.act`` sees it through ``tolist()``), ``slots`` (n,) the slots they
+      belong to; returns (n,) motion actions 0..3. The stop rule is applied before: a slot whose
+      d_rg is within the goal radius gets ``stop`` and is not asked;
+    - ``observe(slots, obs, actions, rewards, next_obs, dones)``: after each step of ``slots``;
+    - ``unvisited_steps(slot)``: Q-only's count of steps in unvisited states, else None.
+    """
+
+    def reset(self, slot: int) -> None:
+        pass
+
+    def motion_actions(self, obs: np.ndarray, slots: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def observe(self, slots: np.ndarray, obs: np.ndarray, actions: np.ndarray, rewards: np.ndarray,
+                next_obs: np.ndarray, dones: np.ndarray) -> None:
+        pass
+
+    def unvisited_steps(self, slot: int) -> int | None:
+        return None
+
+    def actions(self, obs: np.ndarray, slots: np.ndarray, goal_radius: float) -> np.ndarray:
+        """The stop rule, then :meth:`motion_actions` for the others (what the engine calls)."""
+        out = np.full(len(slots), STOP, dtype=np.int64)
+        go = ~(obs[:, 8] < goal_radius)
+        if go.any():
+            m = np.asarray(self.motion_actions(obs[go], slots[go]))
+            if m.shape != (int(go.sum()),) or not np.issubdtype(m.dtype, np.integer):
+                raise ValueError(f"{type(self).__name__}.motion_actions returned {m.dtype} {m.shape}, expected "
+                                 f"({int(go.sum())},) integers")
+            if m.size and (m.min() < 0 or m.max() >= N_MOTION_ACTIONS):
+                raise ValueError(f"{type(self).__name__}.motion_actions returned actions outside 0..{N_MOTION_ACTIONS - 1}")
+            out[go] = m
+        return out
+
+
+class OneAtATime(BatchPolicy):
+    """A controller without a batch form, on one slot: ``act`` and ``observe`` as ``run_episode``
+    calls them."""
+
+    def __init__(self, controller: Controller):
+        self.c = controller
+
+    def reset(self, slot: int) -> None:
+        self.c.reset()
+
+    def actions(self, obs, slots, goal_radius):
+        return np.array([self.c.act(obs[0].tolist())], dtype=np.int64)
+
+    def observe(self, slots, obs, actions, rewards, next_obs, dones):
+        self.c.observe(obs[0].tolist(), int(actions[0]), float(rewards[0]), next_obs[0], bool(dones[0]))
+
+    def unvisited_steps(self, slot: int) -> int | None:
+        return getattr(self.c, "unvisited_steps", None)
+
+
+class PerSlot(BatchPolicy):
+    """The batch form of a controller with per-episode state: one copy of it per slot, each
+    driven as ``run_episode`` drives one (Python per robot and step)."""
+
+    def __init__(self, controller: Controller, n_slots: int):
+        import copy
+
+        self.copies = [copy.deepcopy(controller) for _ in range(n_slots)]
+
+    def reset(self, slot: int) -> None:
+        self.copies[slot].reset()
+
+    def motion_actions(self, obs, slots):
+        return np.array([self.copies[s].motion_action(o) for s, o in zip(slots.tolist(), obs.tolist())],
+                        dtype=np.int64)
+
+    def observe(self, slots, obs, actions, rewards, next_obs, dones):
+        for k, s in enumerate(slots.tolist()):
+            self.copies[s].observe(obs[k].tolist(), int(actions[k]), float(rewards[k]), next_obs[k], bool(dones[k]))
+
+    def unvisited_steps(self, slot: int) -> int | None:
+        return getattr(self.copies[slot], "unvisited_steps", None)
+
 
 class QTableController(Controller):
     """Greedy on the table (eq. 3). Counts the steps taken in states the table never visited
@@ -76,6 +171,34 @@ class QTableController(Controller):
             self.unvisited_steps += 1
         return greedy_action(self.q[s])
 
+    def batch(self, n_slots: int) -> BatchPolicy:
+        return QTableBatch(self, n_slots)
+
+
+class QTableBatch(BatchPolicy):
+    """Eq. (3) on a batch: the quantizer's vectorised state ids, argmax of the rows (ties to the
+    lowest index, as :func:`greedy_action`), per-slot counts of unvisited steps."""
+
+    def __init__(self, ctl: QTableController, n_slots: int):
+        self.q = np.asarray(ctl.q, dtype=np.float64)
+        self.visited = np.asarray(ctl.visited, dtype=bool)
+        self.quantizer = ctl.quantizer
+        self.steps = np.zeros(n_slots, dtype=np.int64)
+        self.unvisited = np.zeros(n_slots, dtype=np.int64)
+
+    def reset(self, slot: int) -> None:
+        self.steps[slot] = 0
+        self.unvisited[slot] = 0
+
+    def motion_actions(self, obs, slots):
+        s = self.quantizer.state_ids(obs)
+        self.steps[slots] += 1
+        self.unvisited[slots] += ~self.visited[s]
+        return np.argmax(self.q[s], axis=1)
+
+    def unvisited_steps(self, slot: int) -> int | None:
+        return int(self.unvisited[slot])
+
 
 class RandomController(Controller):
     """Uniform over the 4 motion actions, from a seeded generator."""
@@ -88,6 +211,20 @@ class RandomController(Controller):
 
     def motion_action(self, obs) -> int:
         return int(self.rng.integers(N_MOTION_ACTIONS))
+
+    def batch(self, n_slots: int) -> BatchPolicy:
+        return RandomBatch(self)
+
+
+class RandomBatch(BatchPolicy):
+    """The same generator, drawn for the slots of each step together (so in another order than
+    one episode after the other: the episodes differ, not their distribution)."""
+
+    def __init__(self, ctl: RandomController):
+        self.rng = ctl.rng
+
+    def motion_actions(self, obs, slots):
+        return self.rng.integers(N_MOTION_ACTIONS, size=len(slots))
 
 
 @dataclass
@@ -134,6 +271,68 @@ def run_episode(env, controller: Controller, task: int, record=None, keep_trajec
                          unvisited, total, traj)
 
 
+def run_episodes(engine, controller: Controller, episodes, keep_trajectory=None) -> list[EpisodeResult]:
+    """Every episode of ``episodes`` ((world, task, seed or None) of ``engine``'s worlds) with
+    ``controller``, on the batched engine: the slots run in lockstep and a finished episode's
+    slot takes the next one. Returns one :class:`EpisodeResult` per episode, in order, as
+    ``run_episode`` on the env would (``keep_trajectory``: per episode, whether to keep its
+    (x, y) per step). A controller without a batch form runs on one slot."""
+    from .envs.engine import RUNNING, SUCCESS, COLLISION
+
+    episodes = list(episodes)
+    keep = [False] * len(episodes) if keep_trajectory is None else [bool(k) for k in keep_trajectory]
+    policy = controller.batch(engine.n_slots)
+    n = engine.n_slots
+    if policy is None:
+        policy, n = OneAtATime(controller), 1
+    results: list[EpisodeResult | None] = [None] * len(episodes)
+    job = np.full(n, -1, dtype=np.int64)
+    total = np.zeros(n)
+    traj: list[list | None] = [None] * n
+    nxt = 0
+
+    def start(slots: list[int]) -> None:
+        nonlocal nxt
+        take = slots[: max(0, len(episodes) - nxt)]
+        for s in slots[len(take):]:
+            job[s] = -1
+        if not take:
+            return
+        ids = list(range(nxt, nxt + len(take)))
+        nxt += len(take)
+        engine.reset(take, [episodes[j][0] for j in ids], [episodes[j][1] for j in ids], [episodes[j][2] for j in ids])
+        for s, j in zip(take, ids):
+            job[s] = j
+            total[s] = 0.0
+            policy.reset(s)
+            traj[s] = [(float(engine.x[s]), float(engine.y[s]))] if keep[j] else None
+
+    start(list(range(n)))
+    goal_radius = engine.cfg.goal_radius
+    active = np.flatnonzero(job >= 0)
+    while active.size:
+        obs = engine.obs[active].astype(np.float64)
+        actions = policy.actions(obs, active, goal_radius)
+        engine.step(active, actions)
+        rewards = engine.reward[active]
+        done = engine.outcome[active] != RUNNING
+        policy.observe(active, obs, actions, rewards, engine.obs[active], done)
+        total[active] += rewards
+        for s in active.tolist():
+            if traj[s] is not None:
+                traj[s].append((float(engine.x[s]), float(engine.y[s])))
+        finished = active[done].tolist()
+        for s in finished:
+            o = int(engine.outcome[s])
+            ok, hit = o == SUCCESS, o == COLLISION
+            results[job[s]] = EpisodeResult(ok, hit, not (ok or hit), int(engine.steps[s]), float(engine.path_length[s]),
+                                            policy.unvisited_steps(s), float(total[s]), traj[s] or [])
+        if finished:
+            start(finished)
+        active = np.flatnonzero(job >= 0)
+    return results
+
+
 class ANNController(Controller):
     """The Q-ANN as a controller: the competitive output's winner among the 4 motion actions
     (a ``stop`` winner where the stop rule does not hold falls to the nearest motion row).
@@ -170,6 +369,25 @@ class ANNController(Controller):
         d = ((self.rows[:N_MOTION_ACTIONS] - h) ** 2).sum(axis=1)
         return int(np.argmin(d))
 
+    def batch(self, n_slots: int) -> BatchPolicy | None:
+        return ANNBatch(self) if type(self) is ANNController else None  # subclasses may keep state
+
+
+class ANNBatch(BatchPolicy):
+    """The Q-ANN's winner on a batch: the hidden layer as one matrix product. Its sums round
+    differently from the one-at-a-time matrix-vector product (last bits), so at an exact near-tie
+    of two output rows the winner can differ."""
+
+    def __init__(self, ctl: ANNController):
+        self.c = ctl
+
+    def motion_actions(self, obs, slots):
+        c = self.c
+        x = transform(obs, c.low, c.span, c.log_mask, c.clip)
+        h = 1.0 / (1.0 + np.exp(-(x @ c.w.T + c.b)))
+        d = ((h[:, None, :] - c.rows[None, :N_MOTION_ACTIONS, :]) ** 2).sum(axis=2)
+        return np.argmin(d, axis=1)
+
     def to_model(self, model) -> None:
         import torch
 
@@ -199,6 +417,23 @@ class StraightToGoalController(Controller):
         if obs[9] < -self.tol:
             return 2
         return 0
+
+    def batch(self, n_slots: int) -> BatchPolicy:
+        return StraightToGoalBatch(self)
+
+
+class StraightToGoalBatch(BatchPolicy):
+    """:class:`StraightToGoalController`'s rule, vectorised (the same comparisons)."""
+
+    def __init__(self, ctl: StraightToGoalController):
+        self.c = ctl
+
+    def motion_actions(self, obs, slots):
+        c = self.c
+        out = np.where(obs[:, 9] > c.tol, 1, np.where(obs[:, 9] < -c.tol, 2, 0))
+        blocked = obs[:, 2:6].min(axis=1) < c.near
+        turn = np.where((obs[:, 0] + obs[:, 1]) > (obs[:, 6] + obs[:, 7]), 1, 2)
+        return np.where(blocked, turn, out)
 
 
 class Bug2Controller(Controller):
@@ -265,6 +500,9 @@ class Bug2Controller(Controller):
     def observe(self, obs, action: int, reward: float, next_obs, done: bool) -> None:
         self.heading += self.turns[action]
         self.last = action
+
+    def batch(self, n_slots: int) -> BatchPolicy:
+        return PerSlot(self, n_slots)
 
     # -- geometry -------------------------------------------------------------------------------
 

@@ -29,7 +29,7 @@ import numpy as np
 from gymnasium import spaces
 
 from .config import require
-from .controllers import Controller
+from .controllers import BatchPolicy, Controller
 from .envs.config import N_MOTION_ACTIONS
 from .errors import MissingInputError, QannError
 from .observation import N_OBS, obs_bounds, scale
@@ -404,3 +404,22 @@ class DQNController(Controller):
 
     def motion_action(self, obs) -> int:
         return int(np.argmax(self.q_values(obs)))
+
+    def batch(self, n_slots: int) -> "DQNBatch":
+        return DQNBatch(self)
+
+
+class DQNBatch(BatchPolicy):
+    """The Q-network on a batch (matrix products; their sums round in another order than the
+    one-at-a-time forward pass, so an exact near-tie of two Q-values can go the other way)."""
+
+    def __init__(self, ctl: DQNController):
+        self.c = ctl
+
+    def motion_actions(self, obs, slots):
+        x = scale(obs, self.c.low, self.c.span)
+        for k, (w, b) in enumerate(self.c.weights):
+            x = x @ w.T + b
+            if k < len(self.c.weights) - 1:
+                x = np.maximum(x, 0.0)
+        return np.argmax(x, axis=1)
