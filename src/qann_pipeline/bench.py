@@ -1,5 +1,9 @@
 """Benchmarks that print figures (speed targets live here, not in timed tests).
 
+``qann bench rollouts``: robot-steps/s of the batched rollout engine for each controller at N
+robots in lockstep, on a 15-obstacle and a 2,000-obstacle world, against the single-env path
+(the gymnasium env and a controller, one episode at a time), measured in the same run.
+
 ``qann bench env``: env steps/s on a default world with the exact sonar cone and with the one-ray
 sonar model, against the raw pymunk loop the env is built on (8 segment queries + one
 ``Space.step``), measured in the same run; medians over repeats.
@@ -116,10 +120,10 @@ def bench_qlearn(episodes: int = 300, repeats: int = 3, seed: int = 0, preset: s
     world = generate_world(np.random.default_rng(seed), GeneratorConfig(), 0.25, 1, 10)
     quant = QuantizationConfig() if preset == "paper" else QuantizationConfig(
         name="signed", bearing_edges=(-math.pi / 2, -0.3, 0.3, math.pi / 2), bearing_signed=True)
-    q_cfg = QLearningConfig(seed=seed, episodes=episodes, eval_every=10 * episodes, eval_max_steps=1)
+    q_cfg = QLearningConfig(episodes=episodes, eval_every=10 * episodes, eval_max_steps=1)
     learn, env_rates, steps = [], [], 0
     for r in range(repeats):
-        res = train([world], EnvConfig(), RewardConfig(), q_cfg, quant)
+        res = train([world], EnvConfig(), RewardConfig(), q_cfg, quant, seed=seed)
         steps = res.steps
         learn.append(res.steps / (res.wall_time_s - res.eval_time_s))
         env = PioneerNavEnv(world=world, config={"max_steps": 5000})
@@ -304,3 +308,118 @@ def print_planner(res: dict) -> None:
         ok = r["validate_s"] <= 10.0 and r["peak_mb"] <= 1000.0
         print(f"target (2,000 obstacles validate in <= 10 s and <= 1 GB): "
               f"{r['validate_s']:.2f} s, {r['peak_mb']:.0f} MB -> {'met' if ok else 'NOT met'}")
+
+
+ROLLOUT_SLOTS = (1, 100, 500, 1000)
+ROLLOUT_CONTROLLERS = ("q_only", "q_ann", "dqn", "straight_to_goal", "bug2", "random")
+
+
+def bench_controllers(env_cfg, seed: int = 0) -> dict:
+    """One controller of each method, from seeded random parameters (a random Q-table and
+    visits, the Q-ANN's and the DQN's random initialisations): the costs of their arithmetic."""
+    from . import methods
+    from .controllers import QTableController
+    from .evaluation import EvaluateConfig
+    from .quantize import QuantizationConfig, Quantizer
+    from .retrain import random_qann
+
+    rng = np.random.default_rng(seed)
+    quant = Quantizer(QuantizationConfig(), (env_cfg.sonar.min_range, env_cfg.sonar.max_range))
+    out = {"q_only": QTableController(rng.normal(size=(quant.n_states, 4)).tolist(),
+                                      rng.integers(0, 3, (quant.n_states, 4)), quant, env_cfg.goal_radius)}
+    from .controllers import ANNController
+    from .dqn import DQNController
+    from .observation import input_bounds
+
+    low, high = input_bounds((env_cfg.sonar.min_range, env_cfg.sonar.max_range), 150.0)
+    out["q_ann"] = ANNController(random_qann(8, low, high, 5.0, seed), env_cfg.goal_radius)
+    import torch
+    from gymnasium import spaces
+    from stable_baselines3.dqn.policies import DQNPolicy
+
+    torch.manual_seed(seed)
+    policy = DQNPolicy(spaces.Box(0.0, 1.0, shape=(10,), dtype=np.float32), spaces.Discrete(4),
+                       lr_schedule=lambda _: 0.0, net_arch=[64, 64])
+    out["dqn"] = DQNController(policy, env_cfg.goal_radius, low, high)
+    ecfg = EvaluateConfig(seed=seed)
+    for name in ("straight_to_goal", "bug2", "random"):
+        out[name] = methods.BY_NAME[name].load(None, env_cfg, ecfg)
+    return out
+
+
+def _rollout_rate(world, env_cfg, controller, n_slots: int, episodes: int) -> float:
+    """Robot-steps/s of the engine: ``episodes`` episodes (tasks cycled) on ``n_slots`` slots."""
+    from .controllers import run_episodes
+    from .envs.engine import RolloutEngine
+
+    engine = RolloutEngine([world], env_cfg, n_slots=n_slots)
+    jobs = [(0, k % len(world.tasks), None) for k in range(episodes)]
+    t0 = time.perf_counter()
+    res = run_episodes(engine, controller, jobs)
+    return sum(r.steps for r in res) / (time.perf_counter() - t0)
+
+
+def _env_rate(world, env_cfg, controller, episodes: int) -> float:
+    """Robot-steps/s of the single-env path: PioneerNavEnv and ``run_episode``, one at a time."""
+    from .controllers import run_episode
+    from .envs import PioneerNavEnv
+
+    env = PioneerNavEnv(world=world, config=env_cfg)
+    t0 = time.perf_counter()
+    steps = sum(run_episode(env, controller, k % len(world.tasks)).steps for k in range(episodes))
+    return steps / (time.perf_counter() - t0)
+
+
+def bench_rollouts(slots=ROLLOUT_SLOTS, controllers=ROLLOUT_CONTROLLERS, sizes=(15, 2000), max_steps: int = 100,
+                   episodes: int = 500, repeats: int = 1, seed: int = 0) -> dict:
+    """Per world (``sizes`` obstacles on 100 x 100 m, :func:`planner_world`) and controller:
+    the engine's robot-steps/s at each N of ``slots`` (max(N, ``episodes``) episodes of at most
+    ``max_steps`` steps) and the single-env path's (``episodes`` / 10 episodes), medians over
+    ``repeats``; measured after a warm-up run (the compiled kernels' first call)."""
+    from .envs.config import EnvConfig
+
+    env_cfg = EnvConfig(max_steps=max_steps)
+    ctls = bench_controllers(env_cfg, seed)
+    out = {"max_steps": max_steps, "episodes": episodes, "repeats": repeats, "slots": list(slots), "worlds": {}}
+    for n_obs in sizes:
+        world = planner_world(n_obs, seed=seed)
+        _rollout_rate(world, env_cfg, ctls["q_only"], 4, 8)  # compile
+        rows = {}
+        for name in controllers:
+            ctl = ctls[name]
+            row = {"env": statistics.median(_env_rate(world, env_cfg, ctl, max(1, episodes // 10))
+                                            for _ in range(repeats))}
+            for n in slots:
+                row[n] = statistics.median(_rollout_rate(world, env_cfg, ctl, n, max(n, episodes))
+                                           for _ in range(repeats))
+            rows[name] = row
+        out["worlds"][n_obs] = rows
+    return out
+
+
+def print_rollouts(res: dict) -> None:
+    slots = res["slots"]
+    print(f"batched rollout engine: robot-steps/s on one core (episodes of at most {res['max_steps']} steps, "
+          f"at least {res['episodes']} per figure, median of {res['repeats']}), 100 x 100 m worlds")
+    head = f"{'controller':18s} {'obstacles':>9s} {'env path':>10s}" + "".join(f" {'N=' + str(n):>10s}" for n in slots)
+    print(head)
+    sizes = list(res["worlds"])
+    for name in next(iter(res["worlds"].values())):
+        for n_obs in sizes:
+            row = res["worlds"][n_obs][name]
+            print(f"{name:18s} {n_obs:9d} {row['env']:10,.0f}" + "".join(f" {row[n]:10,.0f}" for n in slots))
+    if len(sizes) >= 2:
+        lo, hi = sizes[0], sizes[-1]
+        big = max(slots)
+        print(f"\nrate with {lo} obstacles / rate with {hi} (target <= 1.5), engine at N = {big} and env path:")
+        for name in res["worlds"][lo]:
+            a, b = res["worlds"][lo][name], res["worlds"][hi][name]
+            print(f"  {name:18s} engine {a[big] / b[big]:.2f}   env {a['env'] / b['env']:.2f}")
+    if 500 in slots:
+        print("\ntargets at N = 500: Q-table and ANN >= 150,000 robot-steps/s, DQN >= 100,000")
+        for n_obs in sizes:
+            w = res["worlds"][n_obs]
+            for name, target in (("q_only", 150_000), ("q_ann", 150_000), ("dqn", 100_000)):
+                if name in w:
+                    r = w[name][500]
+                    print(f"  {name:8s} {n_obs:5d} obstacles: {r:10,.0f}  {'met' if r >= target else 'NOT met'}")

@@ -8,6 +8,7 @@
     qann bench qlearn                           Q-learning steps/s against the env alone
     qann bench ann                              ANN inference per step against the env step
     qann bench planner                          planner time and memory for 15 to 2,000 obstacles
+    qann bench rollouts                         batched engine robot-steps/s per controller and map size
     qann evaluate --worlds PATH... --out DIR    every method on any world files
     qann sweep -m key=v1,v2 ...                 Hydra multirun of the whole pipeline (joblib launcher)
     qann sweep-report DIR                       a multirun's jobs as one table and figures
@@ -216,6 +217,15 @@ def cmd_bench_ann(args) -> int:
     from .bench import bench_ann, print_ann
 
     print_ann(bench_ann(steps=args.steps, repeats=args.repeats, seed=args.seed))
+    return 0
+
+
+def cmd_bench_rollouts(args) -> int:
+    from .bench import bench_rollouts, print_rollouts
+
+    print_rollouts(bench_rollouts(slots=args.slots, controllers=args.controllers, sizes=args.sizes,
+                                  max_steps=args.max_steps, episodes=args.episodes, repeats=args.repeats,
+                                  seed=args.seed))
     return 0
 
 
@@ -449,6 +459,17 @@ def build_parser() -> argparse.ArgumentParser:
     ba.add_argument("--repeats", type=positive_int, default=3)
     ba.add_argument("--seed", type=nonneg_int, default=0)
     ba.set_defaults(func=cmd_bench_ann)
+    br = bench.add_parser("rollouts", help="batched engine robot-steps/s per controller against the env path")
+    br.add_argument("--slots", type=positive_int, nargs="+", default=[1, 100, 500, 1000], metavar="N")
+    br.add_argument("--controllers", nargs="+", default=["q_only", "q_ann", "dqn", "straight_to_goal", "bug2", "random"],
+                    choices=["q_only", "q_ann", "dqn", "straight_to_goal", "bug2", "random"])
+    br.add_argument("--sizes", type=positive_int, nargs="+", default=[15, 2000], metavar="OBSTACLES",
+                    help="obstacle counts, each on a 100 x 100 m world (default: 15 2000)")
+    br.add_argument("--max-steps", type=positive_int, default=100)
+    br.add_argument("--episodes", type=positive_int, default=500)
+    br.add_argument("--repeats", type=positive_int, default=1)
+    br.add_argument("--seed", type=nonneg_int, default=0)
+    br.set_defaults(func=cmd_bench_rollouts)
     bp = bench.add_parser("planner", help="planner time and memory against the number of obstacles")
     bp.add_argument("--sizes", type=positive_int, nargs="+", default=[15, 100, 500, 2000], metavar="N",
                     help="obstacle counts, each on a 100 x 100 m world (default: 15 100 500 2000)")

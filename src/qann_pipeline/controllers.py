@@ -373,6 +373,15 @@ class ANNController(Controller):
         return ANNBatch(self) if type(self) is ANNController else None  # subclasses may keep state
 
 
+    def to_model(self, model) -> None:
+        import torch
+
+        with torch.no_grad():
+            model.hidden.weight.copy_(torch.as_tensor(self.w, dtype=torch.float32))
+            model.hidden.bias.copy_(torch.as_tensor(self.b, dtype=torch.float32))
+            model.prototypes.copy_(torch.as_tensor(self.rows, dtype=torch.float32))
+
+
 class ANNBatch(BatchPolicy):
     """The Q-ANN's winner on a batch: the hidden layer as one matrix product. Its sums round
     differently from the one-at-a-time matrix-vector product (last bits), so at an exact near-tie
@@ -387,15 +396,6 @@ class ANNBatch(BatchPolicy):
         h = 1.0 / (1.0 + np.exp(-(x @ c.w.T + c.b)))
         d = ((h[:, None, :] - c.rows[None, :N_MOTION_ACTIONS, :]) ** 2).sum(axis=2)
         return np.argmin(d, axis=1)
-
-    def to_model(self, model) -> None:
-        import torch
-
-        with torch.no_grad():
-            model.hidden.weight.copy_(torch.as_tensor(self.w, dtype=torch.float32))
-            model.hidden.bias.copy_(torch.as_tensor(self.b, dtype=torch.float32))
-            model.prototypes.copy_(torch.as_tensor(self.rows, dtype=torch.float32))
-
 
 class StraightToGoalController(Controller):
     """A reactive reference: turn towards the goal, go forward, and turn away (to the side with

@@ -17,7 +17,6 @@ import json
 import math
 import pickle
 import re
-import tempfile
 import time
 import zipfile
 from dataclasses import dataclass, field, replace
@@ -119,52 +118,59 @@ class TrainingTasksEnv(gym.Env):
 
 
 def train_dqn(worlds, env_cfg, reward_cfg, cfg: DQNConfig, progress: bool = False, validation=None, seed: int = 0):
-    """Train SB3's DQN; an EvalCallback every ``cfg.eval_freq`` steps runs the greedy policy on
-    (at most ``cfg.eval_tasks`` of) the ``validation`` worlds' tasks (the training worlds' when
-    None), and the policy of the best success rate (ties: the later) is the one kept. Returns the
-    model (the kept weights in its policy), the evaluation curve, the kept step and the wall time."""
+    """Train SB3's DQN; every ``cfg.eval_freq`` steps the greedy policy runs on (at most
+    ``cfg.eval_tasks`` of) the ``validation`` worlds' tasks (the training worlds' when None), all
+    at once on the batched rollout engine, through :class:`DQNController` (the float64 forward
+    pass the evaluation uses); the policy of the best success rate (ties: the later) is the one
+    kept. Returns the model (the kept weights in its policy), the evaluation curve, the kept step
+    and the wall time."""
     import copy
 
     from stable_baselines3 import DQN
-    from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
+    from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.monitor import Monitor
+
+    from .controllers import run_episodes
+    from .envs.engine import RolloutEngine
 
     deterministic_torch()
     ecfg = replace(env_cfg, max_steps=cfg.max_steps)
     env = Monitor(TrainingTasksEnv(worlds, ecfg, reward_cfg))
     selection = validation or worlds
     eval_tasks = task_cycle(selection)[: cfg.eval_tasks]
-    eval_env = Monitor(TrainingTasksEnv(selection, ecfg, reward_cfg, tasks=eval_tasks))
-    eval_env.reset(seed=seed + 1)  # seeds the eval worlds' generators (sonar noise, if any)
+    engine = RolloutEngine(selection, ecfg, reward_cfg, n_slots=len(eval_tasks))
+    s = ecfg.sonar
+    noisy = s.noise_std > 0 or s.dropout > 0
+    low, high = obs_bounds(env_cfg.sonar, worlds)
     hp = dict(cfg.hyperparams)
     hp["policy_kwargs"] = {"net_arch": net_arch(cfg)}
     model = DQN("MlpPolicy", env, device="cpu", seed=seed, verbose=0, **hp)
     kept = {"success": -1.0, "timestep": cfg.total_timesteps, "state": None}  # no evaluation: the final weights
+    curve: list[dict] = []
 
-    class KeepBest(BaseCallback):
+    class EngineEval(BaseCallback):
+        """EvalCallback's schedule (every eval_freq calls) and figures, on the engine."""
+
         def _on_step(self) -> bool:
-            succ = self.parent.evaluations_successes[-1] if self.parent.evaluations_successes else []
-            rate = float(np.mean(succ)) if len(succ) else -1.0
+            if self.n_calls % cfg.eval_freq:
+                return True
+            ctl = DQNController(self.model.policy, env_cfg.goal_radius, low, high)
+            seeds = [int(np.random.SeedSequence([seed, 13, len(curve), w, t]).generate_state(1)[0]) if noisy else None
+                     for w, t in eval_tasks]
+            res = run_episodes(engine, ctl, [(w, t, sd) for (w, t), sd in zip(eval_tasks, seeds)])
+            rate = float(np.mean([r.success for r in res]))
+            curve.append({"timestep": int(self.num_timesteps), "mean_reward": float(np.mean([r.reward for r in res])),
+                          "mean_length": float(np.mean([r.steps for r in res])), "success_rate": rate})
             if rate >= kept["success"]:
                 kept.update(success=rate, timestep=int(self.num_timesteps),
                             state=copy.deepcopy(self.model.policy.state_dict()))
             return True
 
-    with tempfile.TemporaryDirectory() as log_dir:  # EvalCallback keeps its history only with a log path
-        callback = EvalCallback(eval_env, n_eval_episodes=len(eval_tasks), eval_freq=cfg.eval_freq,
-                                deterministic=True, log_path=log_dir, best_model_save_path=None, verbose=0,
-                                callback_after_eval=KeepBest())
-        start = time.perf_counter()
-        model.learn(total_timesteps=cfg.total_timesteps, callback=callback, progress_bar=progress)
-        wall = time.perf_counter() - start
+    start = time.perf_counter()
+    model.learn(total_timesteps=cfg.total_timesteps, callback=EngineEval(), progress_bar=progress)
+    wall = time.perf_counter() - start
     if kept["state"] is not None:
         model.policy.load_state_dict(kept["state"])
-    curve = []
-    for k, ts in enumerate(callback.evaluations_timesteps):
-        succ = callback.evaluations_successes[k] if k < len(callback.evaluations_successes) else []
-        curve.append({"timestep": int(ts), "mean_reward": float(np.mean(callback.evaluations_results[k])),
-                      "mean_length": float(np.mean(callback.evaluations_length[k])),
-                      "success_rate": float(np.mean(succ)) if len(succ) else None})
     return model, curve, kept["timestep"], wall
 
 

@@ -18,7 +18,6 @@ import numpy as np
 import pandas as pd
 
 from .config import require
-from .controllers import run_episode
 from .errors import QannError
 from .methods import (
     BASELINE,
@@ -188,49 +187,64 @@ def conditions(env_cfg, cfg: EvaluateConfig) -> list[tuple[str, object]]:
 
 
 def evaluate_worlds(worlds: list[tuple[str, object]], controllers: dict, env_cfg, reward_cfg, cfg: EvaluateConfig,
-                    progress: bool = False) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
+                    progress: bool = False, slots: int = 1024) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
     """Run every controller on every task of ``worlds`` (name, World), under the nominal sensor
-    and under each of ``cfg.perturbations``. Returns the nominal episodes, the trajectories of
-    the first ``cfg.trajectory_worlds`` worlds (nominal; the optimal path as method
-    ``optimal``) and the perturbed episodes (with their ``perturbation``)."""
-    from .envs import PioneerNavEnv
+    and under each of ``cfg.perturbations``, on the batched rollout engine (``slots`` robots at
+    once). Returns the nominal episodes, the trajectories of the first ``cfg.trajectory_worlds``
+    worlds (nominal; the optimal path as method ``optimal``) and the perturbed episodes (with
+    their ``perturbation``)."""
+    from .controllers import run_episodes
+    from .envs.engine import RolloutEngine
+    from .envs.physics import WorldBank
     from .planners import VisibilityGraphPlanner
 
     conds = [(name, replace(c, max_steps=cfg.max_steps)) for name, c in conditions(env_cfg, cfg)]
-    rows, traj = [], []
-    it = enumerate(worlds)
+    ws = [w for _, w in worlds]
+    # Every method starts a task from the same seed (sonar noise, if any), so results do not
+    # depend on which other methods ran before.
+    jobs = [(k, t, int(np.random.SeedSequence([cfg.seed, k, t]).generate_state(1)[0]))
+            for k, w in enumerate(ws) for t in range(len(w.tasks))]
+    keep = [k < cfg.trajectory_worlds for k, _, _ in jobs]
+    bank = WorldBank.from_worlds(ws, env_cfg.robot.radius + env_cfg.sonar.max_range)
+    units = [(cname, c, m) for cname, c in conds for m in controllers]
+    it = units
     if progress:
         from tqdm import tqdm
 
-        it = tqdm(list(it), desc=f"evaluate ({len(conds)} sensor conditions)", unit="world", mininterval=1.0)
-    for k, (name, world) in it:
+        it = tqdm(units, desc=f"evaluate ({len(ws)} worlds, {len(conds)} sensor conditions)", unit="method",
+                  mininterval=1.0)
+    results, engines = {}, {}
+    for cname, c, m in it:
+        if cname not in engines:
+            engines[cname] = RolloutEngine(ws, c, reward_cfg, n_slots=max(1, min(slots, len(jobs))), bank=bank)
+        nominal = cname == NOMINAL
+        results[cname, m] = run_episodes(engines[cname], controllers[m], jobs, keep if nominal else None)
+    rows, traj = [], []
+    j = 0
+    for k, (name, world) in enumerate(worlds):
         planner = VisibilityGraphPlanner(world, env_cfg.robot.radius)
-        envs = [(cname, PioneerNavEnv(world=world, config=c, reward=reward_cfg)) for cname, c in conds]
-        keep = k < cfg.trajectory_worlds
         for t, task in enumerate(world.tasks):
             plan = planner.plan(task.start, task.goal)
             # The stop rule fires inside the goal disk: the optimal path ends goal_radius short of
             # the goal point (its last leg is straight).
             optimal = max(plan.length - env_cfg.goal_radius, 1e-9)
-            if keep:
+            if keep[j]:
                 traj.extend({"world": name, "task": t, "method": "optimal", "step": i, "x": x, "y": y}
                             for i, (x, y) in enumerate(plan.waypoints))
-            # Every method starts the task from the same seed (sonar noise, if any), so results
-            # do not depend on which other methods ran before.
-            seed = int(np.random.SeedSequence([cfg.seed, k, t]).generate_state(1)[0])
-            for cname, env in envs:
+            for cname, _ in conds:
                 nominal = cname == NOMINAL
-                for m, ctl in controllers.items():
-                    r = run_episode(env, ctl, t, keep_trajectory=keep and nominal, seed=seed)
+                for m in controllers:
+                    r = results[cname, m][j]
                     rows.append({
                         "perturbation": cname, "world": name, "task": t, "method": m, "success": int(r.success),
                         "collision": int(r.collision), "timeout": int(r.timeout), "steps": r.steps,
                         "path_length": r.path_length, "optimal_length": optimal,
                         "unvisited_share": (r.unvisited_steps / r.steps) if r.unvisited_steps is not None else None,
                     })
-                    if keep and nominal:
+                    if keep[j] and nominal:
                         traj.extend({"world": name, "task": t, "method": m, "step": i, "x": x, "y": y}
                                     for i, (x, y) in enumerate(r.trajectory))
+            j += 1
     df = pd.DataFrame(rows)
     is_nominal = df["perturbation"] == NOMINAL
     episodes = df[is_nominal].drop(columns="perturbation").reset_index(drop=True)

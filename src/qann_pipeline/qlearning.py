@@ -171,20 +171,33 @@ def schedule(cfg: QLearningConfig, n_tasks: list[int]) -> list[tuple[int, int]]:
 
 
 class GreedyEvaluator:
-    """Greedy rollouts (eq. 3) of the current table on every training task: success, collision
-    and time-out rates."""
+    """Greedy rollouts (eq. 3) of the current table on every task of ``worlds``, all at once on
+    the batched rollout engine: success, collision and time-out rates. With sonar noise each
+    episode draws from its own seed (``seed``, the evaluation's number, world, task)."""
 
-    def __init__(self, envs: list, quantizer: Quantizer, goal_radius: float):
-        self.envs = envs
+    def __init__(self, worlds: list, env_cfg, reward_cfg, quantizer: Quantizer, seed: int = 0):
+        from .envs.engine import RolloutEngine
+
+        self.jobs = [(w, t) for w, world in enumerate(worlds) for t in range(len(world.tasks))]
+        self.engine = RolloutEngine(worlds, env_cfg, reward_cfg, n_slots=len(self.jobs))
+        s = env_cfg.sonar
+        self.noisy = s.noise_std > 0 or s.dropout > 0
         self.quantizer = quantizer
-        self.goal_radius = goal_radius
+        self.goal_radius = env_cfg.goal_radius
+        self.seed = seed
+        self.count = 0
         self.seconds = 0.0  # time spent evaluating
 
     def __call__(self, q, visits) -> dict:
+        from .controllers import run_episodes
+
         t0 = time.perf_counter()
         # One controller for the whole evaluation: it snapshots which states were visited once.
         controller = QTableController(q, visits, self.quantizer, self.goal_radius)
-        res = [run_episode(env, controller, t) for env in self.envs for t in range(len(env.world.tasks))]
+        seeds = [int(np.random.SeedSequence([self.seed, 7, self.count, w, t]).generate_state(1)[0]) if self.noisy
+                 else None for w, t in self.jobs]
+        self.count += 1
+        res = run_episodes(self.engine, controller, [(w, t, sd) for (w, t), sd in zip(self.jobs, seeds)])
         n = len(res)
         self.seconds += time.perf_counter() - t0
         return {"success_rate": sum(r.success for r in res) / n, "collision_rate": sum(r.collision for r in res) / n,
@@ -351,17 +364,15 @@ def train(worlds: list, env_cfg: EnvConfig, reward_cfg: RewardConfig, q_cfg: QLe
     train_env_cfg = replace(env_cfg, max_steps=q_cfg.max_steps)
     eval_env_cfg = replace(env_cfg, max_steps=q_cfg.eval_max_steps)
     envs = [PioneerNavEnv(world=w, config=train_env_cfg, reward=reward_cfg) for w in worlds]
-    eval_envs = [PioneerNavEnv(world=w, config=eval_env_cfg, reward=reward_cfg) for w in (validation or worlds)]
-    train_eval_envs = [PioneerNavEnv(world=w, config=eval_env_cfg, reward=reward_cfg) for w in worlds]
     ss = np.random.SeedSequence([seed, 7])
-    for env, child in zip(envs + eval_envs + train_eval_envs, ss.spawn(len(envs) + len(eval_envs) + len(worlds))):
+    for env, child in zip(envs, ss.spawn(len(envs))):
         env.reset(seed=int(child.generate_state(1)[0]))
     rnd = random.Random(seed)
     quantizer = Quantizer(quant_cfg, (env_cfg.sonar.min_range, env_cfg.sonar.max_range), max_goal_distance(worlds))
     q = [[q_cfg.init_q] * N_MOTION_ACTIONS for _ in range(quantizer.n_states)]
     visits = [[0] * N_MOTION_ACTIONS for _ in range(quantizer.n_states)]
     episodes = schedule(q_cfg, [len(w.tasks) for w in worlds])
-    evaluate = GreedyEvaluator(eval_envs, quantizer, env_cfg.goal_radius)
+    evaluate = GreedyEvaluator(validation or worlds, eval_env_cfg, reward_cfg, quantizer, seed)
     keeper = TableKeeper(q_cfg.keep)
     convergence = ConvergenceMonitor(q_cfg.convergence)
     recorder = EpisodeRecorder(q_cfg.record_last)
@@ -410,7 +421,7 @@ def train(worlds: list, env_cfg: EnvConfig, reward_cfg: RewardConfig, q_cfg: QLe
     recent_obs, recent_meta, recent_labels = recorder.arrays()
     table = QTable(np.array(keeper.q, dtype=np.float64), np.array(keeper.visits, dtype=np.int64), quant_cfg,
                    recent_obs, recent_meta, recent_labels, obs_sum, np.array(obs_count, dtype=np.int64))
-    on_training = GreedyEvaluator(train_eval_envs, quantizer, env_cfg.goal_radius)(keeper.q, keeper.visits)
+    on_training = GreedyEvaluator(worlds, eval_env_cfg, reward_cfg, quantizer, seed + 1)(keeper.q, keeper.visits)
     return QLearningRun(table, curve, greedy_curve, len(curve), converged_at, total_steps, keeper.episode,
                         time.perf_counter() - start, evaluate.seconds, on_training)
 

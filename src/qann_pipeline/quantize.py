@@ -16,6 +16,7 @@ import math
 from bisect import bisect_right
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from .config import require
@@ -45,6 +46,22 @@ class QuantizationConfig:
         edges_ok(self.bearing_edges, "bearing_edges", lo, math.pi)
         n = (len(self.sonar_edges) + 1) ** 8 * (len(self.goal_distance_edges) + 1) * (len(self.bearing_edges) + 1)
         require(n <= MAX_STATES, prefix, f"{n:,} states, over the limit of {MAX_STATES:,} (a table the loader refuses)")
+
+
+@numba.njit(cache=True)
+def _state_ids(obs, table, counts, radix, signed, out):
+    """bisect_right of each variable into its edges, mixed radix (:meth:`Quantizer.state_id`)."""
+    for i in range(obs.shape[0]):
+        s = 0
+        for k in range(10):
+            v = obs[i, k]
+            if k == 9 and not signed:
+                v = abs(v)
+            lv = 0
+            while lv < counts[k] and not v < table[k, lv]:
+                lv += 1
+            s += lv * radix[k]
+        out[i] = s
 
 
 class Quantizer:
@@ -78,13 +95,22 @@ class Quantizer:
         return s + bisect_right(edges[9], bearing) * radix[9]
 
     def state_ids(self, obs: np.ndarray) -> np.ndarray:
-        """Vectorised :meth:`state_id` for an ``(n, 10)`` array."""
-        obs = np.asarray(obs, dtype=float)
-        ids = np.zeros(len(obs), dtype=np.int64)
-        for k, (e, r) in enumerate(zip(self.edges, self.radix)):
-            col = np.abs(obs[:, k]) if (k == 9 and not self._signed) else obs[:, k]
-            ids += np.searchsorted(np.asarray(e, dtype=float), col, side="right") * r
-        return ids
+        """Vectorised :meth:`state_id` for an ``(n, 10)`` array (one compiled loop: the same
+        comparisons as ``bisect_right``)."""
+        obs = np.ascontiguousarray(obs, dtype=np.float64)
+        if obs.ndim != 2 or obs.shape[1] != 10:
+            raise ValueError(f"state_ids needs an (n, 10) array, got shape {obs.shape}")
+        if not hasattr(self, "_table"):
+            width = max(len(e) for e in self.edges)
+            table = np.full((10, width), np.inf)
+            for k, e in enumerate(self.edges):
+                table[k, :len(e)] = e
+            self._table = table
+            self._counts = np.array([len(e) for e in self.edges], dtype=np.int64)
+            self._radix = np.array(self.radix, dtype=np.int64)
+        out = np.empty(len(obs), dtype=np.int64)
+        _state_ids(obs, self._table, self._counts, self._radix, self._signed, out)
+        return out
 
     def decode(self, state_id: int) -> list[int]:
         """The 10 levels of a state id (inverse of the mixed radix)."""

@@ -145,16 +145,36 @@ class RetrainingController(ANNController):
         self.b -= self.cfg.lr_hidden * reward * dE_dz
 
 
-def evaluate_tasks(envs, controller) -> dict:
-    res = [run_episode(env, controller, t) for env in envs for t in range(len(env.world.tasks))]
-    ok = [r for r in res if r.success]
-    return {
-        "success_rate": len(ok) / len(res),
-        "collision_rate": sum(r.collision for r in res) / len(res),
-        "timeout_rate": sum(r.timeout for r in res) / len(res),
-        "mean_path_length": float(np.mean([r.path_length for r in ok])) if ok else None,
-        "episodes": len(res),
-    }
+class TaskEvaluator:
+    """The greedy network on every task of ``worlds``, all at once on the batched rollout engine.
+    With sonar noise each episode draws from its own seed (``seed``, the evaluation's number,
+    world, task)."""
+
+    def __init__(self, worlds, env_cfg, reward_cfg, seed: int):
+        from .envs.engine import RolloutEngine
+
+        self.jobs = [(w, t) for w, world in enumerate(worlds) for t in range(len(world.tasks))]
+        self.engine = RolloutEngine(worlds, env_cfg, reward_cfg, n_slots=len(self.jobs))
+        s = env_cfg.sonar
+        self.noisy = s.noise_std > 0 or s.dropout > 0
+        self.seed = seed
+        self.count = 0
+
+    def __call__(self, controller) -> dict:
+        from .controllers import run_episodes
+
+        seeds = [int(np.random.SeedSequence([self.seed, 11, self.count, w, t]).generate_state(1)[0]) if self.noisy
+                 else None for w, t in self.jobs]
+        self.count += 1
+        res = run_episodes(self.engine, controller, [(w, t, sd) for (w, t), sd in zip(self.jobs, seeds)])
+        ok = [r for r in res if r.success]
+        return {
+            "success_rate": len(ok) / len(res),
+            "collision_rate": sum(r.collision for r in res) / len(res),
+            "timeout_rate": sum(r.timeout for r in res) / len(res),
+            "mean_path_length": float(np.mean([r.path_length for r in ok])) if ok else None,
+            "episodes": len(res),
+        }
 
 
 def _envs(worlds, env_cfg, reward_cfg, seed: int) -> list:
@@ -177,7 +197,7 @@ def reward_learning(model, worlds, env_cfg, reward_cfg, cfg: RetrainConfig, vali
     included. ``critic``: the :class:`TableCritic` of ``signal: td``."""
     ecfg = replace(env_cfg, max_steps=cfg.max_steps)
     envs = _envs(worlds, ecfg, reward_cfg, seed)
-    eval_envs = _envs(validation or worlds, ecfg, reward_cfg, seed) if validation else envs
+    evaluate_tasks = TaskEvaluator(validation or worlds, ecfg, reward_cfg, seed)
     cycle = task_cycle(worlds)
     signal = signal_function(cfg, reward_cfg, (env_cfg.sonar.min_range, env_cfg.sonar.max_range), critic)
     learner = RetrainingController(model, env_cfg.goal_radius, cfg, signal, seed=seed)
@@ -185,7 +205,7 @@ def reward_learning(model, worlds, env_cfg, reward_cfg, cfg: RetrainConfig, vali
 
     def evaluate(episode: int, steps: int) -> dict:
         learner.to_model(model)
-        return {"episode": episode, "steps": steps, **evaluate_tasks(eval_envs, ANNController(model, env_cfg.goal_radius))}
+        return {"episode": episode, "steps": steps, **evaluate_tasks(ANNController(model, env_cfg.goal_radius))}
 
     evals = [evaluate(0, 0)]
     kept = (evals[0]["success_rate"], 0, {k: v.clone() for k, v in model.state_dict().items()})

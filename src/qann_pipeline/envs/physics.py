@@ -243,8 +243,13 @@ def swept_alpha(w, ax, ay, bx, by, r2, geo, cell_start, items, walls, vx, vy, nx
     """``space.segment_query_first(a, b, r2)`` of world ``w``: the least alpha < 1 of a contact,
     or NO_HIT. ``stamps`` / ``tick``: marks of the shapes already queried."""
     best = 1.0
+    x0, y0, x1, y1 = min(ax, bx) - r2 - CULL, min(ay, by) - r2 - CULL, max(ax, bx) + r2 + CULL, max(ay, by) + r2 + CULL
     for k in range(4):
-        t = _wall_query(walls[w, k], ax, ay, bx, by, r2)
+        s = walls[w, k]
+        # exact cull: a wall whose bounding box misses the capsule's is farther than r2
+        if min(s[0], s[2]) > x1 or max(s[0], s[2]) < x0 or min(s[1], s[3]) > y1 or max(s[1], s[3]) < y0:
+            continue
+        t = _wall_query(s, ax, ay, bx, by, r2)
         if t < best:
             best = t
     i0, i1, j0, j1 = _cells(min(ax, bx) - r2, min(ay, by) - r2, max(ax, bx) + r2, max(ay, by) + r2, geo)
@@ -280,6 +285,54 @@ def swept_alpha(w, ax, ay, bx, by, r2, geo, cell_start, items, walls, vx, vy, nx
 
 
 @jit
+def segment_candidates(w, ax, ay, bx, by, r2, geo, cell_start, items, walls, bounds, circles, n_poly, stamps, tick,
+                       out):
+    """The shapes of world ``w`` that the segment a-b of radius ``r2`` can touch (an exact
+    superset: each passes the bounding-disk cull of :func:`swept_alpha`): walls as -1 .. -4,
+    shapes by id, into ``out``; returns their number."""
+    n = 0
+    ex, ey = bx - ax, by - ay
+    ee = ex * ex + ey * ey
+    for k in range(4):
+        s = walls[w, k]
+        # the distance between the segments a-b and the wall: 0 where they cross (kept when a
+        # and b lie on both sides of the wall's line), else the least of their ends' distances
+        cx0, cy0 = _closest_on_segment(ax, ay, s[0], s[1], s[2], s[3])
+        cx1, cy1 = _closest_on_segment(bx, by, s[0], s[1], s[2], s[3])
+        d = min(math.sqrt((ax - cx0) ** 2 + (ay - cy0) ** 2), math.sqrt((bx - cx1) ** 2 + (by - cy1) ** 2))
+        if ee > 0.0:
+            px, py = _closest_on_segment(s[0], s[1], ax, ay, bx, by)
+            qx, qy = _closest_on_segment(s[2], s[3], ax, ay, bx, by)
+            d = min(d, min(math.sqrt((s[0] - px) ** 2 + (s[1] - py) ** 2), math.sqrt((s[2] - qx) ** 2 + (s[3] - qy) ** 2)))
+        crossing = ((s[2] - s[0]) * (ay - s[1]) - (s[3] - s[1]) * (ax - s[0])) * \
+                   ((s[2] - s[0]) * (by - s[1]) - (s[3] - s[1]) * (bx - s[0])) <= 0.0
+        if crossing or d <= r2 + CULL:
+            out[n] = -(k + 1)
+            n += 1
+    i0, i1, j0, j1 = _cells(min(ax, bx) - r2, min(ay, by) - r2, max(ax, bx) + r2, max(ay, by) + r2, geo)
+    first, ncx = int(geo[5]), int(geo[3])
+    for j in range(j0, j1 + 1):
+        for i in range(i0, i1 + 1):
+            cell = first + j * ncx + i
+            for q in range(cell_start[cell], cell_start[cell + 1]):
+                sid = items[q]
+                if stamps[sid] == tick:
+                    continue
+                stamps[sid] = tick
+                if sid < n_poly:
+                    cx, cy, rb = bounds[sid, 0], bounds[sid, 1], bounds[sid, 2]
+                else:
+                    cx, cy, rb = circles[sid - n_poly, 0], circles[sid - n_poly, 1], circles[sid - n_poly, 2]
+                u = ((cx - ax) * ex + (cy - ay) * ey) / ee if ee > 0.0 else 0.0
+                u = min(max(u, 0.0), 1.0)
+                fx, fy = ax + u * ex - cx, ay + u * ey - cy
+                if math.sqrt(fx * fx + fy * fy) <= rb + r2 + CULL:
+                    out[n] = sid
+                    n += 1
+    return n
+
+
+@jit
 def cone_ranges_grid(w, x, y, heading, spec, geo, cell_start, items, walls, edges, poly_edges, bounds, circles,
                      stamps, tick0, out):
     """:func:`.cone.cone_ranges` of world ``w`` over its grid's candidate shapes (same floats).
@@ -296,9 +349,6 @@ def cone_ranges_grid(w, x, y, heading, spec, geo, cell_start, items, walls, edge
         b1x, b1y = ux * ch - uy * sh, ux * sh + uy * ch
         b2x, b2y = ux * ch + uy * sh, uy * ch - ux * sh
         best = rmax
-        for k in range(4):
-            s = walls[w, k]
-            best = min(best, _segment(ox, oy, b1x, b1y, b2x, b2y, s[0], s[1], s[2], s[3]))
         # the sector's bounding box: the apex, the two boundary rays' ends, the axis extremes inside
         x0 = min(ox, min(ox + rmax * b1x, ox + rmax * b2x))
         x1 = max(ox, max(ox + rmax * b1x, ox + rmax * b2x))
@@ -312,7 +362,14 @@ def cone_ranges_grid(w, x, y, heading, spec, geo, cell_start, items, walls, edge
             y1 = oy + rmax
         if -b2x >= 0.0 and b1x >= 0.0:  # -y
             y0 = oy - rmax
-        i0, i1, j0, j1 = _cells(x0 - CULL, y0 - CULL, x1 + CULL, y1 + CULL, geo)
+        x0, y0, x1, y1 = x0 - CULL, y0 - CULL, x1 + CULL, y1 + CULL
+        for k in range(4):
+            s = walls[w, k]
+            # exact cull: no point of a wall whose bounding box misses the sector's is in the cone
+            if min(s[0], s[2]) > x1 or max(s[0], s[2]) < x0 or min(s[1], s[3]) > y1 or max(s[1], s[3]) < y0:
+                continue
+            best = min(best, _segment(ox, oy, b1x, b1y, b2x, b2y, s[0], s[1], s[2], s[3]))
+        i0, i1, j0, j1 = _cells(x0, y0, x1, y1, geo)
         for jj in range(j0, j1 + 1):
             for ii in range(i0, i1 + 1):
                 cell = first + jj * ncx + ii
@@ -399,8 +456,9 @@ class WorldBank:
     def __init__(self, spaces, reach: float, cell: float | None = None):
         edges, poly_edges, bounds, circles = [], [], [], []
         vx, vy, nx, ny, poly_range = [], [], [], [], []
-        walls, geos, cell_lists = [], [], []
+        walls, geos = [], []
         per_world_shapes = []
+        poly_shapes, circle_shapes, self.wall_shapes = [], [], []
         for space in spaces:
             cone = ConeWorld.from_space(space)
             polys, circs, segs = [], [], []
@@ -413,6 +471,9 @@ class WorldBank:
                     segs.append(s)
             if len(segs) != 4 or any(s.radius != 0 for s in segs):
                 raise ValueError("a world's space needs exactly its 4 radius-0 border walls as segments")
+            poly_shapes += polys
+            circle_shapes += circs
+            self.wall_shapes.append(segs)
             e0 = len(edges)
             n_edge = int(cone.polygons[-1, 1]) if len(cone.polygons) else 0
             edges.extend(cone.segments[:n_edge].tolist())
@@ -489,6 +550,8 @@ class WorldBank:
         self.n_worlds = len(walls)
         self.stamps = np.full(self.n_polys + len(circles), -1, dtype=np.int64)
         self.tick = 0
+        self.shapes = poly_shapes + circle_shapes  # the pymunk shape of each id
+        self._out = np.empty(len(self.shapes) + 4, dtype=np.int64)
 
     @classmethod
     def from_worlds(cls, worlds, reach: float, cell: float | None = None) -> WorldBank:
@@ -514,6 +577,15 @@ class WorldBank:
         return swept_alpha(w, a[0], a[1], b[0], b[1], radius, self.geo[w], self.cell_start, self.items, self.walls,
                            self.vx, self.vy, self.nx, self.ny, self.poly_range, self.bounds, self.circles,
                            self.stamps, self.ticks(1))
+
+    def segment_shapes(self, w: int, a, b, radius: float) -> list:
+        """The pymunk shapes of world ``w`` (walls included) that the segment a-b of ``radius``
+        can touch: an exact superset of those a query finds."""
+        n = segment_candidates(w, a[0], a[1], b[0], b[1], radius, self.geo[w], self.cell_start, self.items,
+                               self.walls, self.bounds, self.circles, self.n_polys, self.stamps, self.ticks(1),
+                               self._out)
+        walls = self.wall_shapes[w]
+        return [walls[-i - 1] if i < 0 else self.shapes[i] for i in self._out[:n].tolist()]
 
     def candidates(self, w: int, x0: float, y0: float, x1: float, y1: float) -> list[int]:
         """Shape ids registered in the cells that meet the box (x0, y0)-(x1, y1) of world ``w``."""

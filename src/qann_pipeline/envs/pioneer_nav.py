@@ -30,7 +30,7 @@ from ..worlds import (
 from .config import ACTION_NAMES, STOP, EnvConfig
 from .robot import move
 from .sonar import SonarArray
-from .space import build_space
+from .space import NearbyShapes, build_space
 
 TWO_PI = 2.0 * math.pi
 
@@ -149,6 +149,16 @@ class PioneerNavEnv(gym.Env):
         self.world = world
         self.space = build_space(world) if world is not None else None
 
+    def _shapes(self):
+        """What the moves query: the grid's nearby shapes (pymunk's per-shape queries), or the
+        space itself where the sonar model keeps no grid."""
+        bank = self.sonar.bank(self.space)
+        if bank is None:
+            return self.space
+        if getattr(self, "_nearby", None) is None or self._nearby.bank is not bank:
+            self._nearby = NearbyShapes(bank)
+        return self._nearby
+
     def _sample_task(self) -> Task:
         from ..planners import VisibilityGraphPlanner
 
@@ -250,7 +260,7 @@ class PioneerNavEnv(gym.Env):
         v, omega, duration = self._actions[action]
         collided = False
         if action != STOP:
-            res = move(self.space, self.radius, self.x, self.y, self.heading, v, omega, duration,
+            res = move(self._shapes(), self.radius, self.x, self.y, self.heading, v, omega, duration,
                        self.cfg.max_chord_angle)
             self.x, self.y, self.heading = res.x, res.y, wrap_angle(res.heading)
             self.path_length += abs(v) * duration * res.fraction

@@ -17,6 +17,7 @@ import numpy as np
 import pymunk
 
 from .cone import ConeWorld
+from .physics import WorldBank
 from .config import SonarConfig
 from .space import QUERY_FILTER
 
@@ -31,17 +32,31 @@ class SonarArray:
         self.offsets = [0.0] if k == 1 else [-half + 2 * half * j / (k - 1) for j in range(k)]
         self.spec = np.array([robot_radius, half, cfg.min_range, cfg.max_range, *self.mount])  # see cone_ranges
         self._out = np.empty(len(self.mount))
-        self._space: pymunk.Space | None = None  # the space whose shapes self._cone holds
+        self._space: pymunk.Space | None = None  # the space whose shapes self._cone / self._bank hold
         self._cone: ConeWorld | None = None
+        self._bank: WorldBank | None = None
+
+    def bank(self, space: pymunk.Space) -> WorldBank | None:
+        """The grid of ``space``'s (static) shapes, built on first use; None for a space that
+        is not a world's (its 4 border walls)."""
+        if space is not self._space:
+            self._space, self._cone, self._bank = space, None, None
+            try:
+                self._bank = WorldBank([space], self.radius + self.cfg.max_range)
+            except ValueError:
+                self._cone = ConeWorld.from_space(space)
+        return self._bank
 
     def read(self, space: pymunk.Space, x: float, y: float, heading: float) -> list[float]:
         """Noise-free readings [m] of the 8 sonars for a robot at (x [m], y [m], heading [rad]).
-        The cone model reads the space's (static) shapes once, on its first reading."""
+        The cone model reads the space's (static) shapes once, on its first reading, into a grid
+        (:class:`.physics.WorldBank`): each cone visits only the shapes of the cells it meets."""
         if self.cfg.model == "ray":
             return self.read_rays(space, x, y, heading)
-        if space is not self._space:
-            self._space, self._cone = space, ConeWorld.from_space(space)
-        return self._cone.ranges(x, y, heading, self.spec, self._out).tolist()
+        bank = self.bank(space)
+        if bank is None:
+            return self._cone.ranges(x, y, heading, self.spec, self._out).tolist()
+        return bank.cone(0, x, y, heading, self.spec, self._out).tolist()
 
     def read_rays(self, space: pymunk.Space, x: float, y: float, heading: float) -> list[float]:
         """The ray model's readings [m]: the nearest first hit of the rays across each cone."""

@@ -29,3 +29,22 @@ def build_space(world: World) -> pymunk.Space:
         shapes.append(pymunk.Segment(body, a, b, 0.0))
     space.add(*shapes)
     return space
+
+
+class NearbyShapes:
+    """``space.segment_query_first`` over only the shapes near the segment: pymunk's own
+    per-shape queries (``Shape.segment_query``) on the grid's candidates of ``bank`` (an exact
+    superset of the shapes the segment can touch), the least alpha below 1 as the space keeps it.
+    Its cost does not grow with the number of obstacles."""
+
+    def __init__(self, bank, world: int = 0):
+        self.bank = bank
+        self.world = world
+
+    def segment_query_first(self, a, b, radius: float, shape_filter=QUERY_FILTER):
+        best = None
+        for shape in self.bank.segment_shapes(self.world, a, b, radius):
+            info = shape.segment_query(a, b, radius)
+            if info is not None and info.alpha < (1.0 if best is None else best.alpha):
+                best = info
+        return best
