@@ -22,7 +22,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .envs.config import N_MOTION_ACTIONS, STOP
-from .observation import transform
 
 
 def greedy_action(row) -> int:
@@ -337,8 +336,9 @@ class ANNController(Controller):
     """The Q-ANN as a controller: the competitive output's winner among the 4 motion actions
     (a ``stop`` winner where the stop rule does not hold falls to the nearest motion row).
 
-    Inference runs on numpy copies of the weights (a step costs microseconds, not a torch call);
-    :meth:`to_model` writes them back after retraining changed them.
+    Inference runs on float64 numpy copies of the weights through the compiled forward pass of
+    :mod:`.learners.ann_forward` (the one definition every path shares; a step costs
+    microseconds, not a torch call); :meth:`to_model` writes them back after retraining changed them.
     """
 
     name = "q_ann"
@@ -346,32 +346,42 @@ class ANNController(Controller):
     def __init__(self, model, goal_radius: float):
         super().__init__(goal_radius)
         sd = {k: v.detach().cpu().numpy().astype(np.float64) for k, v in model.state_dict().items()}
-        self.w = sd["hidden.weight"]  # W_ij, (n_hidden, 10)
+        self.w = np.ascontiguousarray(sd["hidden.weight"])  # W_ij, (n_hidden, 10)
         self.b = sd["hidden.bias"]
-        self.rows = sd["prototypes"]  # W_m, (5, n_hidden)
+        self.rows = np.ascontiguousarray(sd["prototypes"])  # W_m, (5, n_hidden)
         self.low = sd["input_low"]
         self.span = sd["input_high"] - sd["input_low"]
         self.log_mask = sd["input_log"]
         self.clip = bool(sd["input_clip"] > 0)
         self.score_scale = float(sd["score_scale"])
         self.last_h: np.ndarray | None = None
+        self._x = np.empty(len(self.low))
 
     def hidden(self, obs) -> np.ndarray:
-        return 1.0 / (1.0 + np.exp(-(self.w @ self.inputs(obs) + self.b)))
+        from .learners.ann_forward import ann_hidden
+
+        h = np.empty(len(self.b))
+        ann_hidden(np.asarray(obs, dtype=np.float64), self.low, self.span, self.log_mask, self.clip, self.w, self.b,
+                   self._x, h)
+        return h
 
     def inputs(self, obs) -> np.ndarray:
         """The observation through the network's input map, as the network sees it."""
-        return transform(np.asarray(obs, dtype=np.float64), self.low, self.span, self.log_mask, self.clip)
+        from .learners.ann_forward import ann_inputs
+
+        x = np.empty(len(self.low))
+        ann_inputs(np.asarray(obs, dtype=np.float64), self.low, self.span, self.log_mask, self.clip, x)
+        return x
 
     def motion_action(self, obs) -> int:
+        from .learners.ann_forward import ann_winner
+
         h = self.hidden(obs)
         self.last_h = h
-        d = ((self.rows[:N_MOTION_ACTIONS] - h) ** 2).sum(axis=1)
-        return int(np.argmin(d))
+        return int(ann_winner(h, self.rows))
 
     def batch(self, n_slots: int) -> BatchPolicy | None:
         return ANNBatch(self) if type(self) is ANNController else None  # subclasses may keep state
-
 
     def to_model(self, model) -> None:
         import torch
@@ -383,19 +393,19 @@ class ANNController(Controller):
 
 
 class ANNBatch(BatchPolicy):
-    """The Q-ANN's winner on a batch: the hidden layer as one matrix product. Its sums round
-    differently from the one-at-a-time matrix-vector product (last bits), so at an exact near-tie
-    of two output rows the winner can differ."""
+    """The Q-ANN's winner on a batch: the same compiled forward pass as one at a time, per row."""
 
     def __init__(self, ctl: ANNController):
         self.c = ctl
 
     def motion_actions(self, obs, slots):
+        from .learners.ann_forward import ann_winners
+
         c = self.c
-        x = transform(obs, c.low, c.span, c.log_mask, c.clip)
-        h = 1.0 / (1.0 + np.exp(-(x @ c.w.T + c.b)))
-        d = ((h[:, None, :] - c.rows[None, :N_MOTION_ACTIONS, :]) ** 2).sum(axis=2)
-        return np.argmin(d, axis=1)
+        out = np.empty(len(obs), dtype=np.int64)
+        ann_winners(np.ascontiguousarray(obs), c.low, c.span, c.log_mask, c.clip, c.w, c.b, c.rows, out)
+        return out
+
 
 class StraightToGoalController(Controller):
     """A reactive reference: turn towards the goal, go forward, and turn away (to the side with

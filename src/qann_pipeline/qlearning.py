@@ -219,7 +219,7 @@ class TableKeeper:
     def offer(self, episode: int, success: float, q, visits) -> None:
         if self.rule == "last" or success >= self.success:
             self.success, self.episode = success, episode
-            self.q, self.visits = [row[:] for row in q], [row[:] for row in visits]
+            self.q, self.visits = np.array(q, dtype=np.float64), np.array(visits, dtype=np.int64)
 
 
 class ConvergenceMonitor:
@@ -352,11 +352,16 @@ class QLearningRun:
 
 def train(worlds: list, env_cfg: EnvConfig, reward_cfg: RewardConfig, q_cfg: QLearningConfig,
           quant_cfg: QuantizationConfig, progress: bool = False, validation: list | None = None,
-          seed: int = 0) -> QLearningRun:
+          seed: int = 0, compiled: bool | None = None) -> QLearningRun:
     """Q-learning on the training worlds' tasks; deterministic for ``seed`` (exploration and the
     envs' noise). The greedy
     evaluations that choose the kept table run on the ``validation`` worlds' tasks (the
-    training worlds' when None); the kept table is also scored on the training tasks."""
+    training worlds' when None); the kept table is also scored on the training tasks.
+
+    The episodes run in compiled code (:mod:`.learners.qlearning_loop`, the same arithmetic)
+    where the env allows it, the exact sonar cone without sensor noise; else on the gymnasium
+    env one step at a time (``compiled``: force one or the other; True where the env does not
+    allow it is an error)."""
     from .envs import PioneerNavEnv
 
     if not worlds or any(not w.tasks for w in worlds):
@@ -369,15 +374,21 @@ def train(worlds: list, env_cfg: EnvConfig, reward_cfg: RewardConfig, q_cfg: QLe
         env.reset(seed=int(child.generate_state(1)[0]))
     rnd = random.Random(seed)
     quantizer = Quantizer(quant_cfg, (env_cfg.sonar.min_range, env_cfg.sonar.max_range), max_goal_distance(worlds))
-    q = [[q_cfg.init_q] * N_MOTION_ACTIONS for _ in range(quantizer.n_states)]
-    visits = [[0] * N_MOTION_ACTIONS for _ in range(quantizer.n_states)]
+    q = np.full((quantizer.n_states, N_MOTION_ACTIONS), float(q_cfg.init_q))
+    visits = np.zeros((quantizer.n_states, N_MOTION_ACTIONS), dtype=np.int64)
     episodes = schedule(q_cfg, [len(w.tasks) for w in worlds])
+    s_cfg = train_env_cfg.sonar
+    can_compile = s_cfg.model == "cone" and s_cfg.noise_std == 0 and s_cfg.dropout == 0
+    if compiled and not can_compile:
+        raise ValueError("the compiled Q-learning loop needs env.sonar.model: cone and no sonar noise or dropout")
+    compiled = can_compile if compiled is None else compiled
     evaluate = GreedyEvaluator(validation or worlds, eval_env_cfg, reward_cfg, quantizer, seed)
     keeper = TableKeeper(q_cfg.keep)
     convergence = ConvergenceMonitor(q_cfg.convergence)
     recorder = EpisodeRecorder(q_cfg.record_last)
     obs_sum = np.zeros((quantizer.n_states, 10), dtype=np.float64)
-    obs_count = [0] * quantizer.n_states
+    obs_count = np.zeros(quantizer.n_states, dtype=np.int64)
+    eps_all = [q_cfg.epsilon.at(e, len(episodes)) for e in range(len(episodes))]
     curve: list[dict] = []
     greedy_curve: list[dict] = []
     converged_at, total_steps = None, 0
@@ -391,15 +402,37 @@ def train(worlds: list, env_cfg: EnvConfig, reward_cfg: RewardConfig, q_cfg: QLe
         greedy_curve[-1]["greedy_changed_share"] = convergence.changed[-1]
         return met
 
-    for episode, (w, task) in enumerate(episodes):
-        eps = q_cfg.epsilon.at(episode, len(episodes))
-        ret, max_dq, steps, info, ep_obs, ep_labels, flips = learning_episode(
-            envs[w], task, q, visits, quantizer.state_id, rnd, eps, q_cfg.alpha, q_cfg.gamma, recorder.active,
-            obs_sum, obs_count, q_cfg.convergence.min_visits)
-        recorder.add(ep_obs, ep_labels, w, task, bool(info["is_success"]))
+    def results():
+        """(return, max |dQ|, steps, success, collision, observations, labels, flips) per episode."""
+        if not compiled:
+            for episode, (w, task) in enumerate(episodes):
+                ret, max_dq, steps, info, ep_obs, ep_labels, flips = learning_episode(
+                    envs[w], task, q, visits, quantizer.state_id, rnd, eps_all[episode], q_cfg.alpha, q_cfg.gamma,
+                    recorder.active, obs_sum, obs_count, q_cfg.convergence.min_visits)
+                yield ret, max_dq, steps, bool(info["is_success"]), bool(info["collision"]), ep_obs, ep_labels, flips
+            return
+        from .learners.qlearning_loop import CompiledLearner
+
+        learner = CompiledLearner(worlds, train_env_cfg, reward_cfg, quantizer, q_cfg, rnd)
+        sched = np.array(episodes, dtype=np.int64).reshape(-1, 2)
+        eps_arr = np.array(eps_all, dtype=np.float64)
+        e, trailing = 0, 0
+        while e < len(episodes):
+            end = min(len(episodes), (e // q_cfg.eval_every + 1) * q_cfg.eval_every)
+            out, recs, trailing = learner.run(e, end, sched, eps_arr, q, visits, obs_sum, obs_count, trailing,
+                                              recorder.active)
+            for k in range(len(out[0])):
+                yield (float(out[0][k]), float(out[1][k]), int(out[2][k]), bool(out[3][k] == 1), bool(out[3][k] == 2),
+                       recs[k][0].copy(), recs[k][1].copy(), int(out[4][k]))
+            e += len(out[0])
+
+    for episode, (ret, max_dq, steps, success, collision, ep_obs, ep_labels, flips) in enumerate(results()):
+        w, task = episodes[episode]
+        eps = eps_all[episode]
+        recorder.add(ep_obs, ep_labels, w, task, success)
         total_steps += steps
         curve.append({"episode": episode, "world": w, "task": task, "return": ret, "steps": steps,
-                      "success": int(info["is_success"]), "collision": int(info["collision"]),
+                      "success": int(success), "collision": int(collision),
                       "max_dq": max_dq, "greedy_flips": flips, "epsilon": eps})
         if bar is not None:
             bar.update(1)

@@ -124,25 +124,16 @@ class RetrainingController(ANNController):
         z = self.signal(obs, action, reward, next_obs, done)
         if z == 0.0:
             return
+        from .learners.ann_forward import hidden_gradient_step, kohonen_signed
+
         h = self.last_h
         sign = 1.0 if z > 0 else -1.0
         if self.cfg.hidden == "reward_gradient":
-            self._hidden_step(obs, h, action, z)
-        self.rows[action] += sign * self.cfg.lr * (h - self.rows[action])  # eq. (7), signed
+            # dE_c/dW_ij for E_c = sum_m (y_m - t_m)^2 / 2, y_m = exp(-beta ||h - W_m||^2), rows fixed
+            hidden_gradient_step(self.w, self.b, self.rows, self.inputs(obs), h, action, float(z), self.score_scale,
+                                 self.cfg.lr_hidden)
+        kohonen_signed(self.rows, action, h, sign, self.cfg.lr)  # eq. (7), signed
         self.updates += 1
-
-    def _hidden_step(self, obs, h: np.ndarray, action: int, reward: float) -> None:
-        # dE_c/dW_ij for E_c = sum_m (y_m - t_m)^2 / 2, y_m = exp(-beta ||h - W_m||^2), rows fixed.
-        x = self.inputs(obs)
-        diff = h - self.rows  # (5, n)
-        beta = self.score_scale
-        y = np.exp(-beta * (diff**2).sum(axis=1))
-        t = np.zeros(len(y))
-        t[action] = 1.0
-        dE_dh = ((y - t) * y)[:, None] * (-2.0 * beta * diff)  # (5, n), summed below
-        dE_dz = dE_dh.sum(axis=0) * h * (1.0 - h)
-        self.w -= self.cfg.lr_hidden * reward * np.outer(dE_dz, x)
-        self.b -= self.cfg.lr_hidden * reward * dE_dz
 
 
 class TaskEvaluator:
