@@ -179,13 +179,15 @@ def _envs(worlds, env_cfg, reward_cfg, seed: int) -> list:
 
 def reward_learning(model, worlds, env_cfg, reward_cfg, cfg: RetrainConfig, validation=None, episodes: int | None = None,
                     step_budget: int | None = None, n_evals: int = 10, seed: int = 0, progress: bool = False,
-                    desc: str = "retrain_ann", critic=None) -> dict:
+                    desc: str = "retrain_ann", critic=None, compiled: bool | None = None) -> dict:
     """The reward-driven rule on ``model`` (in place), episodes cycling over the training tasks:
     ``episodes`` of them (an evaluation every ``cfg.eval_every``), or as many as fit in
     ``step_budget`` env steps (``n_evals`` evaluations evenly spaced in steps). Each evaluation
     runs the greedy network on the ``validation`` worlds' tasks (the training worlds' when None);
     the model ends with the weights of the best evaluation (ties: the later), the starting ones
-    included. ``critic``: the :class:`TableCritic` of ``signal: td``."""
+    included. ``critic``: the :class:`TableCritic` of ``signal: td``. The episodes run in compiled
+    code (:mod:`.learners.retrain_loop`, the same arithmetic) where the env allows it, the exact
+    sonar cone without sensor noise, else on the gymnasium env (``compiled`` forces one)."""
     ecfg = replace(env_cfg, max_steps=cfg.max_steps)
     envs = _envs(worlds, ecfg, reward_cfg, seed)
     evaluate_tasks = TaskEvaluator(validation or worlds, ecfg, reward_cfg, seed)
@@ -204,22 +206,40 @@ def reward_learning(model, worlds, env_cfg, reward_cfg, cfg: RetrainConfig, vali
     bar = progress_bar(progress, total=episodes if episodes is not None else step_budget, desc=desc,
                        unit="ep" if episodes is not None else "step")
     steps, episode, next_eval = 0, 0, 1
+    s_cfg = ecfg.sonar
+    if compiled is None:
+        compiled = s_cfg.model == "cone" and s_cfg.noise_std == 0 and s_cfg.dropout == 0
+    elif compiled and not (s_cfg.model == "cone" and s_cfg.noise_std == 0 and s_cfg.dropout == 0):
+        raise ValueError("the compiled retraining loop needs env.sonar.model: cone and no sonar noise or dropout")
+    fast = None
+    if compiled:
+        from .learners.retrain_loop import CompiledRetraining
+
+        fast = CompiledRetraining(learner, worlds, ecfg, reward_cfg, cfg, critic if cfg.signal == "td" else None)
     while (episodes is not None and episode < episodes) or (episodes is None and steps < step_budget):
-        w, t = cycle[episode % len(cycle)]
-        r = run_episode(envs[w], learner, t)
-        episode += 1
-        steps += r.steps
-        curve.append({"episode": episode, "steps": steps, "world": w, "task": t, "return": r.reward,
-                      "episode_steps": r.steps, "success": int(r.success), "collision": int(r.collision),
-                      "path_length": r.path_length})
-        if bar is not None:
-            bar.update(1 if episodes is not None else r.steps)
-        if episodes is not None:
-            due = episode % cfg.eval_every == 0 or episode == episodes
+        if fast is None:
+            w, t = cycle[episode % len(cycle)]
+            r = run_episode(envs[w], learner, t)
+            ran = [(r.reward, r.steps, r.success, r.collision, r.path_length, w, t)]
         else:
-            due = steps >= next_eval * step_budget / n_evals
-            while steps >= next_eval * step_budget / n_evals:
-                next_eval += 1
+            out, _ = fast.run(cycle, episodes, cfg.eval_every, step_budget, n_evals)
+            ran = [(float(ret), int(n), int(o) == 1, int(o) == 2, float(pl), int(wt[0]), int(wt[1]))
+                   for ret, n, o, pl, wt in zip(*out)]
+        due = False
+        for ret, n, success, collision, path_length, w, t in ran:
+            episode += 1
+            steps += n
+            curve.append({"episode": episode, "steps": steps, "world": w, "task": t, "return": ret,
+                          "episode_steps": n, "success": int(success), "collision": int(collision),
+                          "path_length": path_length})
+            if bar is not None:
+                bar.update(1 if episodes is not None else n)
+            if episodes is not None:
+                due = episode % cfg.eval_every == 0 or episode == episodes
+            else:
+                due = steps >= next_eval * step_budget / n_evals
+                while steps >= next_eval * step_budget / n_evals:
+                    next_eval += 1
         if due:
             evals.append(evaluate(episode, steps))
             if evals[-1]["success_rate"] >= kept[0]:
