@@ -38,6 +38,7 @@ stages:
       - src/qann_pipeline/config.py
       - src/qann_pipeline/core
       - src/qann_pipeline/envs
+      - src/qann_pipeline/learners
       - src/qann_pipeline/errors.py
       - src/qann_pipeline/geometry.py
       - src/qann_pipeline/io.py
@@ -71,6 +72,7 @@ stages:
       - src/qann_pipeline/core
       - src/qann_pipeline/controllers.py
       - src/qann_pipeline/envs
+      - src/qann_pipeline/learners
       - src/qann_pipeline/errors.py
       - src/qann_pipeline/geometry.py
       - src/qann_pipeline/io.py
@@ -133,6 +135,7 @@ stages:
       - src/qann_pipeline/core
       - src/qann_pipeline/controllers.py
       - src/qann_pipeline/envs
+      - src/qann_pipeline/learners
       - src/qann_pipeline/errors.py
       - src/qann_pipeline/export.py
       - src/qann_pipeline/geometry.py
@@ -176,6 +179,7 @@ stages:
       - src/qann_pipeline/core
       - src/qann_pipeline/controllers.py
       - src/qann_pipeline/envs
+      - src/qann_pipeline/learners
       - src/qann_pipeline/errors.py
       - src/qann_pipeline/export.py
       - src/qann_pipeline/geometry.py
@@ -225,6 +229,7 @@ stages:
       - src/qann_pipeline/core
       - src/qann_pipeline/controllers.py
       - src/qann_pipeline/envs
+      - src/qann_pipeline/learners
       - src/qann_pipeline/errors.py
       - src/qann_pipeline/export.py
       - src/qann_pipeline/geometry.py
@@ -281,6 +286,7 @@ stages:
       - src/qann_pipeline/core
       - src/qann_pipeline/controllers.py
       - src/qann_pipeline/envs
+      - src/qann_pipeline/learners
       - src/qann_pipeline/errors.py
       - src/qann_pipeline/geometry.py
       - src/qann_pipeline/io.py
@@ -329,6 +335,7 @@ stages:
       - src/qann_pipeline/controllers.py
       - src/qann_pipeline/dqn.py
       - src/qann_pipeline/envs
+      - src/qann_pipeline/learners
       - src/qann_pipeline/errors.py
       - src/qann_pipeline/geometry.py
       - src/qann_pipeline/io.py
@@ -373,6 +380,7 @@ stages:
       - src/qann_pipeline/controllers.py
       - src/qann_pipeline/dqn.py
       - src/qann_pipeline/envs
+      - src/qann_pipeline/learners
       - src/qann_pipeline/errors.py
       - src/qann_pipeline/evaluation.py
       - src/qann_pipeline/geometry.py
@@ -427,6 +435,7 @@ stages:
       - src/qann_pipeline/controllers.py
       - src/qann_pipeline/dqn.py
       - src/qann_pipeline/envs
+      - src/qann_pipeline/learners
       - src/qann_pipeline/errors.py
       - src/qann_pipeline/evaluation.py
       - src/qann_pipeline/geometry.py

@@ -222,6 +222,7 @@ dqn:
   max_steps: 500
   eval_freq: 5000
   eval_tasks: 100
+  n_envs: 1
   hyperparams:
     learning_rate: 0.00063
     buffer_size: 50000

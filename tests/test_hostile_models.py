@@ -99,13 +99,14 @@ def dqn_zip(tmp_path_factory) -> Path:
     """A real (untrained) DQN zip in the pipeline's format, net_arch [8], built with save_dqn."""
     from stable_baselines3 import DQN
 
-    from qann_pipeline.dqn import TrainingTasksEnv, save_dqn
+    from qann_pipeline.dqn import save_dqn
     from qann_pipeline.envs.config import EnvConfig
+    from qann_pipeline.learners.sb3_env import training_env
     from qann_pipeline.reward import RewardConfig
     from qann_pipeline.worlds import Task, World
 
     world = World((10.0, 10.0), (), (Task((2.0, 2.0), 0.0, (8.0, 8.0)),))
-    model = DQN("MlpPolicy", TrainingTasksEnv([world], EnvConfig(), RewardConfig()), device="cpu", seed=0,
+    model = DQN("MlpPolicy", training_env([world], EnvConfig(), RewardConfig(), 1, LOW, HIGH), device="cpu", seed=0,
                 buffer_size=100, learning_starts=10, policy_kwargs={"net_arch": [8]})
     path = tmp_path_factory.mktemp("dqn") / "dqn.zip"
     save_dqn(model, path, LOW, HIGH, [8])

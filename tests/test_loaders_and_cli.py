@@ -114,17 +114,18 @@ def dqn_zip(tmp_path_factory):
     """A real (untrained) DQN zip in the pipeline's format, built with save_dqn."""
     from stable_baselines3 import DQN
 
-    from qann_pipeline.dqn import TrainingTasksEnv, save_dqn
+    from qann_pipeline.dqn import save_dqn
     from qann_pipeline.envs.config import EnvConfig
+    from qann_pipeline.learners.sb3_env import training_env
     from qann_pipeline.observation import input_bounds
     from qann_pipeline.reward import RewardConfig
     from qann_pipeline.worlds import Task
 
     world = World((10.0, 10.0), (), (Task((2.0, 2.0), 0.0, (8.0, 8.0)),))
-    env = TrainingTasksEnv([world], EnvConfig(), RewardConfig())
+    low, high = input_bounds((0.1, 5.0), math.hypot(10.0, 10.0))
+    env = training_env([world], EnvConfig(), RewardConfig(), 1, low, high)
     model = DQN("MlpPolicy", env, device="cpu", seed=0, buffer_size=100, learning_starts=10,
                 policy_kwargs={"net_arch": [8]})
-    low, high = input_bounds((0.1, 5.0), math.hypot(10.0, 10.0))
     path = tmp_path_factory.mktemp("dqn") / "dqn.zip"
     save_dqn(model, path, low, high, [8])
     return path

@@ -12,8 +12,9 @@
 # policy, so the budget only caps the search.
 total_timesteps: 50000
 max_steps: 500          # per training episode, as the env's default (the evaluation's limit too)
-eval_freq: 5000         # EvalCallback every 5,000 steps
+eval_freq: 5000         # a validation evaluation every 5,000 env steps (on the rollout engine)
 eval_tasks: 100         # on the 100 validation tasks; the policy of the best success rate is kept
+n_envs: 1               # sub-envs of the training vector env (see docs: n_envs > 1 measured, not kept)
 hyperparams:
   learning_rate: 0.00063
   buffer_size: 50000

@@ -1,8 +1,12 @@
 """The DQN baseline: stable-baselines3's ``DQN("MlpPolicy")`` on the same environment.
 
-Same worlds, same tasks, same 4 motion actions, same stop rule (the env ends the episode at the
-goal), same reward (eq. 4-5 with the configured terms); the observation is the continuous 10-d
-one, scaled to [0, 1] as the Q-ANN sees it. Hyperparameters live in ``conf/dqn/default.yaml``
+It trains on the one training env (:func:`.learners.sb3_env.training_env`: the vector env of
+``gymnasium.make_vec("qann/PioneerNav-v0")`` on the rollout engine, through SB3's ``VecEnv``
+API). Same worlds, same tasks, same 4 motion actions, same stop rule (the env ends the episode at
+the goal), same reward (eq. 4-5 with the configured terms); the observation is the continuous 10-d
+one, scaled to [0, 1] as the Q-ANN sees it. The checkpoint kept is chosen by evaluations on the
+rollout engine (all validation tasks at once) through :class:`DQNController`, the forward pass the
+evaluation itself runs. Hyperparameters live in ``conf/dqn/default.yaml``
 under SB3's own names, as rl-baselines3-zoo keeps them.
 
 The model is saved as SB3's zip with a ``qann_meta.json`` inside (input scaling, network shape).
@@ -23,7 +27,6 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
@@ -50,8 +53,9 @@ def _zoo_hyperparams() -> dict[str, Any]:
 class DQNConfig:
     total_timesteps: int = 50_000  # env steps of training per seed (see conf/dqn/default.yaml)
     max_steps: int = 500  # per training episode (time-outs bootstrap: SB3 handles truncation)
-    eval_freq: int = 5_000  # env steps between EvalCallback evaluations
-    eval_tasks: int = 100  # validation tasks the EvalCallback runs (worlds interleaved); the best is kept
+    eval_freq: int = 5_000  # env steps between the validation evaluations
+    eval_tasks: int = 100  # validation tasks each evaluation runs (worlds interleaved); the best is kept
+    n_envs: int = 1  # sub-envs of the training vector env (SB3 counts total_timesteps over all of them)
     hyperparams: dict[str, Any] = field(default_factory=_zoo_hyperparams)  # SB3's DQN(...) keyword arguments
 
     def check(self, prefix: str) -> None:
@@ -59,6 +63,7 @@ class DQNConfig:
         require(self.max_steps >= 1, f"{prefix}.max_steps", "must be >= 1")
         require(self.eval_freq >= 1, f"{prefix}.eval_freq", "must be >= 1")
         require(self.eval_tasks >= 1, f"{prefix}.eval_tasks", "must be >= 1")
+        require(1 <= self.n_envs <= 256, f"{prefix}.n_envs", f"must be in [1, 256], got {self.n_envs}")
         allowed = {"learning_rate", "buffer_size", "learning_starts", "batch_size", "tau", "gamma", "train_freq",
                    "gradient_steps", "target_update_interval", "exploration_fraction", "exploration_initial_eps",
                    "exploration_final_eps", "max_grad_norm", "policy_kwargs"}
@@ -79,44 +84,6 @@ def net_arch(cfg: DQNConfig) -> list[int]:
     return list((cfg.hyperparams.get("policy_kwargs") or {}).get("net_arch", [64, 64]))
 
 
-class TrainingTasksEnv(gym.Env):
-    """The training worlds' tasks as one env for SB3: each reset runs the next task in a
-    round-robin over worlds and tasks; 4 motion actions; observations scaled to [0, 1]."""
-
-    metadata = {"render_modes": []}
-
-    def __init__(self, worlds, env_cfg, reward_cfg, tasks: list[tuple[int, int]] | None = None):
-        from .envs import PioneerNavEnv
-
-        self.envs = [PioneerNavEnv(world=w, config=env_cfg, reward=reward_cfg) for w in worlds]
-        self.tasks = tasks if tasks is not None else task_cycle(worlds)
-        self._next = 0
-        low, high = obs_bounds(env_cfg.sonar, worlds)
-        self.low = np.array(low, dtype=np.float32)
-        self.span = np.array(high, dtype=np.float32) - self.low
-        self.observation_space = spaces.Box(0.0, 1.0, shape=(10,), dtype=np.float32)
-        self.action_space = spaces.Discrete(N_MOTION_ACTIONS)
-        self._env = self.envs[0]
-
-    def _scale(self, obs):
-        return scale(obs, self.low, self.span).astype(np.float32)
-
-    def reset(self, *, seed=None, options=None):
-        super().reset(seed=seed)
-        if seed is not None:
-            for k, env in enumerate(self.envs):
-                env.reset(seed=seed + k)
-        w, t = self.tasks[self._next % len(self.tasks)]
-        self._next += 1
-        self._env = self.envs[w]
-        obs, info = self._env.reset(options={"task": t})
-        return self._scale(obs), info
-
-    def step(self, action):
-        obs, r, term, trunc, info = self._env.step(int(action))
-        return self._scale(obs), r, term, trunc, info
-
-
 def train_dqn(worlds, env_cfg, reward_cfg, cfg: DQNConfig, progress: bool = False, validation=None, seed: int = 0):
     """Train SB3's DQN; every ``cfg.eval_freq`` steps the greedy policy runs on (at most
     ``cfg.eval_tasks`` of) the ``validation`` worlds' tasks (the training worlds' when None), all
@@ -128,20 +95,21 @@ def train_dqn(worlds, env_cfg, reward_cfg, cfg: DQNConfig, progress: bool = Fals
 
     from stable_baselines3 import DQN
     from stable_baselines3.common.callbacks import BaseCallback
-    from stable_baselines3.common.monitor import Monitor
 
     from .controllers import run_episodes
     from .envs.engine import RolloutEngine
+    from .learners.sb3_env import training_env
 
     deterministic_torch()
     ecfg = replace(env_cfg, max_steps=cfg.max_steps)
-    env = Monitor(TrainingTasksEnv(worlds, ecfg, reward_cfg))
+    low, high = obs_bounds(env_cfg.sonar, worlds)
+    env = training_env(worlds, ecfg, reward_cfg, cfg.n_envs, low, high)
     selection = validation or worlds
     eval_tasks = task_cycle(selection)[: cfg.eval_tasks]
     engine = RolloutEngine(selection, ecfg, reward_cfg, n_slots=len(eval_tasks))
     s = ecfg.sonar
     noisy = s.noise_std > 0 or s.dropout > 0
-    low, high = obs_bounds(env_cfg.sonar, worlds)
+    every = max(1, cfg.eval_freq // cfg.n_envs)  # callback calls are vector steps of n_envs env steps
     hp = dict(cfg.hyperparams)
     hp["policy_kwargs"] = {"net_arch": net_arch(cfg)}
     model = DQN("MlpPolicy", env, device="cpu", seed=seed, verbose=0, **hp)
@@ -152,7 +120,7 @@ def train_dqn(worlds, env_cfg, reward_cfg, cfg: DQNConfig, progress: bool = Fals
         """EvalCallback's schedule (every eval_freq calls) and figures, on the engine."""
 
         def _on_step(self) -> bool:
-            if self.n_calls % cfg.eval_freq:
+            if self.n_calls % every:
                 return True
             ctl = DQNController(self.model.policy, env_cfg.goal_radius, low, high)
             seeds = [int(np.random.SeedSequence([seed, 13, len(curve), w, t]).generate_state(1)[0]) if noisy else None

@@ -10,7 +10,8 @@ ENV_ID = "qann/PioneerNav-v0"
 
 def register_envs() -> None:
     if ENV_ID not in gym.registry:
-        gym.register(id=ENV_ID, entry_point="qann_pipeline.envs.pioneer_nav:PioneerNavEnv")
+        gym.register(id=ENV_ID, entry_point="qann_pipeline.envs.pioneer_nav:PioneerNavEnv",
+                     vector_entry_point="qann_pipeline.envs.vector:PioneerNavVectorEnv")
 
 
 register_envs()

@@ -106,7 +106,8 @@ class RolloutEngine:
     ``heading``, ``steps``, ``path_length`` hold each slot's state. ``bank``: a
     :class:`~.physics.WorldBank` of the same worlds to share between engines."""
 
-    def __init__(self, worlds, config=None, reward=None, n_slots: int = 1, bank: WorldBank | None = None):
+    def __init__(self, worlds, config=None, reward=None, n_slots: int = 1, bank: WorldBank | None = None,
+                 chunked_noise: bool = True):
         self.cfg: EnvConfig = parse(EnvConfig, config, "env")
         self.reward_cfg: RewardConfig = parse(RewardConfig, reward, "reward")
         if n_slots < 1:
@@ -142,16 +143,20 @@ class RolloutEngine:
         self.outcome = np.zeros(n, dtype=np.int64)
         self.obs = np.zeros((n, 10), dtype=np.float32)
         self._noisy = s.noise_std > 0 or s.dropout > 0
+        # noise drawn NOISE_CHUNK observations ahead (the same stream while nothing else draws
+        # from the slot's generator; off where the generator also draws tasks: the vector env)
+        self._chunk = NOISE_CHUNK if chunked_noise else 1
         self._rngs: list = [None] * n
         self._buf = np.zeros((n, NOISE_CHUNK, 8))
         self._pos = np.full(n, NOISE_CHUNK, dtype=np.int64)
 
     # -- episodes ---------------------------------------------------------------------------
 
-    def reset(self, slots, worlds, tasks, seeds=None) -> None:
+    def reset(self, slots, worlds, tasks, seeds=None, rngs=None) -> None:
         """Start the episodes of ``tasks`` (indices into each world's tasks) of ``worlds``
         (indices into the engine's worlds) in ``slots``; ``seeds`` (one per slot, or None)
-        reseed each slot's noise generator as ``env.reset(seed=...)`` would."""
+        reseed each slot's noise generator as ``env.reset(seed=...)`` would; ``rngs`` (one per
+        slot, or None) give each slot the generator to draw its noise from instead."""
         slots = np.asarray(slots, dtype=np.int64).reshape(-1)
         worlds = np.broadcast_to(np.asarray(worlds, dtype=np.int64), slots.shape)
         tasks = np.broadcast_to(np.asarray(tasks, dtype=np.int64), slots.shape)
@@ -170,7 +175,11 @@ class RolloutEngine:
             self.path_length[s] = 0.0
             self.outcome[s] = RUNNING
             seed = None if seeds is None else seeds[k]
-            if seed is not None:
+            if rngs is not None and rngs[k] is not None:
+                if rngs[k] is not self._rngs[s]:
+                    self._rngs[s] = rngs[k]
+                    self._pos[s] = NOISE_CHUNK
+            elif seed is not None:
                 self._rngs[s] = seeding.np_random(int(seed))[0]
                 self._pos[s] = NOISE_CHUNK
             elif self._noisy and self._rngs[s] is None:
@@ -212,11 +221,15 @@ class RolloutEngine:
         """The env's ``_observe`` noise: clip(ranges + N(0, std), range), then lost echoes."""
         s = self.cfg.sonar
         noisy = self.ranges[slots].copy()
-        if s.noise_std > 0 and s.dropout > 0:  # two draws per observation, interleaved: one at a time
+        if (s.noise_std > 0 and s.dropout > 0) or self._chunk == 1:  # drawn one observation at a time
             for k, slot in enumerate(slots.tolist()):
                 rng = self._rngs[slot]
-                row = np.clip(noisy[k] + rng.normal(0.0, s.noise_std, 8), s.min_range, s.max_range)
-                noisy[k] = np.where(rng.random(8) < s.dropout, s.max_range, row)
+                row = noisy[k]
+                if s.noise_std > 0:
+                    row = np.clip(row + rng.normal(0.0, s.noise_std, 8), s.min_range, s.max_range)
+                if s.dropout > 0:
+                    row = np.where(rng.random(8) < s.dropout, s.max_range, row)
+                noisy[k] = row
             return noisy
         for slot in slots[self._pos[slots] >= NOISE_CHUNK].tolist():
             rng = self._rngs[slot]
