@@ -94,6 +94,17 @@ def _step(slots, actions, wid, X, Y, H, GX, GY, STEPS, PATH, TERMS, RANGES, GD, 
             OUTCOME[s] = 0
 
 
+@jit
+def _obs32(slots, RANGES, GD, GB, OBS):
+    """The float32 observation of each slot (rounded to nearest, as numpy's astype)."""
+    for k in range(slots.shape[0]):
+        s = slots[k]
+        for i in range(8):
+            OBS[s, i] = RANGES[s, i]
+        OBS[s, 8] = GD[s]
+        OBS[s, 9] = GB[s]
+
+
 RUNNING, SUCCESS, COLLISION, TIMEOUT = 0, 1, 2, 3
 
 
@@ -196,7 +207,7 @@ class RolloutEngine:
         actions = np.asarray(actions, dtype=np.int64)
         if actions.shape != slots.shape:
             raise ValueError(f"{slots.shape[0]} slots but {actions.shape} actions")
-        if actions.size and (actions.min() < 0 or actions.max() >= len(self._act)):
+        if actions.size and not (0 <= actions.min() and actions.max() < len(self._act)):
             raise ValueError(f"actions must be integers in [0, {len(self._act)}), got {actions.min()}..{actions.max()}")
         b = self.bank
         _step(slots, actions, self.world, self.x, self.y, self.heading, self._gx, self._gy, self.steps, self.path_length,
@@ -209,11 +220,11 @@ class RolloutEngine:
     # -- observations -----------------------------------------------------------------------
 
     def _make_obs(self, slots: np.ndarray) -> None:
-        obs = self.obs
         if not self._noisy:
-            obs[slots, :8] = self.ranges[slots]
-        else:
-            obs[slots, :8] = self._noisy_ranges(slots)
+            _obs32(slots, self.ranges, self.goal_distance, self.goal_bearing, self.obs)
+            return
+        obs = self.obs
+        obs[slots, :8] = self._noisy_ranges(slots)
         obs[slots, 8] = self.goal_distance[slots]
         obs[slots, 9] = self.goal_bearing[slots]
 

@@ -181,19 +181,18 @@ class PioneerNavVectorEnv(gym.vector.VectorEnv):
             infos["_final_info"] = done.copy()
             self._reset_slots(ended)
             obs = e.obs.copy()
-            for k in INFO_KEYS:  # the new episodes' starting state
-                infos[k] = self._infos(self._slots)[k]
+            infos.update({k: v for k, v in self._infos(self._slots).items() if k in INFO_KEYS})  # the new episodes
         self._autoreset = done
         return obs, rewards, terms, truncs, infos
 
     def _infos(self, slots) -> dict:
         e = self.engine
-        out = {"is_success": e.outcome[slots] == SUCCESS, "collision": e.outcome[slots] == COLLISION,
-               "path_length": e.path_length[slots].copy(), "steps": e.steps[slots].copy(), "x": e.x[slots].copy(),
-               "y": e.y[slots].copy(), "heading": e.heading[slots].copy(), "task": e.task[slots].copy(),
-               "world": e.world[slots].copy()}
+        oc = e.outcome[slots]
+        out = {"is_success": oc == SUCCESS, "collision": oc == COLLISION, "path_length": e.path_length[slots],
+               "steps": e.steps[slots], "x": e.x[slots], "y": e.y[slots], "heading": e.heading[slots],
+               "task": e.task[slots], "world": e.world[slots]}  # fancy indexing: copies
         mask = np.ones(len(slots), dtype=bool)
-        out.update({f"_{k}": mask for k in list(out)})
+        out.update({f"_{k}": mask for k in INFO_KEYS})
         return out
 
     def running(self) -> np.ndarray:
