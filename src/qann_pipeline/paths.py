@@ -57,7 +57,7 @@ class PathsConfig:
     train_ann_curve: str  # supervised ANN training: one row per epoch
     retrain_ann_curve: str  # retraining: one row per episode
     retrain_ann_evals: str  # retraining: one row per greedy evaluation
-    train_dqn_curve: str  # DQN: one row per EvalCallback evaluation
+    train_dqn_curve: str  # DQN: one row per validation evaluation (on the rollout engine)
     ann_only_evals: str  # ANN-only: one row per validation evaluation
     learning_speed: str  # every learner's validation success against env steps, per seed
 

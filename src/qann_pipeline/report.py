@@ -130,7 +130,7 @@ def curves_figure(paths, path: Path) -> None:
         (axes[1, 0], paths.retrain_ann_evals, "episode", "success_rate", color("q_ann_retrained"),
          "Q-ANN retraining: validation success", "retraining episode"),
         (axes[1, 1], paths.train_dqn_curve, "timestep", "success_rate", color("dqn"),
-         "DQN: EvalCallback on the validation tasks", "env step"),
+         "DQN: greedy validation evaluations", "env step"),
     ]
     for ax, f, x, y, col, title, xlabel in panels:
         for k, (s, c) in enumerate(_by_seed(f)):
