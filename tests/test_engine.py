@@ -261,10 +261,10 @@ def test_bench_rollouts_prints_every_controller(capsys):
     """`qann bench rollouts` at toy scale: a rate per controller, N and map, and the targets' lines."""
     from qann_pipeline.bench import bench_rollouts, print_rollouts
 
-    res = bench_rollouts(slots=(1, 500), sizes=(15, 200), max_steps=3, episodes=6)
+    res = bench_rollouts(slots=(1, 500), sizes=((15, 10.0), (200, 40.0)), max_steps=3, episodes=6)
     for rows in res["worlds"].values():
         assert set(rows) == {"q_only", "q_ann", "dqn", "straight_to_goal", "bug2", "random"}
         assert all(r["env"] > 0 and r[1] > 0 and r[500] > 0 for r in rows.values())
     print_rollouts(res)
     out = capsys.readouterr().out
-    assert "targets at N = 500" in out and "rate with 15 obstacles / rate with 200" in out
+    assert "targets at N = 500" in out and "rate on 15 obstacles, 10 m / on 200 obstacles, 40 m" in out

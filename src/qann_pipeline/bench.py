@@ -1,8 +1,9 @@
 """Benchmarks that print figures (speed targets live here, not in timed tests).
 
 ``qann bench rollouts``: robot-steps/s of the batched rollout engine for each controller at N
-robots in lockstep, on a 15-obstacle and a 2,000-obstacle world, against the single-env path
-(the gymnasium env and a controller, one episode at a time), measured in the same run.
+robots in lockstep, on a 10 x 10 m world of 15 obstacles and a 100 x 100 m one of 2,000 (about the
+same density), against the single-env path (the gymnasium env and a controller, one episode at a
+time), measured in the same run; then one step's physics alone from random free poses.
 
 ``qann bench env``: env steps/s on a default world with the exact sonar cone and with the one-ray
 sonar model, against the raw pymunk loop the env is built on (8 segment queries + one
@@ -370,9 +371,26 @@ def _env_rate(world, env_cfg, controller, episodes: int) -> float:
     return steps / (time.perf_counter() - t0)
 
 
-def bench_rollouts(slots=ROLLOUT_SLOTS, controllers=ROLLOUT_CONTROLLERS, sizes=(15, 2000), max_steps: int = 100,
+# (obstacles, side [m]): the pipeline's worlds' size and density (10 x 10 m, about 15 obstacles), and
+# a map 100 times larger with about the same density: what differs is the number of obstacles
+ROLLOUT_WORLDS = ((15, 10.0), (2000, 100.0))
+
+
+def parse_world_spec(text: str) -> tuple[int, float]:
+    """``COUNT:SIDE`` (e.g. ``2000:100``): that many circles on a SIDE x SIDE m world."""
+    n, sep, side = text.partition(":")
+    try:
+        out = int(n), float(side) if sep else 100.0
+    except ValueError:
+        raise ValueError(f"{text!r} is not COUNT:SIDE (obstacles, metres)") from None
+    if out[0] < 0 or not out[1] > 2:
+        raise ValueError(f"{text!r}: need COUNT >= 0 and SIDE > 2 m")
+    return out
+
+
+def bench_rollouts(slots=ROLLOUT_SLOTS, controllers=ROLLOUT_CONTROLLERS, sizes=ROLLOUT_WORLDS, max_steps: int = 100,
                    episodes: int = 500, repeats: int = 1, seed: int = 0) -> dict:
-    """Per world (``sizes`` obstacles on 100 x 100 m, :func:`planner_world`) and controller:
+    """Per world (``sizes``: (obstacles, side [m]) each, :func:`planner_world`) and controller:
     the engine's robot-steps/s at each N of ``slots`` (max(N, ``episodes``) episodes of at most
     ``max_steps`` steps) and the single-env path's (``episodes`` / 10 episodes), medians over
     ``repeats``; measured after a warm-up run (the compiled kernels' first call)."""
@@ -381,8 +399,8 @@ def bench_rollouts(slots=ROLLOUT_SLOTS, controllers=ROLLOUT_CONTROLLERS, sizes=(
     env_cfg = EnvConfig(max_steps=max_steps)
     ctls = bench_controllers(env_cfg, seed)
     out = {"max_steps": max_steps, "episodes": episodes, "repeats": repeats, "slots": list(slots), "worlds": {}}
-    for n_obs in sizes:
-        world = planner_world(n_obs, seed=seed)
+    for n_obs, side in sizes:
+        world = planner_world(n_obs, size=side, seed=seed)
         _rollout_rate(world, env_cfg, ctls["q_only"], 4, 8)  # compile
         rows = {}
         for name in controllers:
@@ -393,25 +411,97 @@ def bench_rollouts(slots=ROLLOUT_SLOTS, controllers=ROLLOUT_CONTROLLERS, sizes=(
                 row[n] = statistics.median(_rollout_rate(world, env_cfg, ctl, n, max(n, episodes))
                                            for _ in range(repeats))
             rows[name] = row
-        out["worlds"][n_obs] = rows
+        out["worlds"][f"{n_obs} obstacles, {side:g} m"] = rows
     return out
+
+
+def _free_poses(world, n: int, rng: np.random.Generator, clearance: float) -> np.ndarray:
+    """``n`` poses (x, y, heading) clear of every circle of a :func:`planner_world` by ``clearance`` [m]."""
+    c = np.array([o.center for o in world.obstacles]).reshape(-1, 2)
+    r = np.array([o.radius for o in world.obstacles])
+    out = []
+    w, h = world.size
+    while len(out) < n:
+        p = rng.uniform([clearance, clearance], [w - clearance, h - clearance], (4 * n, 2))
+        ok = np.ones(len(p), dtype=bool) if not len(c) else \
+            (np.min(np.hypot(*(p[:, None, :] - c[None, :, :]).transpose(2, 0, 1)) - r, axis=1) >= clearance)
+        out.extend(p[ok].tolist())
+    xy = np.array(out[:n])
+    return np.column_stack([xy, rng.uniform(-math.pi, math.pi, n)])
+
+
+def bench_physics(sizes=ROLLOUT_WORLDS, poses: int = 20_000, repeats: int = 3, seed: int = 0) -> dict:
+    """The cost of one step's physics alone (a move, the 8 cones, the reward), from the same number
+    of random free poses with random motion actions on each world: the engine (all poses as
+    slots, one compiled call) and the gymnasium env (one ``step`` per pose). Episode lengths do
+    not enter, so the maps compare by their obstacles alone."""
+    from .envs import PioneerNavEnv
+    from .envs.config import EnvConfig
+    from .envs.engine import RolloutEngine
+
+    env_cfg = EnvConfig()
+    out = {"poses": poses, "repeats": repeats, "worlds": {}}
+    for n_obs, side in sizes:
+        world = planner_world(n_obs, size=side, seed=seed)
+        rng = np.random.default_rng([seed, n_obs])
+        pose = _free_poses(world, poses, rng, env_cfg.robot.radius + 0.05)
+        acts = rng.integers(0, 4, poses)
+        engine = RolloutEngine([world], env_cfg, n_slots=poses)
+        slots = np.arange(poses)
+        eng_rates = []
+        for _ in range(repeats + 1):  # the first: compile
+            engine.reset(slots, 0, 0)
+            engine.x[:], engine.y[:], engine.heading[:] = pose.T
+            t0 = time.perf_counter()
+            engine.step(slots, acts)
+            eng_rates.append(poses / (time.perf_counter() - t0))
+        env = PioneerNavEnv(world=world, config=env_cfg)
+        m = min(poses, 5000)
+        env_rates = []
+        for _ in range(repeats):
+            t = 0.0
+            for (x, y, hd), a in zip(pose[:m].tolist(), acts[:m].tolist()):
+                env.reset(options={"task": 0})
+                env.x, env.y, env.heading = x, y, hd
+                env._observe()
+                t0 = time.perf_counter()
+                env.step(a)
+                t += time.perf_counter() - t0
+            env_rates.append(m / t)
+        out["worlds"][f"{n_obs} obstacles, {side:g} m"] = {"engine": statistics.median(eng_rates[1:]),
+                                                           "env": statistics.median(env_rates)}
+    return out
+
+
+def print_physics(res: dict) -> None:
+    sizes = list(res["worlds"])
+    print(f"\nphysics of one step alone (move, 8 cones, reward) from {res['poses']:,} random free poses, "
+          f"median of {res['repeats']}:")
+    for name in sizes:
+        r = res["worlds"][name]
+        print(f"  {name:24s}: engine {r['engine']:10,.0f} robot-steps/s   env {r['env']:8,.0f} steps/s")
+    if len(sizes) >= 2:
+        a, b = res["worlds"][sizes[0]], res["worlds"][sizes[-1]]
+        print(f"  rate on {sizes[0]} / on {sizes[-1]} (target <= 1.5): engine {a['engine'] / b['engine']:.2f}"
+              f"   env {a['env'] / b['env']:.2f}")
 
 
 def print_rollouts(res: dict) -> None:
     slots = res["slots"]
     print(f"batched rollout engine: robot-steps/s on one core (episodes of at most {res['max_steps']} steps, "
-          f"at least {res['episodes']} per figure, median of {res['repeats']}), 100 x 100 m worlds")
-    head = f"{'controller':18s} {'obstacles':>9s} {'env path':>10s}" + "".join(f" {'N=' + str(n):>10s}" for n in slots)
+          f"at least {res['episodes']} per figure, median of {res['repeats']}); worlds of circles")
+    head = f"{'controller':18s} {'world':>24s} {'env path':>10s}" + "".join(f" {'N=' + str(n):>10s}" for n in slots)
     print(head)
     sizes = list(res["worlds"])
     for name in next(iter(res["worlds"].values())):
         for n_obs in sizes:
             row = res["worlds"][n_obs][name]
-            print(f"{name:18s} {n_obs:9d} {row['env']:10,.0f}" + "".join(f" {row[n]:10,.0f}" for n in slots))
+            print(f"{name:18s} {n_obs:>24s} {row['env']:10,.0f}" + "".join(f" {row[n]:10,.0f}" for n in slots))
     if len(sizes) >= 2:
         lo, hi = sizes[0], sizes[-1]
         big = max(slots)
-        print(f"\nrate with {lo} obstacles / rate with {hi} (target <= 1.5), engine at N = {big} and env path:")
+        print(f"\nrate on {lo} / on {hi} (target <= 1.5), engine at N = {big} and env path (episodes differ"
+              " between maps: the physics alone below compares like with like):")
         for name in res["worlds"][lo]:
             a, b = res["worlds"][lo][name], res["worlds"][hi][name]
             print(f"  {name:18s} engine {a[big] / b[big]:.2f}   env {a['env'] / b['env']:.2f}")
@@ -422,4 +512,4 @@ def print_rollouts(res: dict) -> None:
             for name, target in (("q_only", 150_000), ("q_ann", 150_000), ("dqn", 100_000)):
                 if name in w:
                     r = w[name][500]
-                    print(f"  {name:8s} {n_obs:5d} obstacles: {r:10,.0f}  {'met' if r >= target else 'NOT met'}")
+                    print(f"  {name:8s} {n_obs:24s}: {r:10,.0f}  {'met' if r >= target else 'NOT met'}")

@@ -220,12 +220,22 @@ def cmd_bench_ann(args) -> int:
     return 0
 
 
+def world_spec(text: str) -> tuple[int, float]:
+    from .bench import parse_world_spec
+
+    try:
+        return parse_world_spec(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def cmd_bench_rollouts(args) -> int:
-    from .bench import bench_rollouts, print_rollouts
+    from .bench import bench_physics, bench_rollouts, print_physics, print_rollouts
 
     print_rollouts(bench_rollouts(slots=args.slots, controllers=args.controllers, sizes=args.sizes,
                                   max_steps=args.max_steps, episodes=args.episodes, repeats=args.repeats,
                                   seed=args.seed))
+    print_physics(bench_physics(sizes=args.sizes, seed=args.seed))
     return 0
 
 
@@ -463,8 +473,8 @@ def build_parser() -> argparse.ArgumentParser:
     br.add_argument("--slots", type=positive_int, nargs="+", default=[1, 100, 500, 1000], metavar="N")
     br.add_argument("--controllers", nargs="+", default=["q_only", "q_ann", "dqn", "straight_to_goal", "bug2", "random"],
                     choices=["q_only", "q_ann", "dqn", "straight_to_goal", "bug2", "random"])
-    br.add_argument("--sizes", type=positive_int, nargs="+", default=[15, 2000], metavar="OBSTACLES",
-                    help="obstacle counts, each on a 100 x 100 m world (default: 15 2000)")
+    br.add_argument("--worlds", type=world_spec, nargs="+", default=[(15, 10.0), (2000, 100.0)], metavar="COUNT:SIDE",
+                    dest="sizes", help="worlds of COUNT circles on SIDE x SIDE m (default: 15:10 2000:100)")
     br.add_argument("--max-steps", type=positive_int, default=100)
     br.add_argument("--episodes", type=positive_int, default=500)
     br.add_argument("--repeats", type=positive_int, default=1)

@@ -284,6 +284,7 @@ def run_episodes(engine, controller: Controller, episodes, keep_trajectory=None)
     n = engine.n_slots
     if policy is None:
         policy, n = OneAtATime(controller), 1
+    resets = type(policy).reset is not BatchPolicy.reset
     results: list[EpisodeResult | None] = [None] * len(episodes)
     job = np.full(n, -1, dtype=np.int64)
     total = np.zeros(n)
@@ -299,12 +300,16 @@ def run_episodes(engine, controller: Controller, episodes, keep_trajectory=None)
             return
         ids = list(range(nxt, nxt + len(take)))
         nxt += len(take)
-        engine.reset(take, [episodes[j][0] for j in ids], [episodes[j][1] for j in ids], [episodes[j][2] for j in ids])
+        seeds = [episodes[j][2] for j in ids]
+        engine.reset(take, [episodes[j][0] for j in ids], [episodes[j][1] for j in ids],
+                     None if all(sd is None for sd in seeds) else seeds)
+        job[take] = ids
+        total[take] = 0.0
         for s, j in zip(take, ids):
-            job[s] = j
-            total[s] = 0.0
-            policy.reset(s)
-            traj[s] = [(float(engine.x[s]), float(engine.y[s]))] if keep[j] else None
+            if resets:
+                policy.reset(s)
+            if keep[j] or traj[s] is not None:
+                traj[s] = [(float(engine.x[s]), float(engine.y[s]))] if keep[j] else None
 
     start(list(range(n)))
     goal_radius = engine.cfg.goal_radius
@@ -317,9 +322,10 @@ def run_episodes(engine, controller: Controller, episodes, keep_trajectory=None)
         done = engine.outcome[active] != RUNNING
         policy.observe(active, obs, actions, rewards, engine.obs[active], done)
         total[active] += rewards
-        for s in active.tolist():
-            if traj[s] is not None:
-                traj[s].append((float(engine.x[s]), float(engine.y[s])))
+        if any(keep):
+            for s in active.tolist():
+                if traj[s] is not None:
+                    traj[s].append((float(engine.x[s]), float(engine.y[s])))
         finished = active[done].tolist()
         for s in finished:
             o = int(engine.outcome[s])

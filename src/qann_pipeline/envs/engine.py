@@ -131,6 +131,12 @@ class RolloutEngine:
         self.bank = bank if bank is not None else WorldBank.from_worlds(self.worlds, r + s.max_range)
         if self.bank.n_worlds != len(self.worlds):
             raise ValueError(f"the bank holds {self.bank.n_worlds} worlds, the engine was given {len(self.worlds)}")
+        width = max([len(w.tasks) for w in self.worlds] + [1])
+        self._tasks = np.zeros((len(self.worlds), width, 5))  # each task's start pose and goal
+        self._n_tasks = np.array([len(w.tasks) for w in self.worlds], dtype=np.int64)
+        for i, wd in enumerate(self.worlds):
+            for j, t in enumerate(wd.tasks):
+                self._tasks[i, j] = (*t.start, (t.heading + math.pi) % TWO_PI - math.pi, *t.goal)
         acts = [(a.v, a.omega, a.duration) for a in self.cfg.action_list()]
         self._act = np.array(acts, dtype=np.float64)
         self._ticks = 8 + max_chords(acts, self.cfg.max_chord_angle)
@@ -171,30 +177,32 @@ class RolloutEngine:
         slots = np.asarray(slots, dtype=np.int64).reshape(-1)
         worlds = np.broadcast_to(np.asarray(worlds, dtype=np.int64), slots.shape)
         tasks = np.broadcast_to(np.asarray(tasks, dtype=np.int64), slots.shape)
-        for k, (s, wi, ti) in enumerate(zip(slots.tolist(), worlds.tolist(), tasks.tolist())):
-            if not 0 <= wi < len(self.worlds):
-                raise ValueError(f"world {wi} out of range: the engine holds {len(self.worlds)} worlds")
-            ts = self.worlds[wi].tasks
-            if not 0 <= ti < len(ts):
-                raise ValueError(f"task {ti} out of range: world {wi} has {len(ts)} tasks")
-            t = ts[ti]
-            self.world[s], self.task[s] = wi, ti
-            self.x[s], self.y[s] = t.start
-            self.heading[s] = (t.heading + math.pi) % TWO_PI - math.pi
-            self._gx[s], self._gy[s] = t.goal
-            self.steps[s] = 0
-            self.path_length[s] = 0.0
-            self.outcome[s] = RUNNING
-            seed = None if seeds is None else seeds[k]
-            if rngs is not None and rngs[k] is not None:
-                if rngs[k] is not self._rngs[s]:
-                    self._rngs[s] = rngs[k]
+        bad = (worlds < 0) | (worlds >= len(self.worlds))
+        if bad.any():
+            raise ValueError(f"world {worlds[bad][0]} out of range: the engine holds {len(self.worlds)} worlds")
+        bad = (tasks < 0) | (tasks >= self._n_tasks[worlds])
+        if bad.any():
+            w = worlds[bad][0]
+            raise ValueError(f"task {tasks[bad][0]} out of range: world {w} has {self._n_tasks[w]} tasks")
+        start = self._tasks[worlds, tasks]  # x, y, heading (wrapped), goal x, goal y
+        self.world[slots], self.task[slots] = worlds, tasks
+        self.x[slots], self.y[slots], self.heading[slots] = start[:, 0], start[:, 1], start[:, 2]
+        self._gx[slots], self._gy[slots] = start[:, 3], start[:, 4]
+        self.steps[slots] = 0
+        self.path_length[slots] = 0.0
+        self.outcome[slots] = RUNNING
+        if self._noisy or seeds is not None or rngs is not None:
+            for k, s in enumerate(slots.tolist()):
+                seed = None if seeds is None else seeds[k]
+                if rngs is not None and rngs[k] is not None:
+                    if rngs[k] is not self._rngs[s]:
+                        self._rngs[s] = rngs[k]
+                        self._pos[s] = NOISE_CHUNK
+                elif seed is not None:
+                    self._rngs[s] = seeding.np_random(int(seed))[0]
                     self._pos[s] = NOISE_CHUNK
-            elif seed is not None:
-                self._rngs[s] = seeding.np_random(int(seed))[0]
-                self._pos[s] = NOISE_CHUNK
-            elif self._noisy and self._rngs[s] is None:
-                raise ValueError(f"slot {s}: sonar noise needs a seed on the slot's first reset")
+                elif self._noisy and self._rngs[s] is None:
+                    raise ValueError(f"slot {s}: sonar noise needs a seed on the slot's first reset")
         b = self.bank
         _reset_obs(slots, self.world, self.x, self.y, self.heading, self._gx, self._gy, self._spec, self._w, b.geo,
                    b.cell_start, b.items, b.walls, b.edges, b.poly_edges, b.bounds, b.circles, b.stamps,

@@ -58,12 +58,34 @@ def ann_winner(h, rows):
 
 @jit
 def ann_winners(obs, low, span, log_mask, clip, w, b, rows, out):
-    """The winner of each row of ``obs`` (n, 10)."""
-    x = np.empty(obs.shape[1])
-    h = np.empty(w.shape[0])
+    """The winner of each row of ``obs`` (n, 10): :func:`ann_hidden` and :func:`ann_winner`
+    written out in one loop (the same operations in the same order, a third faster)."""
+    n_h, n_i = w.shape
+    x = np.empty(n_i)
+    h = np.empty(n_h)
     for k in range(obs.shape[0]):
-        ann_hidden(obs[k], low, span, log_mask, clip, w, b, x, h)
-        out[k] = ann_winner(h, rows)
+        for i in range(n_i):
+            v = obs[k, i]
+            if log_mask[i] > 0:
+                v = math.log(v if v > LOG_FLOOR else LOG_FLOOR)
+            z = (v - low[i]) / span[i]
+            if clip:
+                z = 0.0 if z < 0.0 else (1.0 if z > 1.0 else z)
+            x[i] = z
+        for j in range(n_h):
+            a = 0.0
+            for i in range(n_i):
+                a += w[j, i] * x[i]
+            h[j] = 1.0 / (1.0 + math.exp(-(a + b[j])))
+        best, arg = math.inf, 0
+        for m in range(N_MOTION):
+            d = 0.0
+            for j in range(n_h):
+                e = rows[m, j] - h[j]
+                d += e * e
+            if d < best:
+                best, arg = d, m
+        out[k] = arg
 
 
 @jit
