@@ -110,7 +110,8 @@ def print_env(res: dict) -> None:
 
 def bench_qlearn(episodes: int = 300, repeats: int = 3, seed: int = 0, preset: str = "paper") -> dict:
     """Q-learning steps/s (greedy evaluations excluded) against the env's raw step rate with
-    random motion actions on the same world, measured in the same run."""
+    random motion actions on the same world and against the engine's physics alone there,
+    measured in the same run."""
     from .envs import PioneerNavEnv
     from .envs.config import EnvConfig
     from .qlearning import QLearningConfig, train
@@ -130,9 +131,34 @@ def bench_qlearn(episodes: int = 300, repeats: int = 3, seed: int = 0, preset: s
         env = PioneerNavEnv(world=world, config={"max_steps": 5000})
         env_rates.append(_env_steps(env, res.steps, np.random.default_rng(seed + r))[0])
     out = {"episodes": episodes, "steps": steps, "repeats": repeats, "preset": quant.name,
-           "learning_steps_per_s": statistics.median(learn), "env_steps_per_s": statistics.median(env_rates)}
+           "learning_steps_per_s": statistics.median(learn), "env_steps_per_s": statistics.median(env_rates),
+           "physics_steps_per_s": statistics.median(_physics_rate(world, seed + r) for r in range(repeats + 1))}
     out["ratio"] = out["learning_steps_per_s"] / out["env_steps_per_s"]
+    out["ratio_physics"] = out["learning_steps_per_s"] / out["physics_steps_per_s"]
     return out
+
+
+def _physics_rate(world, seed: int, robots: int = 2000, steps: int = 50) -> float:
+    """The engine's physics alone on ``world`` (robot-steps/s, per robot): ``robots`` robots
+    from the world's task starts, random motion actions, one compiled call per step."""
+    from .envs.config import EnvConfig
+    from .envs.engine import RUNNING, RolloutEngine
+
+    engine = RolloutEngine([world], EnvConfig(max_steps=5000), n_slots=robots)
+    slots = np.arange(robots)
+    rng = np.random.default_rng(seed)
+    engine.reset(slots, 0, slots % len(world.tasks))
+    n, t = 0, 0.0
+    for _ in range(steps):
+        live = slots[engine.outcome == RUNNING]
+        if not live.size:
+            break
+        acts = rng.integers(0, 4, live.size)
+        t0 = time.perf_counter()
+        engine.step(live, acts)
+        t += time.perf_counter() - t0
+        n += live.size
+    return n / t
 
 
 def print_qlearn(res: dict) -> None:
@@ -140,7 +166,9 @@ def print_qlearn(res: dict) -> None:
           f"{res['steps']} steps x {res['repeats']} repeats (medians)")
     print(f"learning (eq. 2 updates)  : {res['learning_steps_per_s']:10,.0f} steps/s")
     print(f"env alone (random actions): {res['env_steps_per_s']:10,.0f} steps/s")
-    print(f"ratio learning / env      : {res['ratio']:.2f}  (target >= 0.8)")
+    print(f"engine physics alone      : {res['physics_steps_per_s']:10,.0f} robot-steps/s (batched, per robot)")
+    print(f"ratio learning / env      : {res['ratio']:.2f}")
+    print(f"ratio learning / physics  : {res['ratio_physics']:.2f}  (target >= 0.8: the compiled loop's overhead)")
 
 
 def bench_ann(steps: int = 20_000, repeats: int = 3, seed: int = 0) -> dict:
