@@ -108,7 +108,7 @@ def print_env(res: dict) -> None:
           "target >= 0.5 and >= 20,000 steps/s")
 
 
-def bench_qlearn(episodes: int = 300, repeats: int = 3, seed: int = 0, preset: str = "paper") -> dict:
+def bench_qlearn(episodes: int = 2000, repeats: int = 3, seed: int = 0, preset: str = "paper") -> dict:
     """Q-learning steps/s (greedy evaluations excluded) against the env's raw step rate with
     random motion actions on the same world and against the engine's physics alone there,
     measured in the same run."""

@@ -459,7 +459,7 @@ def build_parser() -> argparse.ArgumentParser:
     be.add_argument("--seed", type=nonneg_int, default=0)
     be.set_defaults(func=cmd_bench_env)
     bq = bench.add_parser("qlearn", help="Q-learning steps/s against the env's raw step rate")
-    bq.add_argument("--episodes", type=positive_int, default=300)
+    bq.add_argument("--episodes", type=positive_int, default=2000)
     bq.add_argument("--repeats", type=positive_int, default=3)
     bq.add_argument("--seed", type=nonneg_int, default=0)
     bq.add_argument("--preset", choices=["paper", "signed"], default="paper")
