@@ -287,6 +287,7 @@ stages:
       - src/qann_pipeline/controllers.py
       - src/qann_pipeline/envs
       - src/qann_pipeline/learners
+      - src/qann_pipeline/quantize.py
       - src/qann_pipeline/errors.py
       - src/qann_pipeline/geometry.py
       - src/qann_pipeline/io.py

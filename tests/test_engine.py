@@ -215,10 +215,15 @@ def test_a_controller_without_batch_form_runs_one_at_a_time(validation_worlds):
 
 def test_random_batch_keeps_its_distribution(validation_worlds):
     """`random` draws for the slots of a step together (another order than one episode after
-    another): the episodes differ, the action frequencies do not."""
+    another): the episodes differ, not the stream nor the action frequencies."""
     ctl = BY_NAME["random"].load(None, EnvConfig(), EvaluateConfig(seed=3))
+    policy = ctl.batch(50)
+    draws = np.concatenate([policy.motion_actions(np.zeros((50, 10)), np.arange(50)) for _ in range(800)])
+    assert np.array_equal(draws, np.random.default_rng(3).integers(N_MOTION_ACTIONS, size=draws.size))
+    assert np.allclose(np.bincount(draws, minlength=4) / draws.size, 0.25, atol=0.01)
     engine = RolloutEngine(validation_worlds, EnvConfig(max_steps=50), n_slots=50)
-    res = run_episodes(engine, ctl, [(wi, t, None) for wi in range(20) for t in range(5)])
+    res = run_episodes(engine, BY_NAME["random"].load(None, EnvConfig(), EvaluateConfig(seed=3)),
+                       [(wi, t, None) for wi in range(20) for t in range(5)])
     assert len(res) == 100 and all(r.steps >= 1 for r in res)
 
 

@@ -368,10 +368,6 @@ def train(worlds: list, env_cfg: EnvConfig, reward_cfg: RewardConfig, q_cfg: QLe
         raise ValueError("Q-learning needs training worlds with at least one task each")
     train_env_cfg = replace(env_cfg, max_steps=q_cfg.max_steps)
     eval_env_cfg = replace(env_cfg, max_steps=q_cfg.eval_max_steps)
-    envs = [PioneerNavEnv(world=w, config=train_env_cfg, reward=reward_cfg) for w in worlds]
-    ss = np.random.SeedSequence([seed, 7])
-    for env, child in zip(envs, ss.spawn(len(envs))):
-        env.reset(seed=int(child.generate_state(1)[0]))
     rnd = random.Random(seed)
     quantizer = Quantizer(quant_cfg, (env_cfg.sonar.min_range, env_cfg.sonar.max_range), max_goal_distance(worlds))
     q = np.full((quantizer.n_states, N_MOTION_ACTIONS), float(q_cfg.init_q))
@@ -405,6 +401,9 @@ def train(worlds: list, env_cfg: EnvConfig, reward_cfg: RewardConfig, q_cfg: QLe
     def results():
         """(return, max |dQ|, steps, success, collision, observations, labels, flips) per episode."""
         if not compiled:
+            envs = [PioneerNavEnv(world=w, config=train_env_cfg, reward=reward_cfg) for w in worlds]
+            for env, child in zip(envs, np.random.SeedSequence([seed, 7]).spawn(len(envs))):
+                env.reset(seed=int(child.generate_state(1)[0]))
             for episode, (w, task) in enumerate(episodes):
                 ret, max_dq, steps, info, ep_obs, ep_labels, flips = learning_episode(
                     envs[w], task, q, visits, quantizer.state_id, rnd, eps_all[episode], q_cfg.alpha, q_cfg.gamma,

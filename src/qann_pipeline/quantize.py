@@ -49,19 +49,25 @@ class QuantizationConfig:
 
 
 @numba.njit(cache=True)
+def state_of(row, table, counts, radix, signed):
+    """:meth:`Quantizer.state_id` of one observation row (float32 or float64) in compiled code:
+    bisect_right of each variable into its edges (``table``, padded with inf), mixed radix."""
+    s = 0
+    for k in range(10):
+        v = np.float64(row[k])
+        if k == 9 and not signed:
+            v = abs(v)
+        lv = 0
+        while lv < counts[k] and not v < table[k, lv]:
+            lv += 1
+        s += lv * radix[k]
+    return s
+
+
+@numba.njit(cache=True)
 def _state_ids(obs, table, counts, radix, signed, out):
-    """bisect_right of each variable into its edges, mixed radix (:meth:`Quantizer.state_id`)."""
     for i in range(obs.shape[0]):
-        s = 0
-        for k in range(10):
-            v = obs[i, k]
-            if k == 9 and not signed:
-                v = abs(v)
-            lv = 0
-            while lv < counts[k] and not v < table[k, lv]:
-                lv += 1
-            s += lv * radix[k]
-        out[i] = s
+        out[i] = state_of(obs[i], table, counts, radix, signed)
 
 
 class Quantizer:
@@ -100,6 +106,13 @@ class Quantizer:
         obs = np.ascontiguousarray(obs, dtype=np.float64)
         if obs.ndim != 2 or obs.shape[1] != 10:
             raise ValueError(f"state_ids needs an (n, 10) array, got shape {obs.shape}")
+        out = np.empty(len(obs), dtype=np.int64)
+        _state_ids(obs, *self.edge_table(), out)
+        return out
+
+    def edge_table(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+        """(edges (10, k) padded with inf, edges per variable, radix, signed): what the compiled
+        :func:`state_of` reads; built once."""
         if not hasattr(self, "_table"):
             width = max(len(e) for e in self.edges)
             table = np.full((10, width), np.inf)
@@ -108,9 +121,7 @@ class Quantizer:
             self._table = table
             self._counts = np.array([len(e) for e in self.edges], dtype=np.int64)
             self._radix = np.array(self.radix, dtype=np.int64)
-        out = np.empty(len(obs), dtype=np.int64)
-        _state_ids(obs, self._table, self._counts, self._radix, self._signed, out)
-        return out
+        return self._table, self._counts, self._radix, self._signed
 
     def decode(self, state_id: int) -> list[int]:
         """The 10 levels of a state id (inverse of the mixed radix)."""

@@ -189,7 +189,6 @@ def reward_learning(model, worlds, env_cfg, reward_cfg, cfg: RetrainConfig, vali
     code (:mod:`.learners.retrain_loop`, the same arithmetic) where the env allows it, the exact
     sonar cone without sensor noise, else on the gymnasium env (``compiled`` forces one)."""
     ecfg = replace(env_cfg, max_steps=cfg.max_steps)
-    envs = _envs(worlds, ecfg, reward_cfg, seed)
     evaluate_tasks = TaskEvaluator(validation or worlds, ecfg, reward_cfg, seed)
     cycle = task_cycle(worlds)
     signal = signal_function(cfg, reward_cfg, (env_cfg.sonar.min_range, env_cfg.sonar.max_range), critic)
@@ -211,8 +210,10 @@ def reward_learning(model, worlds, env_cfg, reward_cfg, cfg: RetrainConfig, vali
         compiled = s_cfg.model == "cone" and s_cfg.noise_std == 0 and s_cfg.dropout == 0
     elif compiled and not (s_cfg.model == "cone" and s_cfg.noise_std == 0 and s_cfg.dropout == 0):
         raise ValueError("the compiled retraining loop needs env.sonar.model: cone and no sonar noise or dropout")
-    fast = None
-    if compiled:
+    fast = envs = None
+    if not compiled:
+        envs = _envs(worlds, ecfg, reward_cfg, seed)
+    else:
         from .learners.retrain_loop import CompiledRetraining
 
         fast = CompiledRetraining(learner, worlds, ecfg, reward_cfg, cfg, critic if cfg.signal == "td" else None)

@@ -95,14 +95,31 @@ def _step(slots, actions, wid, X, Y, H, GX, GY, STEPS, PATH, TERMS, RANGES, GD, 
 
 
 @jit
+def obs_row(s, RANGES, GD, GB, out):
+    """Slot ``s``'s observation into ``out`` (10,), each value rounded to float32 (the env's
+    observation, widened where ``out`` is float64)."""
+    for i in range(8):
+        out[i] = np.float32(RANGES[s, i])
+    out[8] = np.float32(GD[s])
+    out[9] = np.float32(GB[s])
+
+
+@jit
 def _obs32(slots, RANGES, GD, GB, OBS):
-    """The float32 observation of each slot (rounded to nearest, as numpy's astype)."""
     for k in range(slots.shape[0]):
-        s = slots[k]
-        for i in range(8):
-            OBS[s, i] = RANGES[s, i]
-        OBS[s, 8] = GD[s]
-        OBS[s, 9] = GB[s]
+        obs_row(slots[k], RANGES, GD, GB, OBS[slots[k]])
+
+
+@jit
+def start_slot(s, wi, ti, tasks, wid, X, Y, H, GX, GY, STEPS, PATH, OUTCOME):
+    """Put slot ``s`` at the start of task ``ti`` of world ``wi`` (``tasks``: the engine's
+    (world, task) -> x, y, wrapped heading, goal x, goal y)."""
+    k = tasks[wi, ti]
+    wid[s] = wi
+    X[s], Y[s], H[s], GX[s], GY[s] = k[0], k[1], k[2], k[3], k[4]
+    STEPS[s] = 0
+    PATH[s] = 0.0
+    OUTCOME[s] = 0
 
 
 RUNNING, SUCCESS, COLLISION, TIMEOUT = 0, 1, 2, 3

@@ -238,6 +238,30 @@ def _cells(x0, y0, x1, y1, geo):
 
 
 @jit
+def _box_misses_wall(s, x0, y0, x1, y1):
+    """Whether the wall ``s``'s bounding box misses the box (x0, y0)-(x1, y1)."""
+    return min(s[0], s[2]) > x1 or max(s[0], s[2]) < x0 or min(s[1], s[3]) > y1 or max(s[1], s[3]) < y0
+
+
+@jit
+def _bound(sid, n_poly, bounds, circles):
+    """The bounding disk (cx, cy, r) of shape ``sid``: a polygon's bound, or the circle itself."""
+    if sid < n_poly:
+        return bounds[sid, 0], bounds[sid, 1], bounds[sid, 2]
+    m = sid - n_poly
+    return circles[m, 0], circles[m, 1], circles[m, 2]
+
+
+@jit
+def _capsule_misses(ax, ay, ex, ey, ee, cx, cy, rb, r2):
+    """Exact cull: the segment a -> a + e of radius r2 cannot reach the disk (c, rb)."""
+    u = ((cx - ax) * ex + (cy - ay) * ey) / ee if ee > 0.0 else 0.0
+    u = min(max(u, 0.0), 1.0)
+    fx, fy = ax + u * ex - cx, ay + u * ey - cy
+    return math.sqrt(fx * fx + fy * fy) > rb + r2 + CULL
+
+
+@jit
 def swept_alpha(w, ax, ay, bx, by, r2, geo, cell_start, items, walls, vx, vy, nx, ny, poly_range, bounds, circles,
                 stamps, tick):
     """``space.segment_query_first(a, b, r2)`` of world ``w``: the least alpha < 1 of a contact,
@@ -246,8 +270,7 @@ def swept_alpha(w, ax, ay, bx, by, r2, geo, cell_start, items, walls, vx, vy, nx
     x0, y0, x1, y1 = min(ax, bx) - r2 - CULL, min(ay, by) - r2 - CULL, max(ax, bx) + r2 + CULL, max(ay, by) + r2 + CULL
     for k in range(4):
         s = walls[w, k]
-        # exact cull: a wall whose bounding box misses the capsule's is farther than r2
-        if min(s[0], s[2]) > x1 or max(s[0], s[2]) < x0 or min(s[1], s[3]) > y1 or max(s[1], s[3]) < y0:
+        if _box_misses_wall(s, x0, y0, x1, y1):  # exact cull: farther than r2 from the capsule
             continue
         t = _wall_query(s, ax, ay, bx, by, r2)
         if t < best:
@@ -264,16 +287,8 @@ def swept_alpha(w, ax, ay, bx, by, r2, geo, cell_start, items, walls, vx, vy, nx
                 if stamps[s] == tick:
                     continue
                 stamps[s] = tick
-                if s >= 0 and s < poly_range.shape[0]:
-                    cx, cy, rb = bounds[s, 0], bounds[s, 1], bounds[s, 2]
-                else:
-                    m = s - poly_range.shape[0]
-                    cx, cy, rb = circles[m, 0], circles[m, 1], circles[m, 2]
-                # exact cull: the capsule cannot reach the shape's bounding disk
-                u = ((cx - ax) * ex + (cy - ay) * ey) / ee if ee > 0.0 else 0.0
-                u = min(max(u, 0.0), 1.0)
-                fx, fy = ax + u * ex - cx, ay + u * ey - cy
-                if math.sqrt(fx * fx + fy * fy) > rb + r2 + CULL:
+                cx, cy, rb = _bound(s, poly_range.shape[0], bounds, circles)
+                if _capsule_misses(ax, ay, ex, ey, ee, cx, cy, rb, r2):
                     continue
                 if s < poly_range.shape[0]:
                     t = _poly_query(vx, vy, nx, ny, poly_range[s, 0], poly_range[s, 1], ax, ay, bx, by, r2)
@@ -287,28 +302,17 @@ def swept_alpha(w, ax, ay, bx, by, r2, geo, cell_start, items, walls, vx, vy, nx
 @jit
 def segment_candidates(w, ax, ay, bx, by, r2, geo, cell_start, items, walls, bounds, circles, n_poly, stamps, tick,
                        out):
-    """The shapes of world ``w`` that the segment a-b of radius ``r2`` can touch (an exact
-    superset: each passes the bounding-disk cull of :func:`swept_alpha`): walls as -1 .. -4,
-    shapes by id, into ``out``; returns their number."""
+    """The shapes of world ``w`` that the segment a-b of radius ``r2`` can touch: an exact
+    superset, by the culls of :func:`swept_alpha` (walls as -1 .. -4, shapes by id), into
+    ``out``; returns their number."""
     n = 0
-    ex, ey = bx - ax, by - ay
-    ee = ex * ex + ey * ey
+    x0, y0, x1, y1 = min(ax, bx) - r2 - CULL, min(ay, by) - r2 - CULL, max(ax, bx) + r2 + CULL, max(ay, by) + r2 + CULL
     for k in range(4):
-        s = walls[w, k]
-        # the distance between the segments a-b and the wall: 0 where they cross (kept when a
-        # and b lie on both sides of the wall's line), else the least of their ends' distances
-        cx0, cy0 = _closest_on_segment(ax, ay, s[0], s[1], s[2], s[3])
-        cx1, cy1 = _closest_on_segment(bx, by, s[0], s[1], s[2], s[3])
-        d = min(math.sqrt((ax - cx0) ** 2 + (ay - cy0) ** 2), math.sqrt((bx - cx1) ** 2 + (by - cy1) ** 2))
-        if ee > 0.0:
-            px, py = _closest_on_segment(s[0], s[1], ax, ay, bx, by)
-            qx, qy = _closest_on_segment(s[2], s[3], ax, ay, bx, by)
-            d = min(d, min(math.sqrt((s[0] - px) ** 2 + (s[1] - py) ** 2), math.sqrt((s[2] - qx) ** 2 + (s[3] - qy) ** 2)))
-        crossing = ((s[2] - s[0]) * (ay - s[1]) - (s[3] - s[1]) * (ax - s[0])) * \
-                   ((s[2] - s[0]) * (by - s[1]) - (s[3] - s[1]) * (bx - s[0])) <= 0.0
-        if crossing or d <= r2 + CULL:
+        if not _box_misses_wall(walls[w, k], x0, y0, x1, y1):
             out[n] = -(k + 1)
             n += 1
+    ex, ey = bx - ax, by - ay
+    ee = ex * ex + ey * ey
     i0, i1, j0, j1 = _cells(min(ax, bx) - r2, min(ay, by) - r2, max(ax, bx) + r2, max(ay, by) + r2, geo)
     first, ncx = int(geo[5]), int(geo[3])
     for j in range(j0, j1 + 1):
@@ -319,14 +323,8 @@ def segment_candidates(w, ax, ay, bx, by, r2, geo, cell_start, items, walls, bou
                 if stamps[sid] == tick:
                     continue
                 stamps[sid] = tick
-                if sid < n_poly:
-                    cx, cy, rb = bounds[sid, 0], bounds[sid, 1], bounds[sid, 2]
-                else:
-                    cx, cy, rb = circles[sid - n_poly, 0], circles[sid - n_poly, 1], circles[sid - n_poly, 2]
-                u = ((cx - ax) * ex + (cy - ay) * ey) / ee if ee > 0.0 else 0.0
-                u = min(max(u, 0.0), 1.0)
-                fx, fy = ax + u * ex - cx, ay + u * ey - cy
-                if math.sqrt(fx * fx + fy * fy) <= rb + r2 + CULL:
+                cx, cy, rb = _bound(sid, n_poly, bounds, circles)
+                if not _capsule_misses(ax, ay, ex, ey, ee, cx, cy, rb, r2):
                     out[n] = sid
                     n += 1
     return n
@@ -365,8 +363,7 @@ def cone_ranges_grid(w, x, y, heading, spec, geo, cell_start, items, walls, edge
         x0, y0, x1, y1 = x0 - CULL, y0 - CULL, x1 + CULL, y1 + CULL
         for k in range(4):
             s = walls[w, k]
-            # exact cull: no point of a wall whose bounding box misses the sector's is in the cone
-            if min(s[0], s[2]) > x1 or max(s[0], s[2]) < x0 or min(s[1], s[3]) > y1 or max(s[1], s[3]) < y0:
+            if _box_misses_wall(s, x0, y0, x1, y1):  # exact cull: no point of it is in the cone
                 continue
             best = min(best, _segment(ox, oy, b1x, b1y, b2x, b2y, s[0], s[1], s[2], s[3]))
         i0, i1, j0, j1 = _cells(x0, y0, x1, y1, geo)
@@ -517,7 +514,6 @@ class WorldBank:
         self.walls = np.array(walls, dtype=np.float64).reshape(-1, 4, 6)
         # grids
         p_off = c_off = 0
-        n_circ_total = len(circles)
         starts, items, cell_first = [0], [], 0
         for world_polys, world_circles, wall_rows in per_world_shapes:
             boxes = [(p_off + k, b) for k, b in enumerate(world_polys)]
@@ -543,7 +539,6 @@ class WorldBank:
                 starts.append(len(items))
             geos.append((ox, oy, c, ncx, ncy, cell_first))
             cell_first += ncx * ncy
-        assert n_circ_total == c_off
         self.geo = np.array(geos, dtype=np.float64).reshape(-1, 6)
         self.cell_start = np.array(starts, dtype=np.int64)
         self.items = np.array(items, dtype=np.int64)

@@ -25,6 +25,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 from gymnasium.vector import AutoresetMode
+from gymnasium.utils import seeding
 from gymnasium.vector.utils import batch_space
 
 from ..config import parse
@@ -110,10 +111,8 @@ class PioneerNavVectorEnv(gym.vector.VectorEnv):
         self._fixed_task = None if task is None else np.broadcast_to(np.asarray(task), (self.num_envs,)).copy()
         for i, sd in enumerate(seeds):
             if sd is not None:
-                from gymnasium.utils import seeding
-
                 self._rngs[i] = seeding.np_random(int(sd))[0]
-        self._reset_slots(self._slots, seeds)
+        self._reset_slots(self._slots)
         self._autoreset[:] = False
         return self.engine.obs.copy(), self._infos(self._slots)
 
@@ -124,7 +123,7 @@ class PioneerNavVectorEnv(gym.vector.VectorEnv):
             raise ValueError(f"task {t} out of range: world {w} has {len(self.worlds[w].tasks)} tasks")
         return w, t
 
-    def _reset_slots(self, slots, seeds=None) -> None:
+    def _reset_slots(self, slots) -> None:
         worlds, tasks = [], []
         for k, i in enumerate(np.asarray(slots).tolist()):
             if self._schedule is not None:
@@ -144,8 +143,7 @@ class PioneerNavVectorEnv(gym.vector.VectorEnv):
                     t = int(self._rngs[i].integers(n))
             worlds.append(w)
             tasks.append(t)
-        self.engine.reset(slots, worlds, tasks, None if seeds is None else [None] * len(worlds),
-                          rngs=[self._rngs[i] for i in np.asarray(slots).tolist()])
+        self.engine.reset(slots, worlds, tasks, rngs=[self._rngs[i] for i in np.asarray(slots).tolist()])
 
     # -- steps ------------------------------------------------------------------------------
 

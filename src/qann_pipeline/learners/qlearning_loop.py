@@ -10,13 +10,13 @@ tables, curves and recorded samples are the same (tests/test_qlearning_compiled.
 
 from __future__ import annotations
 
-import math
 import random
 
 import numpy as np
 
-from ..envs.engine import _reset_obs, _step
+from ..envs.engine import _reset_obs, _step, obs_row, start_slot
 from ..envs.physics import jit
+from ..quantize import state_of
 
 @jit
 def _mt_next(mt, pos):
@@ -53,20 +53,6 @@ def _mt_below4(mt, pos):
 
 
 @jit
-def _state_of(obs32, table, counts, radix, signed):
-    s = 0
-    for k in range(10):
-        v = np.float64(obs32[k])
-        if k == 9 and not signed:
-            v = abs(v)
-        lv = 0
-        while lv < counts[k] and not v < table[k, lv]:
-            lv += 1
-        s += lv * radix[k]
-    return s
-
-
-@jit
 def _greedy(q, s):
     best, arg = q[s, 0], 0
     for k in range(1, q.shape[1]):
@@ -98,20 +84,12 @@ def _learn_chunk(e0, e1, sched, eps_arr, q, visits, obs_sum, obs_count, hp, conv
     for e in range(e0, e1):
         if record and n_rec + max_steps + 1 > cap:
             break
-        wi, ti = sched[e, 0], sched[e, 1]
-        k = tasks[wi, ti]
-        wid[0] = wi
-        X[0], Y[0], H[0], GX[0], GY[0] = k[0], k[1], k[2], k[3], k[4]
-        STEPS[0] = 0
-        PATH[0] = 0.0
-        OUTCOME[0] = 0
+        start_slot(0, sched[e, 0], sched[e, 1], tasks, wid, X, Y, H, GX, GY, STEPS, PATH, OUTCOME)
         _reset_obs(slot, wid, X, Y, H, GX, GY, spec, w, geo, cell_start, items, walls, edges, poly_edges, bounds,
                    circles, stamps, tick[0], RANGES, GD, GB, TERMS)
         tick[0] += 8
-        for i in range(8):
-            obs[i] = RANGES[0, i]
-        obs[8], obs[9] = GD[0], GB[0]
-        s = _state_of(obs, table, counts, radix, signed)
+        obs_row(0, RANGES, GD, GB, obs)
+        s = state_of(obs, table, counts, radix, signed)
         eps = eps_arr[e]
         ret, max_dq, steps, flips = 0.0, 0.0, 0, 0
         while True:
@@ -132,10 +110,8 @@ def _learn_chunk(e0, e1, sched, eps_arr, q, visits, obs_sum, obs_count, hp, conv
                   spec, w, rew, geo, cell_start, items, walls, edges, poly_edges, bounds, circles, vx, vy, nx, ny,
                   poly_range, stamps, tick[0], ticks_per_step)
             tick[0] += ticks_per_step
-            for i in range(8):
-                obs[i] = RANGES[0, i]
-            obs[8], obs[9] = GD[0], GB[0]
-            s2 = _state_of(obs, table, counts, radix, signed)
+            obs_row(0, RANGES, GD, GB, obs)
+            s2 = state_of(obs, table, counts, radix, signed)
             r = REWARD[0]
             term = OUTCOME[0] == 1 or OUTCOME[0] == 2
             n = visits[s, a]
@@ -182,6 +158,18 @@ def _learn_chunk(e0, e1, sched, eps_arr, q, visits, obs_sum, obs_count, hp, conv
     return done, trailing
 
 
+def mt_state(rnd: random.Random) -> tuple[np.ndarray, np.ndarray]:
+    """``rnd``'s Mersenne Twister state as the compiled draws read it: 624 words and the position."""
+    words = rnd.getstate()[1]
+    return np.array(words[:624], dtype=np.uint64), np.array([words[624]], dtype=np.int64)
+
+
+def set_mt_state(rnd: random.Random, mt: np.ndarray, pos: np.ndarray) -> None:
+    """Carry the compiled draws' state back into ``rnd`` (its gauss_next is kept)."""
+    version, _, gauss = rnd.getstate()
+    rnd.setstate((version, tuple(int(v) for v in mt) + (int(pos[0]),), gauss))
+
+
 RECORD_ROWS = 1 << 18  # observations the compiled loop records before it hands them to Python (10 MB)
 
 
@@ -194,12 +182,6 @@ class CompiledLearner:
         from ..envs.engine import RolloutEngine
 
         self.engine = RolloutEngine(worlds, env_cfg, reward_cfg, n_slots=1)
-        width = max(len(w.tasks) for w in worlds)
-        self.tasks = np.zeros((len(worlds), width, 5))
-        for i, wld in enumerate(worlds):
-            for j, t in enumerate(wld.tasks):
-                self.tasks[i, j] = (*t.start, (t.heading + math.pi) % (2 * math.pi) - math.pi, *t.goal)
-        quantizer.state_ids(np.zeros((1, 10)))  # builds its edge table
         self.quantizer = quantizer
         a, c = q_cfg.alpha, q_cfg.convergence
         self.hp = np.array([q_cfg.gamma, 1.0 if a.schedule == "constant" else 0.0, a.value, a.omega, a.min,
@@ -213,26 +195,23 @@ class CompiledLearner:
         """Episodes from e0 up to (at most) e1; returns their (return, max |dQ|, steps, outcome,
         flips) arrays, the recorded observations and labels per episode, and the trailing count."""
         eng, b, qz = self.engine, self.engine.bank, self.quantizer
-        state = self.rnd.getstate()
-        mt = np.array(state[1][:624], dtype=np.uint64)
-        pos = np.array([state[1][624]], dtype=np.int64)
+        mt, pos = mt_state(self.rnd)
         n = e1 - e0
         out = [np.zeros(n), np.zeros(n), np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64),
                np.zeros(n, dtype=np.int64)]
-        rows = RECORD_ROWS if record else 1
-        rows = max(rows, eng.cfg.max_steps + 2) if record else 1
-        rec_obs, rec_lab = np.zeros((rows, 10), dtype=np.float32), np.zeros(rows, dtype=np.int8)
+        rows = max(RECORD_ROWS, eng.cfg.max_steps + 2) if record else 1
+        rec_obs, rec_lab = np.empty((rows, 10), dtype=np.float32), np.empty(rows, dtype=np.int8)
         rec_off = np.zeros(n + 1, dtype=np.int64)
         b.stamps[:] = -1
         self.tick[0] = 0
         done, trailing = _learn_chunk(
-            e0, e1, sched, eps, q, visits, obs_sum, obs_count, self.hp, self.conv, trailing, mt, pos, qz._table,
-            qz._counts, qz._radix, qz._signed, self.tasks, eng.world, eng.x, eng.y, eng.heading, eng._gx, eng._gy,
+            e0, e1, sched, eps, q, visits, obs_sum, obs_count, self.hp, self.conv, trailing, mt, pos, *qz.edge_table(),
+            eng._tasks, eng.world, eng.x, eng.y, eng.heading, eng._gx, eng._gy,
             eng.steps, eng.path_length, eng._terms, eng.ranges, eng.goal_distance, eng.goal_bearing, eng.reward,
             eng.outcome, eng._act, eng._params, eng._spec, eng._w, eng._rew, b.geo, b.cell_start, b.items, b.walls,
             b.edges, b.poly_edges, b.bounds, b.circles, b.vx, b.vy, b.nx, b.ny, b.poly_range, b.stamps, self.tick,
             eng._ticks, *out, rec_obs, rec_lab, rec_off, record)
-        self.rnd.setstate((state[0], tuple(int(v) for v in mt) + (int(pos[0]),), state[2]))
+        set_mt_state(self.rnd, mt, pos)
         episodes = [(rec_obs[rec_off[k]:rec_off[k + 1]], rec_lab[rec_off[k]:rec_off[k + 1]]) for k in range(done)]
         return [o[:done] for o in out], episodes, trailing
 

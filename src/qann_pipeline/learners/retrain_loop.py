@@ -10,14 +10,13 @@ hidden gradient step. Episodes run until an evaluation is due (the schedule of
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from ..envs.engine import _reset_obs, _step
+from ..envs.engine import _reset_obs, _step, obs_row, start_slot
 from ..envs.physics import jit
 from .ann_forward import ann_hidden, ann_winner, hidden_gradient_step, kohonen_signed
-from .qlearning_loop import _mt_below4, _mt_random, _state_of
+from ..quantize import state_of
+from .qlearning_loop import _mt_below4, _mt_random, mt_state, set_mt_state
 
 SIGNAL_CODES = {"r": 0, "R": 1, "td": 2}
 
@@ -53,18 +52,11 @@ def _retrain_chunk(state, sched, budget, cycle, tasks, net, lowspan, rows, w_h, 
             break
         c = state[0] % cycle.shape[0]
         wi, ti = cycle[c, 0], cycle[c, 1]
-        k = tasks[wi, ti]
-        wid[0] = wi
-        X[0], Y[0], H[0], GX[0], GY[0] = k[0], k[1], k[2], k[3], k[4]
-        STEPS[0] = 0
-        PATH[0] = 0.0
-        OUTCOME[0] = 0
+        start_slot(0, wi, ti, tasks, wid, X, Y, H, GX, GY, STEPS, PATH, OUTCOME)
         _reset_obs(slot, wid, X, Y, H, GX, GY, spec, w, geo, cell_start, items, walls, edges, poly_edges, bounds,
                    circles, stamps, tick[0], RANGES, GD, GB, TERMS)
         tick[0] += 8
-        for i in range(8):
-            obs[i] = np.float64(np.float32(RANGES[0, i]))
-        obs[8], obs[9] = np.float64(np.float32(GD[0])), np.float64(np.float32(GB[0]))
+        obs_row(0, RANGES, GD, GB, obs)
         total, steps = 0.0, 0
         while True:
             if obs[8] < goal_radius:
@@ -81,9 +73,7 @@ def _retrain_chunk(state, sched, budget, cycle, tasks, net, lowspan, rows, w_h, 
                   spec, w, rew, geo, cell_start, items, walls, edges, poly_edges, bounds, circles, vx, vy, nx, ny,
                   poly_range, stamps, tick[0], ticks_per_step)
             tick[0] += ticks_per_step
-            for i in range(8):
-                nxt[i] = np.float64(np.float32(RANGES[0, i]))
-            nxt[8], nxt[9] = np.float64(np.float32(GD[0])), np.float64(np.float32(GB[0]))
+            obs_row(0, RANGES, GD, GB, nxt)
             r = REWARD[0]
             done = OUTCOME[0] != 0
             if a < 4:  # a motion action: its h was computed at this step
@@ -99,10 +89,10 @@ def _retrain_chunk(state, sched, budget, cycle, tasks, net, lowspan, rows, w_h, 
                     z = z + w[8] * nxt[8]
                     z = z + w[9] * abs(nxt[9])
                 else:  # td: the Q-table's temporal-difference error
-                    s0 = _state_of(obs, table, counts, radix, signed)
+                    s0 = state_of(obs, table, counts, radix, signed)
                     target = r
                     if not done:
-                        s1 = _state_of(nxt, table, counts, radix, signed)
+                        s1 = state_of(nxt, table, counts, radix, signed)
                         m = critic_q[s1, 0]
                         for j in range(1, critic_q.shape[1]):
                             if critic_q[s1, j] > m:
@@ -146,36 +136,26 @@ class CompiledRetraining:
         from ..envs.engine import RolloutEngine
 
         self.engine = RolloutEngine(worlds, env_cfg, reward_cfg, n_slots=1)
-        width = max(len(wd.tasks) for wd in worlds)
-        self.tasks = np.zeros((len(worlds), width, 5))
-        for i, wd in enumerate(worlds):
-            for j, t in enumerate(wd.tasks):
-                self.tasks[i, j] = (*t.start, (t.heading + math.pi) % (2 * math.pi) - math.pi, *t.goal)
         self.learner = learner
         s = env_cfg.sonar
         self.hp = np.array([cfg.epsilon, cfg.lr, 1.0 if cfg.hidden == "reward_gradient" else 0.0, cfg.lr_hidden,
                             learner.score_scale, SIGNAL_CODES[cfg.signal], env_cfg.goal_radius, s.min_range,
                             s.max_range, critic.gamma if critic is not None else 0.0])
         if critic is not None:
-            critic.quantizer.state_ids(np.zeros((1, 10)))  # builds its edge table
-            qz = critic.quantizer
-            self.critic = (np.ascontiguousarray(critic.q, dtype=np.float64), qz._table, qz._counts, qz._radix,
-                           qz._signed)
+            self.critic = (np.ascontiguousarray(critic.q, dtype=np.float64), *critic.quantizer.edge_table())
         else:
             self.critic = (np.zeros((1, 4)), np.full((10, 1), np.inf), np.zeros(10, dtype=np.int64),
                            np.zeros(10, dtype=np.int64), False)
         self.net = np.array([learner.log_mask, np.full(len(learner.log_mask), 1.0 if learner.clip else 0.0)])
         self.lowspan = np.array([learner.low, learner.span])
-        self.state = np.zeros(5, dtype=np.int64)
+        self.state = np.zeros(4, dtype=np.int64)
         self.tick = np.zeros(1, dtype=np.int64)
 
     def run(self, cycle, episodes: int | None, eval_every: int, step_budget: int | None, n_evals: int):
         """Episodes from the current state until an evaluation is due or the run ends: per
         episode (return, steps, outcome, path length, (world, task)), and whether one is due."""
         eng, b, lr = self.engine, self.engine.bank, self.learner
-        rs = lr.rnd.getstate()
-        mt = np.array(rs[1][:624], dtype=np.uint64)
-        pos = np.array([rs[1][624]], dtype=np.int64)
+        mt, pos = mt_state(lr.rnd)
         n = self.CHUNK
         out = (np.zeros(n), np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64), np.zeros(n),
                np.zeros((n, 2), dtype=np.int64))
@@ -184,12 +164,12 @@ class CompiledRetraining:
         b.stamps[:] = -1
         self.tick[0] = 0
         done, due = _retrain_chunk(
-            self.state, sched, step_budget or 0, np.asarray(cycle, dtype=np.int64).reshape(-1, 2), self.tasks,
+            self.state, sched, step_budget or 0, np.asarray(cycle, dtype=np.int64).reshape(-1, 2), eng._tasks,
             self.net, self.lowspan, lr.rows, lr.w, lr.b, self.hp, mt, pos, *self.critic, eng.world, eng.x, eng.y,
             eng.heading, eng._gx, eng._gy, eng.steps, eng.path_length, eng._terms, eng.ranges, eng.goal_distance,
             eng.goal_bearing, eng.reward, eng.outcome, eng._act, eng._params, eng._spec, eng._w, eng._rew, b.geo,
             b.cell_start, b.items, b.walls, b.edges, b.poly_edges, b.bounds, b.circles, b.vx, b.vy, b.nx, b.ny,
             b.poly_range, b.stamps, self.tick, eng._ticks, *out)
-        lr.rnd.setstate((rs[0], tuple(int(v) for v in mt) + (int(pos[0]),), rs[2]))
+        set_mt_state(lr.rnd, mt, pos)
         lr.updates = int(self.state[3])
         return [o[:done] for o in out], bool(due)

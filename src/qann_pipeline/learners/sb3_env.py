@@ -82,7 +82,7 @@ class SB3VecEnv(VecEnv):
         self._actions = None
 
     def reset(self):
-        seeds = None if all(s is None for s in self._seeds) else [s for s in self._seeds]
+        seeds = None if all(s is None for s in self._seeds) else list(self._seeds)
         opts = self._options[0] if self._options and self._options[0] else self.reset_options
         obs, _ = self.venv.reset(seed=seeds, options=opts)
         self.reset_options = None  # a task schedule is taken once; the resets that follow go on with it
@@ -96,11 +96,11 @@ class SB3VecEnv(VecEnv):
     def step_wait(self):
         obs, rewards, terms, truncs, infos = self.venv.step(self._actions)
         dones = terms | truncs
+        # an ended episode's figures are in final_info (infos holds the next episode's start)
+        success = infos["final_info"]["is_success"] if "final_info" in infos else infos["is_success"]
         out = []
         for i in range(self.num_envs):
-            info = {"TimeLimit.truncated": bool(truncs[i] and not terms[i]),
-                    "is_success": bool(infos.get("final_info", {}).get("is_success", infos["is_success"])[i])
-                    if dones[i] else bool(infos["is_success"][i])}
+            info = {"TimeLimit.truncated": bool(truncs[i] and not terms[i]), "is_success": bool(success[i])}
             if dones[i]:
                 info["terminal_observation"] = infos["final_obs"][i]
             out.append(info)
