@@ -35,6 +35,7 @@ stages:
       - ${paths.metrics}/check_config.json
       - src/qann_pipeline/stages/generate_worlds.py
       - src/qann_pipeline/__init__.py
+      - src/qann_pipeline/arms.py
       - src/qann_pipeline/config.py
       - src/qann_pipeline/core
       - src/qann_pipeline/envs
@@ -64,273 +65,294 @@ stages:
           cache: false
 
   qlearn:
-    cmd: python -m qann_pipeline.stages.qlearn
-    deps:
-      - src/qann_pipeline/stages/qlearn.py
-      - src/qann_pipeline/__init__.py
-      - src/qann_pipeline/config.py
-      - src/qann_pipeline/core
-      - src/qann_pipeline/controllers.py
-      - src/qann_pipeline/envs
-      - src/qann_pipeline/learners
-      - src/qann_pipeline/errors.py
-      - src/qann_pipeline/geometry.py
-      - src/qann_pipeline/io.py
-      - src/qann_pipeline/observation.py
-      - src/qann_pipeline/paths.py
-      - src/qann_pipeline/planners.py
-      - src/qann_pipeline/progress.py
-      - src/qann_pipeline/qlearning.py
-      - src/qann_pipeline/qtable.py
-      - src/qann_pipeline/quantize.py
-      - src/qann_pipeline/render.py
-      - src/qann_pipeline/reward.py
-      - src/qann_pipeline/seeds.py
-      - src/qann_pipeline/stages/__init__.py
-      - src/qann_pipeline/stages/common.py
-      - src/qann_pipeline/worlds
-      - ${paths.train_worlds}
-      - ${paths.validation_worlds}
-    params:
-      - seeds
-      - env
-      - reward
-      - quantization
-      - qlearning.gamma
-      - qlearning.episodes
-      - qlearning.episodes_per
-      - qlearning.order
-      - qlearning.max_steps
-      - qlearning.alpha
-      - qlearning.epsilon
-      - qlearning.convergence
-      - qlearning.eval_every
-      - qlearning.eval_max_steps
-      - qlearning.record_last
-      - qlearning.init_q
-      - qlearning.keep
-      - paths
-    outs:
-      - ${paths.qtable_dir}
-      - ${paths.metrics}/qlearn.json:
-          cache: false
-      - ${paths.timings}/qlearn.json:
-          cache: false
-    plots:
-      - ${paths.qlearn_curve}:
-          cache: false
-          x: episode
-          y: return
-      - ${paths.qlearn_greedy}:
-          cache: false
-          x: episode
-          y: success_rate
+    foreach: ${arms}  # once per arm (conf/arm/): its overlay applied, its folders
+    do:
+      cmd: python -m qann_pipeline.stages.qlearn --arm ${key}
+      deps:
+        - src/qann_pipeline/stages/qlearn.py
+        - src/qann_pipeline/__init__.py
+        - src/qann_pipeline/arms.py
+        - src/qann_pipeline/config.py
+        - src/qann_pipeline/core
+        - src/qann_pipeline/controllers.py
+        - src/qann_pipeline/envs
+        - src/qann_pipeline/learners
+        - src/qann_pipeline/errors.py
+        - src/qann_pipeline/geometry.py
+        - src/qann_pipeline/io.py
+        - src/qann_pipeline/observation.py
+        - src/qann_pipeline/paths.py
+        - src/qann_pipeline/planners.py
+        - src/qann_pipeline/progress.py
+        - src/qann_pipeline/qlearning.py
+        - src/qann_pipeline/qtable.py
+        - src/qann_pipeline/quantize.py
+        - src/qann_pipeline/render.py
+        - src/qann_pipeline/reward.py
+        - src/qann_pipeline/seeds.py
+        - src/qann_pipeline/stages/__init__.py
+        - src/qann_pipeline/stages/common.py
+        - src/qann_pipeline/worlds
+        - ${paths.train_worlds}
+        - ${paths.validation_worlds}
+      params:
+        - arms.${key}
+        - seeds
+        - env
+        - reward
+        - quantization
+        - qlearning.gamma
+        - qlearning.episodes
+        - qlearning.episodes_per
+        - qlearning.order
+        - qlearning.max_steps
+        - qlearning.alpha
+        - qlearning.epsilon
+        - qlearning.convergence
+        - qlearning.eval_every
+        - qlearning.eval_max_steps
+        - qlearning.record_last
+        - qlearning.init_q
+        - qlearning.keep
+        - paths
+      outs:
+        - ${paths.arms}/${key}/qtable
+        - ${paths.arm_reports}/${key}/metrics/qlearn.json:
+            cache: false
+        - ${paths.arm_reports}/${key}/timings/qlearn.json:
+            cache: false
+      plots:
+        - ${paths.arm_reports}/${key}/plots/qlearn_curve.csv:
+            cache: false
+            x: episode
+            y: return
+        - ${paths.arm_reports}/${key}/plots/qlearn_greedy.csv:
+            cache: false
+            x: episode
+            y: success_rate
 
   export_qtable:
-    cmd: python -m qann_pipeline.stages.export_qtable
-    deps:
-      - src/qann_pipeline/stages/export_qtable.py
-      - src/qann_pipeline/__init__.py
-      - src/qann_pipeline/config.py
-      - src/qann_pipeline/core
-      - src/qann_pipeline/controllers.py
-      - src/qann_pipeline/envs
-      - src/qann_pipeline/learners
-      - src/qann_pipeline/errors.py
-      - src/qann_pipeline/export.py
-      - src/qann_pipeline/geometry.py
-      - src/qann_pipeline/io.py
-      - src/qann_pipeline/observation.py
-      - src/qann_pipeline/paths.py
-      - src/qann_pipeline/planners.py
-      - src/qann_pipeline/progress.py
-      - src/qann_pipeline/qlearning.py
-      - src/qann_pipeline/qtable.py
-      - src/qann_pipeline/quantize.py
-      - src/qann_pipeline/render.py
-      - src/qann_pipeline/reward.py
-      - src/qann_pipeline/seeds.py
-      - src/qann_pipeline/stages/__init__.py
-      - src/qann_pipeline/stages/common.py
-      - src/qann_pipeline/worlds
-      - ${paths.qtable_dir}
-      - ${paths.train_worlds}
-      - ${paths.validation_worlds}
-    params:
-      - seeds
-      - env
-      - qlearning.export
-      - paths
-    outs:
-      - ${paths.export_dir}
-      - ${paths.metrics}/export_qtable.json:
-          cache: false
-      - ${paths.timings}/export_qtable.json:
-          cache: false
+    foreach: ${arms}  # once per arm (conf/arm/): its overlay applied, its folders
+    do:
+      cmd: python -m qann_pipeline.stages.export_qtable --arm ${key}
+      deps:
+        - src/qann_pipeline/stages/export_qtable.py
+        - src/qann_pipeline/__init__.py
+        - src/qann_pipeline/arms.py
+        - src/qann_pipeline/config.py
+        - src/qann_pipeline/core
+        - src/qann_pipeline/controllers.py
+        - src/qann_pipeline/envs
+        - src/qann_pipeline/learners
+        - src/qann_pipeline/errors.py
+        - src/qann_pipeline/export.py
+        - src/qann_pipeline/geometry.py
+        - src/qann_pipeline/io.py
+        - src/qann_pipeline/observation.py
+        - src/qann_pipeline/paths.py
+        - src/qann_pipeline/planners.py
+        - src/qann_pipeline/progress.py
+        - src/qann_pipeline/qlearning.py
+        - src/qann_pipeline/qtable.py
+        - src/qann_pipeline/quantize.py
+        - src/qann_pipeline/render.py
+        - src/qann_pipeline/reward.py
+        - src/qann_pipeline/seeds.py
+        - src/qann_pipeline/stages/__init__.py
+        - src/qann_pipeline/stages/common.py
+        - src/qann_pipeline/worlds
+        - ${paths.arms}/${key}/qtable
+        - ${paths.train_worlds}
+        - ${paths.validation_worlds}
+      params:
+        - arms.${key}
+        - seeds
+        - env
+        - qlearning.export
+        - paths
+      outs:
+        - ${paths.arms}/${key}/export
+        - ${paths.arm_reports}/${key}/metrics/export_qtable.json:
+            cache: false
+        - ${paths.arm_reports}/${key}/timings/export_qtable.json:
+            cache: false
 
   train_ann:
-    cmd: python -m qann_pipeline.stages.train_ann
-    deps:
-      - src/qann_pipeline/stages/train_ann.py
-      - src/qann_pipeline/__init__.py
-      - src/qann_pipeline/ann.py
-      - src/qann_pipeline/ann_data.py
-      - src/qann_pipeline/config.py
-      - src/qann_pipeline/core
-      - src/qann_pipeline/controllers.py
-      - src/qann_pipeline/envs
-      - src/qann_pipeline/learners
-      - src/qann_pipeline/errors.py
-      - src/qann_pipeline/export.py
-      - src/qann_pipeline/geometry.py
-      - src/qann_pipeline/io.py
-      - src/qann_pipeline/observation.py
-      - src/qann_pipeline/paths.py
-      - src/qann_pipeline/planners.py
-      - src/qann_pipeline/progress.py
-      - src/qann_pipeline/qlearning.py
-      - src/qann_pipeline/qtable.py
-      - src/qann_pipeline/quantize.py
-      - src/qann_pipeline/render.py
-      - src/qann_pipeline/reproducible.py
-      - src/qann_pipeline/reward.py
-      - src/qann_pipeline/seeds.py
-      - src/qann_pipeline/stages/__init__.py
-      - src/qann_pipeline/stages/common.py
-      - src/qann_pipeline/worlds
-      - ${paths.export_dir}
-      - ${paths.qtable_dir}
-      - ${paths.train_worlds}
-    params:
-      - seeds
-      - ann
-      - env
-      - qlearning.export
-      - paths
-    outs:
-      - ${paths.qann_dir}
-      - ${paths.metrics}/train_ann.json:
-          cache: false
-      - ${paths.timings}/train_ann.json:
-          cache: false
-    plots:
-      - ${paths.train_ann_curve}:
-          cache: false
-          x: epoch
-          y: val_accuracy
+    foreach: ${arms}  # once per arm (conf/arm/): its overlay applied, its folders
+    do:
+      cmd: python -m qann_pipeline.stages.train_ann --arm ${key}
+      deps:
+        - src/qann_pipeline/stages/train_ann.py
+        - src/qann_pipeline/__init__.py
+        - src/qann_pipeline/arms.py
+        - src/qann_pipeline/ann.py
+        - src/qann_pipeline/ann_data.py
+        - src/qann_pipeline/config.py
+        - src/qann_pipeline/core
+        - src/qann_pipeline/controllers.py
+        - src/qann_pipeline/envs
+        - src/qann_pipeline/learners
+        - src/qann_pipeline/errors.py
+        - src/qann_pipeline/export.py
+        - src/qann_pipeline/geometry.py
+        - src/qann_pipeline/io.py
+        - src/qann_pipeline/observation.py
+        - src/qann_pipeline/paths.py
+        - src/qann_pipeline/planners.py
+        - src/qann_pipeline/progress.py
+        - src/qann_pipeline/qlearning.py
+        - src/qann_pipeline/qtable.py
+        - src/qann_pipeline/quantize.py
+        - src/qann_pipeline/render.py
+        - src/qann_pipeline/reproducible.py
+        - src/qann_pipeline/reward.py
+        - src/qann_pipeline/seeds.py
+        - src/qann_pipeline/stages/__init__.py
+        - src/qann_pipeline/stages/common.py
+        - src/qann_pipeline/worlds
+        - ${paths.arms}/${key}/export
+        - ${paths.arms}/${key}/qtable
+        - ${paths.train_worlds}
+      params:
+        - arms.${key}
+        - seeds
+        - ann
+        - env
+        - qlearning.export
+        - paths
+      outs:
+        - ${paths.arms}/${key}/models/qann
+        - ${paths.arm_reports}/${key}/metrics/train_ann.json:
+            cache: false
+        - ${paths.arm_reports}/${key}/timings/train_ann.json:
+            cache: false
+      plots:
+        - ${paths.arm_reports}/${key}/plots/train_ann_curve.csv:
+            cache: false
+            x: epoch
+            y: val_accuracy
 
   retrain_ann:
-    cmd: python -m qann_pipeline.stages.retrain_ann
-    deps:
-      - src/qann_pipeline/stages/retrain_ann.py
-      - src/qann_pipeline/__init__.py
-      - src/qann_pipeline/ann.py
-      - src/qann_pipeline/config.py
-      - src/qann_pipeline/core
-      - src/qann_pipeline/controllers.py
-      - src/qann_pipeline/envs
-      - src/qann_pipeline/learners
-      - src/qann_pipeline/errors.py
-      - src/qann_pipeline/export.py
-      - src/qann_pipeline/geometry.py
-      - src/qann_pipeline/io.py
-      - src/qann_pipeline/observation.py
-      - src/qann_pipeline/paths.py
-      - src/qann_pipeline/planners.py
-      - src/qann_pipeline/progress.py
-      - src/qann_pipeline/qlearning.py
-      - src/qann_pipeline/qtable.py
-      - src/qann_pipeline/quantize.py
-      - src/qann_pipeline/render.py
-      - src/qann_pipeline/reproducible.py
-      - src/qann_pipeline/retrain.py
-      - src/qann_pipeline/reward.py
-      - src/qann_pipeline/seeds.py
-      - src/qann_pipeline/worlds
-      - src/qann_pipeline/stages/__init__.py
-      - src/qann_pipeline/stages/common.py
-      - ${paths.qann_dir}
-      - ${paths.qtable_dir}
-      - ${paths.train_worlds}
-      - ${paths.validation_worlds}
-    params:
-      - seeds
-      - env
-      - reward
-      - retrain
-      - qlearning.gamma
-      - paths
-    outs:
-      - ${paths.qann_retrained_dir}
-      - ${paths.metrics}/retrain_ann.json:
-          cache: false
-      - ${paths.timings}/retrain_ann.json:
-          cache: false
-    plots:
-      - ${paths.retrain_ann_curve}:
-          cache: false
-          x: episode
-          y: return
-      - ${paths.retrain_ann_evals}:
-          cache: false
-          x: steps
-          y: success_rate
+    foreach: ${arms}  # once per arm (conf/arm/): its overlay applied, its folders
+    do:
+      cmd: python -m qann_pipeline.stages.retrain_ann --arm ${key}
+      deps:
+        - src/qann_pipeline/stages/retrain_ann.py
+        - src/qann_pipeline/__init__.py
+        - src/qann_pipeline/arms.py
+        - src/qann_pipeline/ann.py
+        - src/qann_pipeline/config.py
+        - src/qann_pipeline/core
+        - src/qann_pipeline/controllers.py
+        - src/qann_pipeline/envs
+        - src/qann_pipeline/learners
+        - src/qann_pipeline/errors.py
+        - src/qann_pipeline/export.py
+        - src/qann_pipeline/geometry.py
+        - src/qann_pipeline/io.py
+        - src/qann_pipeline/observation.py
+        - src/qann_pipeline/paths.py
+        - src/qann_pipeline/planners.py
+        - src/qann_pipeline/progress.py
+        - src/qann_pipeline/qlearning.py
+        - src/qann_pipeline/qtable.py
+        - src/qann_pipeline/quantize.py
+        - src/qann_pipeline/render.py
+        - src/qann_pipeline/reproducible.py
+        - src/qann_pipeline/retrain.py
+        - src/qann_pipeline/reward.py
+        - src/qann_pipeline/seeds.py
+        - src/qann_pipeline/worlds
+        - src/qann_pipeline/stages/__init__.py
+        - src/qann_pipeline/stages/common.py
+        - ${paths.arms}/${key}/models/qann
+        - ${paths.arms}/${key}/qtable
+        - ${paths.train_worlds}
+        - ${paths.validation_worlds}
+      params:
+        - arms.${key}
+        - seeds
+        - env
+        - reward
+        - retrain
+        - qlearning.gamma
+        - paths
+      outs:
+        - ${paths.arms}/${key}/models/qann_retrained
+        - ${paths.arm_reports}/${key}/metrics/retrain_ann.json:
+            cache: false
+        - ${paths.arm_reports}/${key}/timings/retrain_ann.json:
+            cache: false
+      plots:
+        - ${paths.arm_reports}/${key}/plots/retrain_ann_curve.csv:
+            cache: false
+            x: episode
+            y: return
+        - ${paths.arm_reports}/${key}/plots/retrain_ann_evals.csv:
+            cache: false
+            x: steps
+            y: success_rate
 
   ann_only:
-    cmd: python -m qann_pipeline.stages.ann_only
-    deps:
-      - src/qann_pipeline/stages/ann_only.py
-      - src/qann_pipeline/__init__.py
-      - src/qann_pipeline/ann.py
-      - src/qann_pipeline/config.py
-      - src/qann_pipeline/core
-      - src/qann_pipeline/controllers.py
-      - src/qann_pipeline/envs
-      - src/qann_pipeline/learners
-      - src/qann_pipeline/quantize.py
-      - src/qann_pipeline/errors.py
-      - src/qann_pipeline/geometry.py
-      - src/qann_pipeline/io.py
-      - src/qann_pipeline/observation.py
-      - src/qann_pipeline/paths.py
-      - src/qann_pipeline/planners.py
-      - src/qann_pipeline/progress.py
-      - src/qann_pipeline/render.py
-      - src/qann_pipeline/reproducible.py
-      - src/qann_pipeline/retrain.py
-      - src/qann_pipeline/reward.py
-      - src/qann_pipeline/seeds.py
-      - src/qann_pipeline/stages/__init__.py
-      - src/qann_pipeline/stages/common.py
-      - src/qann_pipeline/worlds
-      - ${paths.train_worlds}
-      - ${paths.validation_worlds}
-      - ${paths.metrics}/qlearn.json
-      - ${paths.metrics}/retrain_ann.json
-    params:
-      - seeds
-      - env
-      - reward
-      - ann
-      - retrain
-      - paths
-    outs:
-      - ${paths.ann_only_dir}
-      - ${paths.metrics}/ann_only.json:
-          cache: false
-      - ${paths.timings}/ann_only.json:
-          cache: false
-    plots:
-      - ${paths.ann_only_evals}:
-          cache: false
-          x: steps
-          y: success_rate
+    foreach: ${arms}  # once per arm (conf/arm/): its overlay applied, its folders
+    do:
+      cmd: python -m qann_pipeline.stages.ann_only --arm ${key}
+      deps:
+        - src/qann_pipeline/stages/ann_only.py
+        - src/qann_pipeline/__init__.py
+        - src/qann_pipeline/arms.py
+        - src/qann_pipeline/ann.py
+        - src/qann_pipeline/config.py
+        - src/qann_pipeline/core
+        - src/qann_pipeline/controllers.py
+        - src/qann_pipeline/envs
+        - src/qann_pipeline/learners
+        - src/qann_pipeline/quantize.py
+        - src/qann_pipeline/errors.py
+        - src/qann_pipeline/geometry.py
+        - src/qann_pipeline/io.py
+        - src/qann_pipeline/observation.py
+        - src/qann_pipeline/paths.py
+        - src/qann_pipeline/planners.py
+        - src/qann_pipeline/progress.py
+        - src/qann_pipeline/render.py
+        - src/qann_pipeline/reproducible.py
+        - src/qann_pipeline/retrain.py
+        - src/qann_pipeline/reward.py
+        - src/qann_pipeline/seeds.py
+        - src/qann_pipeline/stages/__init__.py
+        - src/qann_pipeline/stages/common.py
+        - src/qann_pipeline/worlds
+        - ${paths.train_worlds}
+        - ${paths.validation_worlds}
+        - ${paths.arm_reports}/${key}/metrics/qlearn.json
+        - ${paths.arm_reports}/${key}/metrics/retrain_ann.json
+      params:
+        - arms.${key}
+        - seeds
+        - env
+        - reward
+        - ann
+        - retrain
+        - paths
+      outs:
+        - ${paths.arms}/${key}/models/ann_only
+        - ${paths.arm_reports}/${key}/metrics/ann_only.json:
+            cache: false
+        - ${paths.arm_reports}/${key}/timings/ann_only.json:
+            cache: false
+      plots:
+        - ${paths.arm_reports}/${key}/plots/ann_only_evals.csv:
+            cache: false
+            x: steps
+            y: success_rate
 
   train_dqn:
     cmd: python -m qann_pipeline.stages.train_dqn
     deps:
       - src/qann_pipeline/stages/train_dqn.py
       - src/qann_pipeline/__init__.py
+      - src/qann_pipeline/arms.py
       - src/qann_pipeline/config.py
       - src/qann_pipeline/core
       - src/qann_pipeline/controllers.py
@@ -375,6 +397,7 @@ stages:
     deps:
       - src/qann_pipeline/stages/evaluate.py
       - src/qann_pipeline/__init__.py
+      - src/qann_pipeline/arms.py
       - src/qann_pipeline/ann.py
       - src/qann_pipeline/config.py
       - src/qann_pipeline/core
@@ -401,12 +424,11 @@ stages:
       - src/qann_pipeline/stages/common.py
       - src/qann_pipeline/worlds
       - ${paths.test_worlds}
-      - ${paths.qtable_dir}
-      - ${paths.qann_dir}
-      - ${paths.qann_retrained_dir}
-      - ${paths.ann_only_dir}
+      - ${paths.arms}
       - ${paths.dqn_dir}
     params:
+      - arms
+      - primary_arm
       - seeds
       - env
       - reward
@@ -429,6 +451,7 @@ stages:
     deps:
       - src/qann_pipeline/stages/report.py
       - src/qann_pipeline/__init__.py
+      - src/qann_pipeline/arms.py
       - src/qann_pipeline/ann.py
       - src/qann_pipeline/claims.py
       - src/qann_pipeline/config.py
@@ -462,22 +485,15 @@ stages:
       - src/qann_pipeline/stages/common.py
       - src/qann_pipeline/worlds
       - ${paths.metrics}/generate_worlds.json
-      - ${paths.metrics}/qlearn.json
-      - ${paths.metrics}/export_qtable.json
-      - ${paths.metrics}/train_ann.json
-      - ${paths.metrics}/retrain_ann.json
-      - ${paths.metrics}/ann_only.json
       - ${paths.metrics}/train_dqn.json
       - ${paths.metrics}/evaluate.json
-      - ${paths.qlearn_curve}
-      - ${paths.qlearn_greedy}
-      - ${paths.train_ann_curve}
-      - ${paths.retrain_ann_evals}
-      - ${paths.ann_only_evals}
+      - ${paths.arm_reports}
       - ${paths.train_dqn_curve}
       - ${paths.trajectories}
       - ${paths.test_worlds}
     params:
+      - arms
+      - primary_arm
       - seeds
       - quantization.name
       - env.sonar

@@ -8,12 +8,14 @@ paths:
   qann_retrained_dir: data/models/qann_retrained
   ann_only_dir: data/models/ann_only
   dqn_dir: data/models/dqn
+  arms: data/arms
   reports: reports
   metrics: reports/metrics
   headline: reports/headline
   timings: reports/timings
   plots: reports/plots
   eval: reports/eval
+  arm_reports: reports/arms
   figures: reports/figures
   qtable: data/qtable/qtable.npz
   tables: data/export/tables.parquet
@@ -201,6 +203,7 @@ ann:
   labels: kept
   targets: greedy
   class_weights: none
+  steps: batch
   output_rule: lvq1
   input_scaling: minmax
   dagger:
@@ -217,6 +220,10 @@ retrain:
   max_steps: 500
   eval_every: 100
   ann_only_evals: 10
+  ann_only_lr: 3.0e-05
+  ann_only_lr_hidden: 0.001
+  ann_only_start: spread
+  ann_only_bootstrap: 2000
 dqn:
   total_timesteps: 50000
   max_steps: 500
@@ -271,12 +278,60 @@ evaluate:
   - noise_std: 0.05
   - noise_std: 0.1
   - dropout: 0.1
+arms:
+  paper_literal:
+    reward:
+      collision: 0.0
+      goal: 0.0
+      time_cost: 0.0
+    ann:
+      samples: states
+      output_rule: winner
+      steps: sample
+      lr_hidden: 0.01
+      lr_kohonen: 0.01
+    retrain:
+      signal: R
+      epsilon: 0.0
+  faithful:
+    reward:
+      w:
+      - -0.01
+      - -0.01
+      - -0.01
+      - -0.01
+      - -0.01
+      - -0.01
+      - -0.01
+      - -0.01
+      - -1.0
+      - -0.2
+      collision: 0.0
+      goal: 0.0
+      time_cost: 0.0
+    qlearning:
+      epsilon:
+        end: 0.1872126727823805
+        decay_share: 0.5438043833834033
+    ann:
+      output_rule: winner
+      steps: sample
+      lr_hidden: 0.010589082061584962
+      lr_kohonen: 0.09963908343902698
+      input_scaling: standard
+      samples: observations
+    retrain:
+      signal: r
+      lr: 0.008869010698031442
+      epsilon: 0.0
+  beyond: {}
 seeds:
 - 0
 - 1
 - 2
 - 3
 - 4
+primary_arm: faithful
 jobs: 2
 sweep:
   name: null

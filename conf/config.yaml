@@ -12,12 +12,16 @@ defaults:
   - retrain: default
   - dqn: default
   - evaluate: default
+  - arm@arms.paper_literal: paper_literal   # the paper's arms (conf/arm/): the Q-ANN chain once per arm
+  - arm@arms.faithful: faithful
+  - arm@arms.beyond: beyond
   - _self_
   - experiment: null   # e.g. experiment=debug: tiny budgets for tests (after _self_: it may override seeds)
   - study: null        # e.g. study=qann: a cheap setting for comparing variants (validation worlds, 3 seeds)
   - variant: null      # e.g. variant=base: a named variant of the Q-ANN (conf/variant/), for studies
 
 seeds: [0, 1, 2, 3, 4]  # training seeds: every learner is trained once per seed (DESIGN.md section 5)
+primary_arm: faithful   # the arm whose claims the report's headline judges
 jobs: 2                 # seeds trained in parallel within a stage (joblib processes); 1: in-process
 sweep:                  # a Hydra multirun job's settings (`qann sweep`); no stage reads them, dvc repro ignores them
   name: null            # the study the job belongs to (conf/study/<name>.yaml)

@@ -33,6 +33,7 @@ def debug_pipeline(tmp_path_factory):
 
     root = tmp_path_factory.mktemp("debug_pipeline")
     cfg = yaml.safe_load(compose_params(Path(__file__).resolve().parents[1] / "conf", ["experiment=debug"]))
+    cfg["arms"] = {}  # one chain on the base config, as a sweep job runs it (the arms: tests/test_arms.py)
     paths = Paths(cfg, root)
     metrics = {}
     for name in STAGES[:-1]:  # every stage but the report

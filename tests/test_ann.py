@@ -64,7 +64,7 @@ def test_one_kohonen_step_moves_only_the_winner():
     assert torch.equal(away[:2], before[:2])
 
 
-@pytest.mark.parametrize("rule,weighted,soft", [("lvq1", False, False), ("lvq1", True, True), ("kohonen", True, False)])
+@pytest.mark.parametrize("rule,weighted,soft", [("lvq1", False, False), ("lvq1", True, True), ("target_row", True, False)])
 def test_paper_step_is_autograd_sgd_and_eq7(rule, weighted, soft):
     """The numpy step of the paper trainer against an independent torch one: autograd on the
     weighted MSE of eq. (6) with SGD on W_ij (the rows held fixed), then eq. (7) by

@@ -64,7 +64,8 @@ def closure(name: str) -> set[str]:
 
 
 def stages() -> dict:
-    return yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
+    """dvc.yaml's stages, a ``foreach`` stage (once per arm) as its ``do`` body."""
+    return {name: st.get("do", st) for name, st in yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"].items()}
 
 
 def missing_deps(stage: dict) -> list[str]:

@@ -78,7 +78,10 @@ def test_every_section_default_equals_conf(params):
     defaults = PipelineConfig(paths=cfg.paths)
     assert set(params) == set(SECTIONS)
     for name in SECTIONS:
+        if name == "arms":  # the arms exist in conf/arm/ only: the code's default is one chain, no arms
+            continue
         assert getattr(cfg, name) == getattr(defaults, name), f"section {name}: code defaults differ from conf/"
+    assert list(cfg.arms) == ["paper_literal", "faithful", "beyond"] and defaults.arms == {}
 
 
 def test_the_defaults_check_can_fail(params):

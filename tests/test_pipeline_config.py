@@ -53,9 +53,14 @@ def test_paper_reward_preset_has_no_terminal_terms():
 
 def test_dvc_stage_params_exist(params):
     stages = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
-    for name, stage in stages.items():
+    for name, st in stages.items():
+        stage = st.get("do", st)
         assert f"src/qann_pipeline/stages/{name}.py" in stage["deps"], name
-        for key in stage.get("params", []):
+        keys = [k.replace("${key}", arm) for k in stage.get("params", []) for arm in
+                (params["arms"] if "${key}" in k else [""])]
+        if "foreach" in st:
+            assert st["foreach"] == "${arms}" and "arms.${key}" in stage["params"], name  # each arm's overlay
+        for key in keys:
             node = params
             for part in key.split("."):
                 assert part in node, f"{name}: params key {key} not in params.yaml"

@@ -189,7 +189,7 @@ def test_kohonen_output_rule_moves_each_target_row_to_its_class_mean(balanced):
     rng = np.random.default_rng(2)
     x = rng.uniform(LOW, HIGH, size=(60, 10)).astype(np.float32)
     y = np.array([0] * 40 + [1] * 15 + [2] * 5)
-    cfg = ANNConfig(output_rule="kohonen", lr_kohonen=1.0, epochs=1, batch_size=60,
+    cfg = ANNConfig(output_rule="target_row", lr_kohonen=1.0, epochs=1, batch_size=60,
                     class_weights="balanced" if balanced else "none")
     start = _init_model(cfg, x, y, LOW, HIGH, 0)
     with torch.no_grad():

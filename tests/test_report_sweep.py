@@ -54,6 +54,9 @@ def test_report_changes_with_the_metrics(debug_pipeline, tmp_path):
     copy = tmp_path / "copy"
     shutil.copytree(paths.root, copy)
     p = Paths(cfg, copy)
+    # the ANN-only comparator as learned, so that both halves of C1 count (degenerate: below)
+    ann_only = json.loads(p.metrics_file("ann_only").read_text())
+    p.metrics_file("ann_only").write_text(json.dumps({**ann_only, "status": "learned", "status_text": "probe"}))
     ev = json.loads(p.metrics_file("evaluate").read_text())
     for key in ("q_ann_retrained_vs_q_only", "q_ann_retrained_vs_ann_only"):
         ev["paired"][key].update(success_rate_diff=_interval(0.2, 0.1, 0.3), spl_diff=_interval(0.1, 0.05, 0.15),
@@ -67,6 +70,12 @@ def test_report_changes_with_the_metrics(debug_pipeline, tmp_path):
     out = build_report(cfg, p)["claims"]
     assert out["C1"] == "does not hold" and out["C2"] == "does not hold"
     assert "- **C1** (Q-ANN (retrained) is better than either part alone): **does not hold**" in p.report.read_text()
+    # a degenerate ANN-only comparator tests nothing: C1's ANN-only half is untestable, C1 rests on Q-only
+    p.metrics_file("ann_only").write_text(json.dumps({**ann_only, "status": "degenerate", "status_text": "probe"}))
+    out = build_report(cfg, p)["claims"]
+    assert out["C1"] == "holds"
+    text = p.report.read_text()
+    assert "vs ANN-only: untestable, the ANN-only arm is degenerate" in text and "ANN-only status: **degenerate**" in text
 
 
 def _copy_repo(dst: Path) -> None:
@@ -105,6 +114,10 @@ def test_tiny_dvc_repro_end_to_end_and_a_remote_round_trip(tmp_path):
     assert "| Q-ANN (retrained) |" in report and "| DQN (SB3) |" in report
     ep = pd.read_csv(repo / "reports" / "eval" / "episodes.csv")
     assert ep["method"].nunique() == 8
+    # the arms' methods once per arm, the shared ones (DQN, the references) once
+    assert set(ep.loc[ep["method"] == "q_only", "arm"]) == {"paper_literal", "faithful", "beyond"}
+    assert set(ep.loc[ep["method"].isin(["dqn", "bug2"]), "arm"]) == {"all"}
+    assert "## Arm `faithful` (primary)" in report and "## Arm `paper_literal`" in report
     r = _run(["dvc", "status"], repo)
     assert r.returncode == 0 and "up to date" in r.stdout, r.stdout
     # a collaborator's round trip through a DVC remote (a local folder here; README "Sharing results")
@@ -115,11 +128,12 @@ def test_tiny_dvc_repro_end_to_end_and_a_remote_round_trip(tmp_path):
         assert r.returncode == 0, (cmd, r.stdout[-2000:], r.stderr[-2000:])
     clone = tmp_path / "clone"
     assert _run(["git", "clone", "-q", str(repo), str(clone)], tmp_path).returncode == 0
-    assert not (clone / "data" / "qtable").exists()  # the data are not in git
+    assert not (clone / "data" / "arms").exists()  # the data are not in git
     r = _run(["dvc", "pull"], clone)
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
-    assert (clone / "data" / "qtable" / "seed_0" / "qtable.npz").read_bytes() == \
-        (repo / "data" / "qtable" / "seed_0" / "qtable.npz").read_bytes()
+    for arm in ("paper_literal", "faithful", "beyond"):  # every arm's chain in its own folder
+        table = Path("data") / "arms" / arm / "qtable" / "seed_0" / "qtable.npz"
+        assert (clone / table).read_bytes() == (repo / table).read_bytes()
     r = _run(["dvc", "status"], clone)
     assert r.returncode == 0 and "up to date" in r.stdout, r.stdout  # nothing to rerun
     r = _run(["dvc", "repro", "--dry"], clone)

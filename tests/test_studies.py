@@ -301,8 +301,12 @@ def test_every_study_the_report_lists_has_its_committed_page_and_file():
         assert (ROOT / "reports" / "studies" / name / "sweep.md").is_file(), name
         assert (ROOT / "reports" / "studies" / name / "README.md").is_file(), name
         assert (ROOT / "conf" / "study" / f"{name}.yaml").is_file(), name
+    from qann_pipeline.report import PAGES
+
+    for name, _ in PAGES:
+        assert (ROOT / "reports" / "studies" / name / "README.md").is_file(), name
     md = (ROOT / "reports" / "report.md").read_text()
-    assert "## Studies" in md and all(f"(studies/{name}/)" in md for name, _ in STUDIES)
+    assert "## Studies" in md and all(f"(studies/{name}/)" in md for name, _ in STUDIES + PAGES)
 
 
 def test_a_point_study_runs_with_its_file_and_makes_its_page(tmp_path):

@@ -22,8 +22,18 @@ samples: observations
 labels: kept             # observations: labels of the kept table, or `recorded` (the live table each was recorded under)
 targets: greedy          # greedy: one-hot greedy action; q_values: the state's Q values scaled to [0, 1] as soft targets
 class_weights: none      # balanced: every action weighs the same in the loss (forward is ~half the labels)
-output_rule: lvq1        # eq. (7): lvq1 (winner towards h if right, away if wrong) or kohonen (as printed:
-                         # towards h only, the target action's row)
+# The output rows W_m (ann.py's docstring; c = argmin_m ||h - W_m||^2 the winning row, y the label):
+#   winner:     eq. (7) as printed, W_c <- W_c + lr_kohonen (h - W_c); the label never enters
+#   target_row: W_y <- W_y + lr_kohonen (h - W_y), the target action's row (formerly `kohonen`,
+#               a name now refused)
+#   lvq1:       W_c <- W_c +/- lr_kohonen (h - W_c), + when c = y, - when not (LVQ1, beyond the
+#               paper's text; the default, unchanged)
+#   eq6:        no Kohonen step: the rows take eq. (6)'s MSE gradient step too, at lr_hidden
+steps: batch             # what one step of eq. (6)-(7) averages over: batch (the mean over batch_size samples, each
+                         # row moving by the weighted mean of its samples' eq. (7) steps) or sample (a step after
+                         # every sample, at the paper's per-sample rates, e.g. 0.01 for both, a sample's weight as
+                         # w / mean(w)); the paper trainer only. reports/studies/readings/ compares them.
+output_rule: lvq1
 input_scaling: minmax    # minmax: env bounds to [0, 1] (the 0.75 m sonar edge at 0.13); log_sonar: log range on
                          # the sonars (the edge at 0.46); standard: per-input z-score on the training set
 dagger:                  # beyond the paper: the network drives, the table relabels what it reaches, training goes on

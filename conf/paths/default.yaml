@@ -12,12 +12,15 @@ qann_dir: data/models/qann
 qann_retrained_dir: data/models/qann_retrained
 ann_only_dir: data/models/ann_only
 dqn_dir: data/models/dqn
+arms: data/arms                # the paper's arms: each arm's Q-ANN chain in <arm>/, laid out as data/ is
+                              # (data/arms/faithful/qtable/seed_0/qtable.npz)
 reports: reports
 metrics: reports/metrics          # one JSON per stage (committed)
 headline: reports/headline        # one JSON per method: what `dvc metrics show` shows
 timings: reports/timings          # wall times per stage: the only outputs that differ between reruns
 plots: reports/plots
 eval: reports/eval
+arm_reports: reports/arms        # each arm's stage metrics, timings and curves: <arm>/metrics, <arm>/timings, <arm>/plots
 figures: ${.reports}/figures
 # Files. A training seed's file lives in its folder's seed_<s>/ (data/qtable/seed_0/qtable.npz);
 # a user's folder of models (qann evaluate --models DIR) holds them under these names.

@@ -14,20 +14,46 @@ Forward pass (both trainers):
     h = sigmoid(W_ij x + b)                     hidden activations
     d_m = ||h - W_m||^2                        squared distance to each output row W_m
     y_m = exp(-beta d_m)                        output scores in (0, 1]; the winner has the largest
+    c = argmin_m d_m                            the winning row (ties to the lowest index)
 
-The ``paper`` trainer updates the two layers by their own rules, on each mini-batch:
+The ``paper`` trainer steps the hidden weights by eq. (6) and the output rows P = (W_m) by the
+rule ``output_rule`` names, from the same forward pass (h before the step):
 
-    W_ij <- W_ij - lr_hidden dE/dW_ij,  E = mean_k sum_m (y_m - t_m)^2 / 2         eq. (6)
-    (steepest descent on the MSE between the scores and the one-hot target t; W_m held fixed)
+    W_ij <- W_ij - lr_hidden dE/dW_ij,  E = sum_k w_k sum_m (y_km - t_km)^2 / 2 / N   eq. (6)
+
+(steepest descent on the weighted MSE between the scores and the targets t: one-hot on the
+label, or soft with ``targets: q_values``; ``w_k`` the sample weights, 1 by default), and
 
     W_c <- W_c + s lr_kohonen (h - W_c)                                            eq. (7)
-    (``output_rule: lvq1``: the Kohonen rule on the winning row c only, with LVQ1's sign s = +1
-    when c is the target action, -1 when it is not; ``output_rule: kohonen``: eq. (7) as printed,
-    towards h only (s = +1), on the row of the target action, so each row tracks the mean hidden
-    activation of its action; on a batch, row c moves by the mean of the steps of its samples)
+
+on one row per sample, where ``output_rule`` picks the row and the sign s:
+
+- ``winner``: eq. (7) as printed ("if the ith neuron wins, then the ith row ... is adjusted"):
+  the winning row c = argmin_m d_m, s = +1; the label never enters.
+- ``target_row`` (formerly ``kohonen``): the target action's row, s = +1, so each row tracks the
+  mean hidden activation of its action's samples (the winner may be another row).
+- ``lvq1`` (the default; LVQ1, beyond the paper's text): the winning row c, s = +1 when c is the
+  target action, -1 when it is not.
+- ``eq6``: no Kohonen step; the rows take eq. (6)'s steepest-descent step on the same E too,
+  P <- P - lr_hidden dE/dP, so every weight descends the MSE.
+
+``steps`` sets what one step averages over. ``batch``: the mean over a mini-batch of
+``batch_size`` samples of the shuffled epoch (N = sum_k w_k over the batch in eq. (6); each row
+moves by the weighted mean of the eq. (7) steps of the samples it is picked by), so the paper's
+rate 0.01 is far too small here (``lr_hidden`` 1.0 by default). ``sample``: a step after every
+sample in the same shuffled order (the paper's per-sample rates), compiled
+(:func:`qann_pipeline.learners.ann_rules.paper_epoch`); a sample's eq. (6) and eq. (7) steps are
+scaled by r_k = w_k / mean(w) over the training rows (N = mean(w) in eq. 6; r_k = 1 without
+weights), so that :func:`paper_step` on a batch of one with ``w_norm = mean(w)`` is the same
+step.
 
 The ``modern`` trainer (an ablation, never the default) treats -d as logits and trains every
-weight by cross-entropy with Adam.
+weight by cross-entropy with Adam, on mini-batches whatever ``steps`` says.
+
+What the copy can reach: with ``labels: kept`` a label is a deterministic function of the
+quantized state (the kept table's greedy action at that state, or stop), not a noisy one: a
+lookup on the quantized state copies them almost perfectly. What limits the network is
+inferring the quantizer's hard level edges from the continuous inputs.
 
 Reward-driven retraining (section V.B) is :class:`qann_pipeline.retrain.RetrainingController`: after each action, the winner's
 row moves towards h when r_t > 0 and away when r_t < 0, at a rate far below the supervised one:
@@ -86,8 +112,8 @@ class DaggerConfig:
 class ANNConfig:
     a: float = 4.0  # eq. (1)'s constant, in [1, 10]: n = round(sqrt(15) + a); 4 gives the paper's 8
     trainer: Literal["paper", "modern"] = "paper"  # paper: SDBP + Kohonen (eq. 6-7); modern: CE + Adam
-    lr_hidden: float = 1.0  # eq. (6)'s rate on the batch-mean MSE (see conf/ann/default.yaml); Adam's for modern
-    lr_kohonen: float = 0.01  # eq. (7)'s rate
+    lr_hidden: float = 1.0  # eq. (6)'s rate (eq6: the rows' too; see conf/ann/default.yaml); Adam's for modern
+    lr_kohonen: float = 0.01  # eq. (7)'s rate (unused by output_rule eq6)
     score_scale: float = 5.0  # beta in y_m = exp(-beta d_m)
     epochs: int = 150  # at most; early stopping on validation accuracy
     batch_size: int = 32
@@ -101,9 +127,15 @@ class ANNConfig:
     targets: Literal["greedy", "q_values"] = "greedy"  # one-hot greedy action, or the state's Q values
     input_scaling: Literal["minmax", "standard", "log_sonar"] = "minmax"
     class_weights: Literal["none", "balanced"] = "none"  # balanced: each action's rows weigh n / (5 n_action)
-    # eq. (7) on the output rows: lvq1 (the winner's row towards h when it is the target, away when
-    # not) or kohonen (the paper's rule as printed, towards h only, applied to the target's row)
-    output_rule: Literal["lvq1", "kohonen"] = "lvq1"
+    # the output rows' rule (module docstring): winner (eq. 7 as printed: the winning row towards h,
+    # no label), target_row (the target action's row towards h), lvq1 (the winner's row towards h
+    # when it is the target, away when not), eq6 (eq. 6's MSE gradient on the rows, no Kohonen step).
+    # "kohonen" (target_row's old name) is in the type only so that check() can say it was renamed.
+    output_rule: Literal["lvq1", "winner", "target_row", "eq6", "kohonen"] = "lvq1"
+    # the paper trainer's steps: batch (the mean step over mini-batches of batch_size) or sample (a
+    # step after every sample, the paper's per-sample rates; compiled, learners/ann_rules.py). The
+    # modern trainer always steps on mini-batches and ignores it (an arm's overlay may set it on one).
+    steps: Literal["batch", "sample"] = "batch"
     dagger: DaggerConfig = DaggerConfig()
 
     def check(self, prefix: str) -> None:
@@ -123,13 +155,19 @@ class ANNConfig:
                 f"must be greedy or q_values, got {self.targets!r}")
         require(self.class_weights in ("none", "balanced"), f"{prefix}.class_weights",
                 f"must be none or balanced, got {self.class_weights!r}")
-        require(self.output_rule in ("lvq1", "kohonen"), f"{prefix}.output_rule",
-                f"must be lvq1 or kohonen, got {self.output_rule!r}")
+        require(self.output_rule != "kohonen", f"{prefix}.output_rule",
+                "'kohonen' was renamed to 'target_row' (it moves the target action's row; eq. (7) as printed, "
+                "the winning row, is 'winner'): write target_row")
+        require(self.output_rule in OUTPUT_RULES, f"{prefix}.output_rule",
+                f"must be one of {', '.join(OUTPUT_RULES)}, got {self.output_rule!r}")
+        require(self.steps in STEPS, f"{prefix}.steps", f"must be one of {', '.join(STEPS)}, got {self.steps!r}")
         require(self.input_scaling in INPUT_SCALINGS, f"{prefix}.input_scaling",
                 f"must be one of {', '.join(INPUT_SCALINGS)}, got {self.input_scaling!r}")
 
 
 INPUT_SCALINGS = ("minmax", "standard", "log_sonar")
+OUTPUT_RULES = ("winner", "target_row", "lvq1", "eq6")  # ANNConfig.output_rule (the module docstring)
+STEPS = ("batch", "sample")  # ANNConfig.steps
 
 
 def input_map(scaling: str, low, high, x: np.ndarray | None = None):
@@ -220,36 +258,59 @@ def batch_lvq_step(prototypes: torch.Tensor, h: torch.Tensor, winners: torch.Ten
         prototypes += lr * total / count.clamp(min=1e-12)[:, None] * (count > 0)[:, None]
 
 
+def _unknown_rule(rule: str) -> ValueError:
+    """An ``output_rule`` outside :data:`OUTPUT_RULES` (a config built without ``check``)."""
+    return ValueError(f"ann.output_rule: unknown rule {rule!r}"
+                      + (" ('kohonen' was renamed to 'target_row')" if rule == "kohonen" else "")
+                      + f"; one of {', '.join(OUTPUT_RULES)}")
+
+
 def paper_step(W: np.ndarray, b: np.ndarray, P: np.ndarray, s: np.ndarray, y: np.ndarray, w: np.ndarray,
-               t: np.ndarray, cfg: ANNConfig) -> float:
-    """One batch of the paper trainer, in place on float32 arrays: the hidden weights ``W`` (n, 10)
-    and bias ``b`` take a steepest-descent step (eq. 6, rate ``lr_hidden``) on the weighted MSE
-    sum_i w_i 0.5 ||y_i - t_i||^2 / sum_i w_i of the scores y_m = exp(-beta ||h - W_m||^2) against
-    the targets ``t`` (the output rows ``P`` held fixed), then the rows move by eq. (7)
-    (:func:`batch_lvq_step`'s rule) from the hidden activations before the step. ``s`` are the
-    scaled inputs. Returns the batch's loss (before the step). The same arithmetic as torch's
-    autograd and SGD on that loss (a test checks it against them)."""
+               t: np.ndarray, cfg: ANNConfig, w_norm: float | None = None) -> float:
+    """One step of the paper trainer on a batch, in place on float32 arrays: the hidden weights
+    ``W`` (n, 10) and bias ``b`` take a steepest-descent step (eq. 6, rate ``lr_hidden``) on the
+    weighted MSE E = sum_i w_i 0.5 ||y_i - t_i||^2 / N of the scores y_m = exp(-beta ||h - W_m||^2)
+    against the targets ``t``, N = ``w_norm`` or, when None, sum_i w_i (the batch mean); then the
+    output rows ``P`` move by ``cfg.output_rule`` (the module docstring), from the hidden
+    activations before the step: ``winner``, ``target_row``, ``lvq1``: eq. (7) on each sample's
+    row, each row by the ``w``-weighted mean of its samples' steps (:func:`batch_lvq_step`'s rule;
+    with ``w_norm``: by sum_i (w_i / w_norm) step_i); ``eq6``: P <- P - lr_hidden dE/dP. ``s`` are
+    the scaled inputs, ``y`` the labels. Returns E (before the step). The same arithmetic as
+    torch's autograd and SGD on E (a test checks it against them); on a batch of one with
+    ``w_norm = mean(w)`` it is the per-sample step of ``steps: sample``
+    (:func:`qann_pipeline.learners.ann_rules.paper_epoch`)."""
+    rule = cfg.output_rule
+    if rule not in OUTPUT_RULES:
+        raise _unknown_rule(rule)
     h = 1.0 / (1.0 + np.exp(-(s @ W.T + b)))
     diff = h[:, None, :] - P[None, :, :]  # (batch, 5, n)
     dist = (diff * diff).sum(axis=2)
     scores = np.exp(-cfg.score_scale * dist)
     err = scores - t
-    wsum = w.sum()
+    wsum = w.sum() if w_norm is None else np.float32(w_norm)
     loss = float((w * 0.5 * (err * err).sum(axis=1)).sum() / wsum)
     g = (w / wsum)[:, None] * err * (-cfg.score_scale * scores)  # dloss / ddist
     dz = 2.0 * (g[:, :, None] * diff).sum(axis=1) * h * (1.0 - h)  # dloss / d(pre-activation)
     W -= cfg.lr_hidden * (dz.T @ s)
     b -= cfg.lr_hidden * dz.sum(axis=0)
-    if cfg.output_rule == "lvq1":
+    if rule == "eq6":  # dloss / dP_m = sum_k g_km d(d_km)/dP_m = -2 sum_k g_km (h_k - P_m)
+        P += cfg.lr_hidden * (2.0 * (g[:, :, None] * diff).sum(axis=0))
+        return loss
+    if rule == "lvq1":
         winners = dist.argmin(axis=1)
         signs = np.where(winners == y, 1.0, -1.0).astype(np.float32) * w
-    else:  # kohonen: the row that should win moves towards h
+    elif rule == "winner":  # eq. (7) as printed: the row that won moves towards h, whatever the label
+        winners, signs = dist.argmin(axis=1), w
+    else:  # target_row: the row that should win moves towards h
         winners, signs = y, w
     onehot = np.zeros((len(y), P.shape[0]), np.float32)
     onehot[np.arange(len(y)), winners] = 1.0
     total = onehot.T @ (signs[:, None] * (h - P[winners]))
-    count = onehot.T @ w
-    P += cfg.lr_kohonen * total / np.maximum(count, 1e-12)[:, None] * (count > 0)[:, None]
+    if w_norm is None:
+        count = onehot.T @ w
+        P += cfg.lr_kohonen * total / np.maximum(count, 1e-12)[:, None] * (count > 0)[:, None]
+    else:
+        P += cfg.lr_kohonen * total / np.float32(w_norm)
     return loss
 
 
@@ -317,7 +378,9 @@ def train_ann(x: np.ndarray, y: np.ndarray, state_ids: np.ndarray, cfg: ANNConfi
     ``weights`` (n,) weigh each row's loss and Kohonen step (default 1); ``targets`` (n, 5) are
     soft targets for the MSE (default: one-hot ``y``; ``y`` stays the class the accuracy and the
     LVQ sign use). ``init_model`` continues training that network (DAgger) for ``epochs``
-    (default ``cfg.epochs``). Deterministic for ``seed``."""
+    (default ``cfg.epochs``). The paper trainer steps per ``cfg.steps``: on mini-batches of the
+    epoch's permutation (``batch``) or after every sample in it (``sample``: the weights enter
+    relative to their mean over the training rows). Deterministic for ``seed``."""
     deterministic_torch()
     x = np.array(x, dtype=np.float32)  # copies: torch needs writable arrays (parquet's are read-only)
     y = np.array(y, dtype=np.int64)
@@ -362,15 +425,27 @@ def train_ann(x: np.ndarray, y: np.ndarray, state_ids: np.ndarray, cfg: ANNConfi
         b = model.hidden.bias.detach().numpy().copy()
         P = model.prototypes.detach().numpy().copy()
         tt_np = tt_t.numpy()
+        if cfg.steps == "sample":  # eq. (6)-(7) after every sample, compiled (learners/ann_rules.py)
+            from .learners.ann_rules import RULE_CODES, paper_epoch
+
+            if cfg.output_rule not in RULE_CODES:
+                raise _unknown_rule(cfg.output_rule)
+            st, yt_c = np.ascontiguousarray(st), np.ascontiguousarray(yt)
+            wt_c, tt_c = np.ascontiguousarray(wt), np.ascontiguousarray(tt_np)
+            sample_args = (RULE_CODES[cfg.output_rule], float(cfg.lr_hidden), float(cfg.lr_kohonen),
+                           float(cfg.score_scale), float(wt.mean()))
     for epoch in epochs:
         perm = torch.randperm(len(yt), generator=gen)
         total_loss = 0.0
         if paper:
             perm_np = perm.numpy()
-            for lo in range(0, len(yt), cfg.batch_size):
-                idx = perm_np[lo: lo + cfg.batch_size]
-                loss = paper_step(W, b, P, st[idx], yt[idx], wt[idx], tt_np[idx], cfg)
-                total_loss += loss * len(idx)
+            if cfg.steps == "sample":
+                total_loss = paper_epoch(W, b, P, st, yt_c, wt_c, tt_c, perm_np, *sample_args)
+            else:
+                for lo in range(0, len(yt), cfg.batch_size):
+                    idx = perm_np[lo: lo + cfg.batch_size]
+                    loss = paper_step(W, b, P, st[idx], yt[idx], wt[idx], tt_np[idx], cfg)
+                    total_loss += loss * len(idx)
             tr_acc = float(np.mean(_np_predict(W, b, P, st) == yt))
             va_acc = float(np.mean(_np_predict(W, b, P, sv) == yv)) if len(yv) else tr_acc
             state = (W.copy(), b.copy(), P.copy())

@@ -57,6 +57,17 @@ class TrainingSet:
                            np.concatenate([self.state_ids, state_ids]), weights, targets, self.source)
 
 
+def read_samples(path) -> pd.DataFrame:
+    """A samples or tables parquet file of ``export_qtable``, or a :class:`MissingInputError` naming it."""
+    from pathlib import Path
+
+    from .errors import MissingInputError
+
+    if not Path(path).is_file():
+        raise MissingInputError(path, "no samples")
+    return pd.read_parquet(path)
+
+
 def _targets(q: np.ndarray, y: np.ndarray) -> np.ndarray:
     t = soft_targets(q)
     t[y == STOP] = np.eye(N_OUTPUTS, dtype=np.float32)[STOP]

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .envs.config import N_MOTION_ACTIONS, STOP
+from .envs.config import ACTION_NAMES, N_MOTION_ACTIONS, STOP
 
 
 def greedy_action(row) -> int:
@@ -224,6 +224,34 @@ class RandomBatch(BatchPolicy):
 
     def motion_actions(self, obs, slots):
         return self.rng.integers(N_MOTION_ACTIONS, size=len(slots))
+
+
+class ConstantController(Controller):
+    """One motion action held for every step (the stop rule as every controller's): the
+    no-learning reference that a degenerate learner (one action everywhere) is no better than."""
+
+    def __init__(self, goal_radius: float, action: int):
+        super().__init__(goal_radius)
+        if not 0 <= int(action) < N_MOTION_ACTIONS:
+            raise ValueError(f"a constant controller holds a motion action 0..{N_MOTION_ACTIONS - 1}, got {action}")
+        self.action = int(action)
+        self.name = f"constant_{ACTION_NAMES[self.action]}"
+
+    def motion_action(self, obs) -> int:
+        return self.action
+
+    def batch(self, n_slots: int) -> BatchPolicy:
+        return ConstantBatch(self)
+
+
+class ConstantBatch(BatchPolicy):
+    """:class:`ConstantController` on a batch: the same action for every slot asked."""
+
+    def __init__(self, ctl: ConstantController):
+        self.action = ctl.action
+
+    def motion_actions(self, obs, slots):
+        return np.full(len(slots), self.action, dtype=np.int64)
 
 
 @dataclass

@@ -111,8 +111,9 @@ def train_dqn(worlds, env_cfg, reward_cfg, cfg: DQNConfig, progress: bool = Fals
     noisy = s.noise_std > 0 or s.dropout > 0
     every = max(1, cfg.eval_freq // cfg.n_envs)  # callback calls are vector steps of n_envs env steps
     hp = dict(cfg.hyperparams)
-    hp["policy_kwargs"] = {"net_arch": net_arch(cfg)}
+    hp["policy_kwargs"] = {"net_arch": net_arch(cfg), "optimizer_kwargs": {"foreach": True}}
     model = DQN("MlpPolicy", env, device="cpu", seed=seed, verbose=0, **hp)
+    _lean_policy_calls(model.policy)
     kept = {"success": -1.0, "timestep": cfg.total_timesteps, "state": None}  # no evaluation: the final weights
     curve: list[dict] = []
 
@@ -140,6 +141,36 @@ def train_dqn(worlds, env_cfg, reward_cfg, cfg: DQNConfig, progress: bool = Fals
     if kept["state"] is not None:
         model.policy.load_state_dict(kept["state"])
     return model, curve, kept["timestep"], wall
+
+
+def _lean_policy_calls(policy) -> None:
+    """SB3's per-step overhead, trimmed without changing a number: ``predict`` (one call per env
+    step) goes straight to the Q-network with the same torch operations (float32 input, the
+    ``Flatten`` extractor a no-op on ``[n, 10]``, the argmax), and ``set_training_mode`` skips
+    the walk over every module when the mode is already set (SB3 sets it on every ``predict`` and
+    every ``train``). Instance attributes only: the saved zip names SB3's own ``DQNPolicy``."""
+    import torch as th
+
+    q_net = policy.q_net
+    mode = {"training": None}
+    full_set = policy.set_training_mode
+
+    def set_training_mode(training: bool) -> None:
+        if mode["training"] is not training:
+            full_set(training)
+            mode["training"] = training
+
+    def predict(observation, state=None, episode_start=None, deterministic=False):
+        set_training_mode(False)
+        obs = np.asarray(observation)
+        if obs.ndim != 2 or obs.shape[1] != N_OBS:
+            raise ValueError(f"the DQN expects observations [n, {N_OBS}], got shape {obs.shape}")
+        with th.no_grad():
+            actions = q_net.q_net(th.as_tensor(obs, dtype=th.float32)).argmax(dim=1).reshape(-1)
+        return actions.numpy(), state
+
+    policy.set_training_mode = set_training_mode
+    policy.predict = predict
 
 
 META_NAME = "qann_meta.json"

@@ -270,40 +270,80 @@ class EvalOutputs:
 
 
 def run_evaluation(worlds, files_by_seed: dict[int, dict[str, Path]], env_cfg, reward_cfg, cfg: EvaluateConfig,
-                   outputs: EvalOutputs, progress: bool = False, extra: dict | None = None, jobs: int = 1) -> dict:
+                   outputs: EvalOutputs, progress: bool = False, extra: dict | None = None, jobs: int = 1,
+                   arm_files: dict[str, dict[int, dict[str, Path]]] | None = None, primary_arm: str | None = None) -> dict:
     """Every method on every task of ``worlds``: each learned one once per training seed (its
     files in ``files_by_seed[seed]``), the references once (seed column -1); the summary over
     seeds (plus ``extra``). Every model file is checked before any episode runs; the files are
-    written only once everything has run."""
+    written only once everything has run.
+
+    With ``arm_files`` (arm -> seed -> files: the paper's arms, :mod:`qann_pipeline.arms`), the
+    methods of each arm's chain (those whose file lies in an arm's folder: Q-only, the Q-ANNs,
+    ANN-only) run once per arm and seed, the others (DQN, the references) once, with the arm
+    column ``all``; the summary then holds one summary per arm (``arms``), each over that arm's
+    methods and the shared ones, paired by task as before."""
+    from .arms import SHARED
+    from .paths import ARM_DATA
     from .seeds import per_seed
 
     learned = [m for m in cfg.methods if BY_NAME[m].artefact is not None]
     refs = [m for m in cfg.methods if BY_NAME[m].artefact is None]
+    arm_scoped = [m for m in learned if BY_NAME[m].artefact in ARM_DATA] if arm_files else []
+    shared = [m for m in learned if m not in arm_scoped]
     seeds = list(files_by_seed)
-    if learned:
-        for files in files_by_seed.values():
-            check_files(learned, files)
-    keys = ([REFERENCE_SEED] if refs else []) + (seeds if learned else [])
+    for files in files_by_seed.values():
+        check_files(shared, files)
+    for per in (arm_files or {}).values():
+        for files in per.values():
+            check_files(arm_scoped, files)
+    units = (([(SHARED, REFERENCE_SEED)] if refs else []) + ([(SHARED, s) for s in seeds] if shared else [])
+             + ([(a, s) for a in (arm_files or {}) for s in seeds] if arm_scoped else []))
+    first = {units[0]} | ({(SHARED, seeds[0])} if shared and seeds else set()) | \
+        {(a, seeds[0]) for a in (arm_files or {}) if arm_scoped and seeds}
 
-    def one(key: int):
-        methods, files = (refs, {}) if key == REFERENCE_SEED else (learned, files_by_seed[key])
+    def one(unit):
+        arm, key = unit
+        if key == REFERENCE_SEED:
+            methods, files = refs, {}
+        elif arm == SHARED:
+            methods, files = shared, files_by_seed[key]
+        else:
+            methods, files = arm_scoped, arm_files[arm][key]
         controllers = load_controllers(methods, files, env_cfg, cfg)
-        # trajectories: the references and the first training seed
-        c = cfg if key == keys[0] or (learned and key == seeds[0]) else replace(cfg, trajectory_worlds=0)
+        # trajectories: the references and the first training seed (of each arm)
+        c = cfg if unit in first else replace(cfg, trajectory_worlds=0)
         ep, tr, pe = evaluate_worlds(worlds, controllers, env_cfg, reward_cfg, c, progress=progress and jobs == 1)
-        if key != keys[0]:
+        if unit != units[0]:
             tr = tr[tr["method"] != OPTIMAL.name]
-        return ep.assign(seed=key), tr.assign(seed=key), pe.assign(seed=key)
+        return tuple(d.assign(seed=key, arm=arm) for d in (ep, tr, pe))
 
-    results = per_seed(one, keys, jobs, "evaluate", progress)
+    results = per_seed(one, units, jobs, "evaluate", progress)
     episodes, traj, perturbed = (pd.concat([r[k] for r in results], ignore_index=True) for k in range(3))
-    summary = summarize(episodes, cfg)
-    summary["worlds"] = len(worlds)
-    summary["seeds"] = seeds
-    summary["robustness"] = robustness(episodes, perturbed, cfg)
+    if arm_files is None:  # one chain: no arm column
+        episodes, traj, perturbed = (d.drop(columns="arm") for d in (episodes, traj, perturbed))
+        summary = summarize(episodes, cfg)
+        summary["worlds"] = len(worlds)
+        summary["seeds"] = seeds
+        summary["robustness"] = robustness(episodes, perturbed, cfg)
+    else:
+        summary = {"primary_arm": primary_arm, "worlds": len(worlds), "seeds": seeds, "arms": {}}
+        for a in arm_files:
+            ep_a = episodes[episodes["arm"].isin([a, SHARED])].drop(columns="arm")
+            pe_a = perturbed[perturbed["arm"].isin([a, SHARED])].drop(columns="arm")
+            summary["arms"][a] = {**summarize(ep_a, cfg), "robustness": robustness(ep_a, pe_a, cfg)}
     summary.update(extra or {})
     write_results(outputs, episodes, traj, perturbed, summary)
     return summary
+
+
+def arm_summary(ev: dict, arm: str | None = None) -> dict:
+    """One chain's summary from evaluate's metrics: arm ``arm``'s (the primary one when None),
+    with the evaluation's ``worlds``, ``seeds`` and ``split``; the metrics themselves when the
+    evaluation had no arms."""
+    if "arms" not in ev:
+        return ev
+    name = arm or ev.get("primary_arm") or next(iter(ev["arms"]))
+    return {**ev["arms"][name], **{k: ev[k] for k in ("worlds", "seeds", "split") if k in ev}}
 
 
 def unvisited_tasks(episodes: pd.DataFrame) -> pd.DataFrame:

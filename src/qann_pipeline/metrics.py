@@ -249,3 +249,17 @@ def paired_over_seeds(df: pd.DataFrame, a: str, b: str, n_boot: int = 2000, seed
         "success_rate_diff": seed_world_bootstrap(j, sa_ - sb_, n_boot=n_boot, seed=seed + 3),
         "spl_diff": seed_world_bootstrap(j, spl_a - spl_b, n_boot=n_boot, seed=seed + 4),
     }
+
+
+def t_half_width(vals) -> float | None:
+    """The half-width of the 95 % t-interval of the mean of ``vals``; None below two values."""
+    import math
+
+    from scipy import stats
+
+    x = [float(v) for v in vals if v is not None and math.isfinite(v)]
+    if len(x) < 2:
+        return None
+    mean = sum(x) / len(x)
+    sd = math.sqrt(sum((v - mean) ** 2 for v in x) / (len(x) - 1))
+    return float(stats.t.ppf(0.975, len(x) - 1) * sd / math.sqrt(len(x)))

@@ -11,13 +11,22 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
-from .config import from_mapping
+from .config import ConfigError, from_mapping
 
 # The pipeline's stages in run order; dvc.yaml lists them in this order (a test checks it).
 STAGES = ("check_config", "generate_worlds", "qlearn", "export_qtable", "train_ann", "retrain_ann", "ann_only",
           "train_dqn", "evaluate", "report")
 # The artefacts of one training seed: each in its folder's seed_<s>/
 PER_SEED = ("qtable", "tables", "samples", "validation_samples", "qann", "qann_retrained", "ann_only", "dqn")
+# The stages trained once per arm (qann_pipeline.arms; dvc.yaml's foreach stages), and what each
+# arm keeps in its own folders: the data under ``arms``/<arm>/ (the same layout as under the data
+# folder), its stages' metrics, timings and curves under ``arm_reports``/<arm>/
+ARM_STAGES = ("qlearn", "export_qtable", "train_ann", "retrain_ann", "ann_only")
+ARM_DATA = ("qtable_dir", "export_dir", "qann_dir", "qann_retrained_dir", "ann_only_dir", "qtable", "tables", "samples",
+            "validation_samples", "qann", "qann_retrained", "ann_only")
+ARM_FOLDERS = ("metrics", "timings", "plots")
+ARM_PLOTS = ("qlearn_curve", "qlearn_greedy", "train_ann_curve", "retrain_ann_curve", "retrain_ann_evals",
+             "ann_only_evals")
 
 
 @dataclass(frozen=True)
@@ -33,6 +42,8 @@ class PathsConfig:
     qann_retrained_dir: str  # retrain_ann: the retrained Q-ANNs
     ann_only_dir: str  # ann_only: the ANN-only arm
     dqn_dir: str  # train_dqn: SB3's DQN zips
+    arms: str  # each arm's Q-ANN chain (<arm>/ holds what the data folder holds for one chain)
+    arm_reports: str  # each arm's stage metrics, timings and curves (<arm>/metrics, <arm>/timings, <arm>/plots)
     reports: str  # report.md and figures/ (committed)
     metrics: str  # one JSON per stage (committed)
     headline: str  # one small JSON per method: what `dvc metrics show` shows
@@ -71,15 +82,52 @@ class Paths:
         data = cfg.get("paths") if isinstance(cfg, dict) else cfg
         self.cfg: PathsConfig = data if isinstance(data, PathsConfig) else from_mapping(PathsConfig, data, "paths")
         self.root = Path(root)
+        self.arm_name: str | None = None
         for f in fields(PathsConfig):
             setattr(self, f.name, self.root / getattr(self.cfg, f.name))
 
+    def _copy(self) -> "Paths":
+        out = Paths({"paths": self.cfg}, self.root)
+        out.__dict__.update(self.__dict__)
+        return out
+
     def seed(self, s: int) -> "Paths":
         """The same paths with every per-seed artefact in its folder's ``seed_<s>/``."""
-        out = Paths({"paths": self.cfg}, self.root)
+        out = self._copy()
         for key in PER_SEED:
+            p = getattr(self, key)
+            setattr(out, key, p.parent / f"seed_{s}" / p.name)
+        return out
+
+    def arm(self, name: str) -> "Paths":
+        """The paths of arm ``name``'s chain: its data under ``arms``/<name>/ (``data/qtable``
+        -> ``data/arms/<name>/qtable``), its stages' metrics, timings and curves under
+        ``arm_reports``/<name>/ (``reports/arms/<name>/metrics/qlearn.json``); the worlds, DQN,
+        the evaluation and the report stay shared."""
+        if self.arm_name is not None:
+            raise ValueError(f"these paths are arm {self.arm_name!r}'s already")
+        out = self._copy()
+        out.arm_name = name
+        arms = Path(self.cfg.arms)
+        for key in ARM_DATA:
             p = Path(getattr(self.cfg, key))
-            setattr(out, key, self.root / p.parent / f"seed_{s}" / p.name)
+            try:
+                rel = p.relative_to(arms.parent)
+            except ValueError:
+                raise ConfigError(f"paths.{key}: {p} is not under {arms.parent}/, the folder of paths.arms "
+                                  f"({arms}), so an arm has no place for it") from None
+            setattr(out, key, self.root / arms / name / rel)
+        reports = self.root / self.cfg.arm_reports / name
+        for key in ARM_FOLDERS:
+            setattr(out, key, reports / Path(getattr(self.cfg, key)).name)
+        plots = Path(self.cfg.plots)
+        for key in ARM_PLOTS:
+            p = Path(getattr(self.cfg, key))
+            try:
+                rel = p.relative_to(plots)
+            except ValueError:
+                raise ConfigError(f"paths.{key}: {p} is not under paths.plots ({plots})") from None
+            setattr(out, key, out.plots / rel)
         return out
 
     def metrics_file(self, stage: str) -> Path:

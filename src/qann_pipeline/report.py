@@ -33,6 +33,14 @@ STUDIES = (
     ("tune_qann", "Optuna (TPE) over the Q-ANN's free parameters, validation SPL"),
     ("tune_dqn", "Optuna (TPE) over DQN's, the same trials and seeds"),
     ("tuned", "both tuned configs on the test worlds beside the defaults"),
+    ("tune_faithful", "Optuna over the faithful arm's open values (its column of docs/arms.md), validation success"),
+)
+# the study pages that are not sweeps (a module of their own: `python -m qann_pipeline.<module>`)
+PAGES = (
+    ("readings", "eq. (6)-(7)'s readings (output rule x per-sample or batch steps x input scaling) by copy accuracy "
+                 "(`python -m qann_pipeline.readings`)"),
+    ("weak_copies", "why the supervised copies are weak on most seeds: measurements and one-change interventions "
+                    "(`python -m qann_pipeline.copy_diagnosis`)"),
 )
 
 def _fmt(m: dict | None, pct: bool = False, digits: int = 3) -> str:
@@ -326,36 +334,172 @@ def _pct(x) -> str:
     return "n/a" if x is None else f"{100 * x:.0f} %"
 
 
+ARM_ABOUT = {
+    "paper_literal": "every choice as printed, the paper's own numbers",
+    "faithful": "the paper's rules as printed (eq. 7 winner-only, no exploration in retraining, no terminal reward "
+                "terms), the values it leaves open chosen on the validation worlds",
+    "beyond": "the best Q-ANN-family variant on validation, anything allowed (LVQ1, exploration, shaped terminal terms)",
+}
+
+
+def _arm_config(cfg, data, arm: str | None):
+    """The PipelineConfig of arm ``arm`` (the base config when None)."""
+    from .arms import apply_arm
+    from .config import to_dict
+    from .settings import load_config
+
+    if arm is None:
+        return cfg
+    return load_config(apply_arm(data if isinstance(data, dict) else to_dict(cfg), arm))
+
+
+def _ann_only_status(m: dict) -> str | None:
+    """The ANN-only arm's overall status in its stage's metrics (learned / degenerate), if any."""
+    from .claims import ann_only_state
+
+    return ann_only_state(m)[0] if m and ("status" in m or "overall" in m) else None
+
+
 def build_report(cfg, paths, n_trajectory_figures: int = 3) -> dict:
     """Write the report, its figures, the learning-speed curves and the headline metrics;
-    returns the claims' verdicts. ``cfg``: a composed config mapping or a PipelineConfig."""
+    returns the claims' verdicts (of the primary arm, with every arm's under ``arms``).
+    ``cfg``: a composed config mapping or a PipelineConfig. With the paper's arms
+    (:mod:`qann_pipeline.arms`), one section per arm, the primary one first, each with its own
+    claims and its departures from the paper; the shared methods (DQN, the references) appear in
+    each arm's tables beside that arm's methods."""
     import os
 
-    from .claims import RULE, claim_lines, claims, context_lines
-    from .io import (
-        atomic_write_csv,
-        atomic_write_dir,
-        atomic_write_json,
-        atomic_write_text,
-    )
+    from .arms import departures
+    from .claims import RULE, claims, context_lines
+    from .evaluation import arm_summary
+    from .io import atomic_write_csv, atomic_write_dir, atomic_write_json, atomic_write_text
+    from .paths import ARM_STAGES
     from .settings import load_config
-    from .worlds import load_world
 
+    data = cfg
     cfg = load_config(cfg)
-    metrics = {s: _read(paths.metrics_file(s)) for s in STAGES if s != "report"}
-    ev = metrics["evaluate"]
-    if not ev:
+    shared = {s: _read(paths.metrics_file(s)) for s in STAGES if s not in ("report", *ARM_STAGES)}
+    ev_all = shared["evaluate"]
+    if not ev_all:
         raise MissingInputError(paths.metrics_file("evaluate"), "no evaluation")
     if not paths.trajectories.is_file():
         raise MissingInputError(paths.trajectories, "no trajectories")
-    figures = paths.figures
+    arms = list(ev_all["arms"]) if "arms" in ev_all else [None]
+    primary = ev_all.get("primary_arm") if arms != [None] else None
+    if primary in arms:
+        arms = [primary] + [a for a in arms if a != primary]
+    traj = pd.read_csv(paths.trajectories)
+    speeds, sections, verdicts, heads, figs = [], {}, {}, {}, []
+    for arm in arms:
+        p = paths if arm is None else paths.arm(arm)
+        metrics = {**shared, **{s: _read(p.metrics_file(s)) for s in ARM_STAGES}}
+        ev = arm_summary(ev_all, arm)
+        status = _ann_only_status(metrics.get("ann_only") or {})
+        verdicts[arm] = claims(ev, ann_only_status=metrics["ann_only"] if status else None)
+        tr = traj if arm is None or "arm" not in traj else traj[traj["arm"].isin([arm, "all"])]
+        figures = paths.figures if arm is None else paths.figures / arm
+        speed = learning_speed(p)
+        speeds.append(speed if arm is None else speed.assign(arm=arm))
+        a_cfg = _arm_config(cfg, data, arm)
+        lines, traj_figs = _arm_section(arm, primary, a_cfg, ev, metrics, p, paths, tr, figures, speed, verdicts[arm],
+                                        status, departures(a_cfg), n_trajectory_figures)
+        sections[arm] = lines
+        figs += traj_figs
+        heads[arm] = headline(ev, {k: c for k, c in verdicts[arm].items()})
+    seeds = ev_all.get("seeds", [])
+    first = arm_summary(ev_all, primary)
+    n_worlds = first["methods"][next(iter(first["methods"]))]["n_worlds"]
+    lines = [
+        "# Q-ANN reproduction: report",
+        "",
+        f"Generated by `dvc repro` (stage `report`) from the metrics in `{paths.cfg.metrics}/`"
+        + ("" if arms == [None] else f" and `{paths.cfg.arm_reports}/`") + "; do not edit by hand.",
+        "Paper: Xiao, Liao, Zhou, \"Mobile Robot Path Planning Based on Q-ANN\".",
+        "",
+    ]
+    if arms != [None]:
+        lines += ["## The paper's claims, arm by arm", "",
+                  f"Each arm is a full chain (its own Q-learning, export, supervised training, retraining and ANN-only "
+                  f"comparator) on the same tasks; **`{primary}` is the primary arm**. The arms:", ""]
+        lines += [f"- `{a}`{' (primary)' if a == primary else ''}: {ARM_ABOUT.get(a, 'a user-defined arm')}."
+                  for a in arms]
+        lines += ["", _arms_table(arms, primary, ev_all, verdicts, paths), ""]
+    lines += [*context_lines(first), "",
+              f"Rule: a claim {RULE}. {len(seeds)} training seeds ({', '.join(map(str, seeds))}) x {n_worlds} test "
+              "worlds; every selection (kept table, early stopping, checkpoints, kept weights) was made on the "
+              "validation worlds.", ""]
+    for arm in arms:
+        lines += sections[arm]
+    lines += ["## Studies", "", "Sweeps of the free parameters on the validation worlds (training seeds 0-2; "
+              "`qann sweep -m study=NAME`, then `qann sweep-report multirun/studies/NAME --out reports/studies/NAME`), "
+              "committed in the repository:", ""]
+    studies = Path(os.path.relpath(paths.reports / "studies", paths.report.parent))
+    lines += [f"- [{name}]({(studies / name).as_posix()}/): {what}" for name, what in STUDIES + PAGES]
+    lines += ["", "## Set-up", ""]
+    gw = shared["generate_worlds"]
+    if gw:
+        lines += [f"- Worlds: {gw['train']['worlds']} training worlds ({gw['train']['tasks']} tasks), "
+                  f"{gw['validation']['worlds']} validation worlds ({gw['validation']['tasks']} tasks), "
+                  f"{gw['test']['worlds']} test worlds ({gw['test']['tasks']} tasks), seed {gw.get('seed')}; "
+                  f"{100 * gw['test'].get('blocked_share', 0):.0f} % of test tasks have no straight path."]
+    lines += [f"- `seeds`: {list(cfg.seeds)}",
+              f"- `env.sonar (model, cone_deg, noise_std)`: {[cfg.env.sonar.model, cfg.env.sonar.cone_deg, cfg.env.sonar.noise_std]}",
+              f"- `dqn (total_timesteps, net_arch)`: {[cfg.dqn.total_timesteps, (cfg.dqn.hyperparams.get('policy_kwargs') or {}).get('net_arch')]}",
+              f"- `evaluate.max_steps`: {cfg.evaluate.max_steps}"]
+    lines += ["", f"Stage wall times: [{paths.cfg.timings}/]({os.path.relpath(paths.timings, paths.report.parent)}/)"
+              + ("" if arms == [None] else f" and each arm's in `{paths.cfg.arm_reports}/<arm>/timings/`")
+              + " (kept apart, so that reruns compare byte for byte).", "",
+              "Package versions: " + ", ".join(f"{k} {v}" for k, v in _versions().items()), ""]
+    atomic_write_csv(paths.learning_speed, pd.concat(speeds, ignore_index=True) if speeds else pd.DataFrame())
+
+    def fill_headline(tmp: Path) -> None:
+        for arm, rows in heads.items():
+            folder = tmp if arm is None else tmp / arm
+            folder.mkdir(parents=True, exist_ok=True)
+            for m, row in rows.items():
+                atomic_write_json(folder / f"{m}.json", row)
+
+    atomic_write_dir(paths.headline, fill_headline)
+    atomic_write_text(paths.report, "\n".join(lines))
+    main = verdicts[arms[0]]
+    out = {"report": str(paths.report), "claims": {k: c["verdict"] for k, c in main.items()},
+           "figures": [str(f) for f in figs]}
+    if arms != [None]:
+        out["primary_arm"] = primary
+        out["arms"] = {a: {k: c["verdict"] for k, c in v.items()} for a, v in verdicts.items()}
+    return out
+
+
+def _arms_table(arms, primary, ev_all, verdicts, paths) -> str:
+    """One row per arm: its claims' verdicts, the ANN-only status, the three Q-ANN-family methods' success."""
+    from .evaluation import arm_summary
+
+    lines = ["| arm | C1 | C2 | C3 | ANN-only | Q-only success | Q-ANN (supervised) | Q-ANN (retrained) | ANN-only success |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for a in arms:
+        ev = arm_summary(ev_all, a)
+        m = ev["methods"]
+        st = _ann_only_status(_read(paths.arm(a).metrics_file("ann_only"))) or "n/a"
+        v = verdicts[a]
+        cell = lambda k: _fmt(m[k]["success_rate"], True) if k in m else "n/a"  # noqa: E731
+        lines.append(f"| `{a}`{' (primary)' if a == primary else ''} | {v['C1']['verdict']} | {v['C2']['verdict']} | "
+                     f"{v['C3']['verdict']} | {st} | {cell('q_only')} | {cell('q_ann')} | {cell('q_ann_retrained')} | "
+                     f"{cell('ann_only')} |")
+    return "\n".join(lines)
+
+
+def _arm_section(arm, primary, cfg, ev, metrics, p, paths, traj, figures, speed, verdicts, status, deps,
+                 n_trajectory_figures) -> tuple[list[str], list[Path]]:
+    """The report's lines about one chain (an arm, or the one chain of a config without arms)."""
+    import os
+
+    from .claims import claim_lines
+    from .worlds import load_world
+
     fig_link = Path(os.path.relpath(figures, paths.report.parent))
     summary_figure(ev, figures / "summary.png")
-    curves_figure(paths, figures / "learning_curves.png")
-    speed = learning_speed(paths)
-    atomic_write_csv(paths.learning_speed, speed)
+    curves_figure(p, figures / "learning_curves.png")
     learning_speed_figure(speed, figures / "learning_speed.png")
-    traj = pd.read_csv(paths.trajectories)
     traj_figs = []
     for name in list(dict.fromkeys(traj["world"]))[:n_trajectory_figures]:
         wpath = paths.test_worlds / f"{name}.json"
@@ -370,55 +514,50 @@ def build_report(cfg, paths, n_trajectory_figures: int = 3) -> dict:
         f = figures / f"trajectories_{name}.png"
         trajectory_figure(world, d, task, f"test {name}, task {task} (first training seed)", f)
         traj_figs.append(f)
-    verdicts = claims(ev)
-    seeds = ev.get("seeds", [])
-    n_worlds = ev["methods"][next(iter(ev["methods"]))]["n_worlds"]
-    lines = [
-        "# Q-ANN reproduction: report",
-        "",
-        f"Generated by `dvc repro` (stage `report`) from the metrics in `{paths.cfg.metrics}/`; do not edit by hand.",
-        "Paper: Xiao, Liao, Zhou, \"Mobile Robot Path Planning Based on Q-ANN\".",
-        "",
-        "## The paper's claims",
-        "",
-        *claim_lines(ev),
-        *context_lines(ev),
-        "",
-        f"Rule: a claim {RULE}. {len(seeds)} training seeds ({', '.join(map(str, seeds))}) x {n_worlds} test worlds; "
-        "every selection (kept table, early stopping, checkpoints, kept weights) was made on the validation worlds.",
-        "",
-        "## Test worlds: every method",
-        "",
-        summary_table(ev),
-        "",
-        "Each figure is the mean over training seeds of the per-seed figure; intervals: stratified two-level "
-        "bootstrap (seeds, then worlds within each; Agarwal et al. 2021). SPL: success weighted by optimal / actual "
-        "path length (Anderson et al. 2018). Path ratio: path length over the optimal (planner, robot radius "
-        "inflated) on successful episodes. The references (straight-to-goal, Bug2, random) are not trained: one seed.",
-    ]
+    h = "##" if arm is None else "###"
+    lines = [] if arm is None else [f"## Arm `{arm}`{' (primary)' if arm == primary else ''}", "",
+                                    f"{ARM_ABOUT.get(arm, 'A user-defined arm')}.", ""]
+    if arm is not None:
+        if deps["beyond"]:
+            lines += ["Beyond the paper's rules:", ""] + [f"- {d}" for d in deps["beyond"]] + [""]
+        if deps["readings"]:
+            lines += ["Values the paper leaves open or only supposes, set otherwise here:", ""] + \
+                [f"- {d}" for d in deps["readings"]] + [""]
+        if not deps["beyond"] and not deps["readings"]:
+            lines += ["Every choice as printed.", ""]
+    lines += [f"{h} The paper's claims" + ("" if arm is None else f" in arm `{arm}`"), "", *claim_lines(ev, verdicts), ""]
+    if status is not None:
+        am = metrics.get("ann_only") or {}
+        lines += [f"ANN-only status: **{status}**" + (f" ({am['status_text']})" if am.get("status_text") else "") + ".", ""]
+    lines += [f"{h} Test worlds: every method", "", summary_table(ev), "",
+              "Each figure is the mean over training seeds of the per-seed figure; intervals: stratified two-level "
+              "bootstrap (seeds, then worlds within each; Agarwal et al. 2021). SPL: success weighted by optimal / "
+              "actual path length (Anderson et al. 2018). Path ratio: path length over the optimal (planner, robot "
+              "radius inflated) on successful episodes. The references (straight-to-goal, Bug2, random) are not "
+              "trained: one seed."]
     if BASELINE in ev["methods"] and "unvisited_share" in ev["methods"][BASELINE]:
         u = ev.get("unvisited_tasks", {})
         lines += ["", f"Q-learning only spent {100 * ev['methods'][BASELINE]['unvisited_share']:.1f} % of its steps "
                       f"in states its table never visited; {u.get('episodes', 0)} of its test episodes met one (C3's "
                       "tasks)."]
     lines += ["", f"![summary]({fig_link / 'summary.png'})", "", "Per training seed (success / SPL):", "",
-              per_seed_table(ev), "", "## Paired comparisons", "", paired_table(ev), ""]
-    lines += ["## Learning speed", "", "Validation success against env steps of training, every learner on one axis "
-              "(Q-ANN: the supervised network at its table's step count, then along retraining).", "",
+              per_seed_table(ev), "", f"{h} Paired comparisons", "", paired_table(ev), ""]
+    lines += [f"{h} Learning speed", "", "Validation success against env steps of training, every learner on one "
+              "axis (Q-ANN: the supervised network at its table's step count, then along retraining).", "",
               f"![learning speed]({fig_link / 'learning_speed.png'})", ""]
     rob_table = robustness_table(ev)
     if rob_table:
         robustness_figure(ev, figures / "robustness.png")
-        lines += ["## Robustness: sensor perturbations", "",
+        lines += [f"{h} Robustness: sensor perturbations", "",
                   "Every method again on the same test tasks with the sonar readings perturbed (Gaussian noise "
                   "of the given standard deviation [m], or each reading lost, reading max range, with the given "
                   "probability); the controllers are the same, trained on the nominal sensor. Cells: success / "
                   "collisions, 95 % intervals over seeds x worlds.", "", rob_table, "",
                   f"![robustness]({fig_link / 'robustness.png'})", ""]
-    lines += ["## Trajectories", "", "In the manner of the paper's Fig. 4 and 5: one test world, each method's path "
+    lines += [f"{h} Trajectories", "", "In the manner of the paper's Fig. 4 and 5: one test world, each method's path "
               "(a cross marks where it ended), the optimal path, start and goal.", ""]
     lines += [f"![{f.stem}]({fig_link / f.name})" for f in traj_figs]
-    lines += ["", "## Training", "", f"![learning curves]({fig_link / 'learning_curves.png'})", "",
+    lines += ["", f"{h} Training", "", f"![learning curves]({fig_link / 'learning_curves.png'})", "",
               _seeds_table(metrics, [
                   ("Q-learning: env steps", "qlearn", lambda m: f"{m['steps']:,}"),
                   ("Q-learning: kept episode", "qlearn", lambda m: str(m["kept_episode"])),
@@ -435,47 +574,23 @@ def build_report(cfg, paths, n_trajectory_figures: int = 3) -> dict:
                   ("DQN: kept step (validation success)", "train_dqn",
                    lambda m: f"{m['kept_timestep']:,} ({_pct(m['kept_eval_success_rate'])})"),
               ]), ""]
-    lines += ["## Studies", "", "Sweeps of the free parameters on the validation worlds (training seeds 0-2; "
-              "`qann sweep -m study=NAME`, then `qann sweep-report multirun/studies/NAME --out reports/studies/NAME`), "
-              "committed in the repository:", ""]
-    studies = Path(os.path.relpath(paths.reports / "studies", paths.report.parent))
-    lines += [f"- [{name}]({(studies / name).as_posix()}/): {what}" for name, what in STUDIES]
-    lines += ["", "## Set-up", ""]
-    gw = metrics["generate_worlds"]
-    if gw:
-        lines += [f"- Worlds: {gw['train']['worlds']} training worlds ({gw['train']['tasks']} tasks), "
-                  f"{gw['validation']['worlds']} validation worlds ({gw['validation']['tasks']} tasks), "
-                  f"{gw['test']['worlds']} test worlds ({gw['test']['tasks']} tasks), seed {gw.get('seed')}; "
-                  f"{100 * gw['test'].get('blocked_share', 0):.0f} % of test tasks have no straight path."]
     key = {
-        "seeds": list(cfg.seeds),
         "quantization": cfg.quantization.name,
-        "env.sonar (model, cone_deg, noise_std)": [cfg.env.sonar.model, cfg.env.sonar.cone_deg, cfg.env.sonar.noise_std],
         "reward.w": list(cfg.reward.w),
         "reward.collision / goal / time_cost": [cfg.reward.collision, cfg.reward.goal, cfg.reward.time_cost],
         "qlearning (gamma, episodes per world, max steps)": [cfg.qlearning.gamma, cfg.qlearning.episodes,
                                                              cfg.qlearning.max_steps],
-        "qlearning.convergence.rule": cfg.qlearning.convergence.rule,
-        "ann (a, trainer, lr_hidden, lr_kohonen)": [cfg.ann.a, cfg.ann.trainer, cfg.ann.lr_hidden, cfg.ann.lr_kohonen],
+        "qlearning.epsilon (start, end, decay_share)": [cfg.qlearning.epsilon.start, cfg.qlearning.epsilon.end,
+                                                        cfg.qlearning.epsilon.decay_share],
+        "ann (a, trainer, steps, lr_hidden, lr_kohonen)": [cfg.ann.a, cfg.ann.trainer, cfg.ann.steps, cfg.ann.lr_hidden,
+                                                           cfg.ann.lr_kohonen],
         "ann (samples, labels, targets, input_scaling, output_rule, class_weights, dagger rounds)": [
             cfg.ann.samples, cfg.ann.labels, cfg.ann.targets, cfg.ann.input_scaling, cfg.ann.output_rule,
             cfg.ann.class_weights, cfg.ann.dagger.rounds],
         "retrain (episodes, lr, hidden, signal, epsilon)": [cfg.retrain.episodes, cfg.retrain.lr, cfg.retrain.hidden,
                                                             cfg.retrain.signal, cfg.retrain.epsilon],
-        "dqn (total_timesteps, net_arch)": [cfg.dqn.total_timesteps, (cfg.dqn.hyperparams.get("policy_kwargs") or {}).get("net_arch")],
-        "evaluate.max_steps": cfg.evaluate.max_steps,
     }
-    lines += [f"- `{k}`: {v}" for k, v in key.items()]
-    lines += ["", f"Stage wall times: [{paths.cfg.timings}/]({os.path.relpath(paths.timings, paths.report.parent)}/) "
-              "(kept apart, so that reruns compare byte for byte).", "",
-              "Package versions: " + ", ".join(f"{k} {v}" for k, v in _versions().items()), ""]
-    heads = headline(ev, verdicts)
+    lines += [f"{h} Configuration" + ("" if arm is None else f" of arm `{arm}`"), ""]
+    lines += [f"- `{k}`: {v}" for k, v in key.items()] + [""]
+    return lines, traj_figs
 
-    def fill_headline(tmp: Path) -> None:
-        for m, row in heads.items():
-            atomic_write_json(tmp / f"{m}.json", row)
-
-    atomic_write_dir(paths.headline, fill_headline)
-    atomic_write_text(paths.report, "\n".join(lines))
-    return {"report": str(paths.report), "claims": {k: c["verdict"] for k, c in verdicts.items()},
-            "figures": [str(f) for f in traj_figs]}

@@ -41,6 +41,7 @@ from .reward import potential
 from .worlds import task_cycle
 
 SIGNALS = ("r", "R", "td")
+ANN_ONLY_STARTS = ("uniform", "spread")
 
 
 @dataclass(frozen=True)
@@ -54,6 +55,11 @@ class RetrainConfig:
     max_steps: int = 500  # per retraining and evaluation episode
     eval_every: int = 100  # episodes between greedy evaluations on the validation tasks
     ann_only_evals: int = 10  # validation evaluations along the ANN-only arm's step budget
+    # The ANN-only arm (its own rule whatever ``hidden`` says: both layers adapt, conf/retrain):
+    ann_only_lr: float = 0.00003  # its output rows' reward-signed eq. (7) rate
+    ann_only_lr_hidden: float = 0.001  # its W_ij's r_t-scaled eq. (6) rate (hidden: reward_gradient always)
+    ann_only_start: Literal["uniform", "spread"] = "spread"  # its output rows' random start (random_qann)
+    ann_only_bootstrap: int = 2000  # resamples of the ANN-only status's interval (validation worlds, tasks)
 
     def check(self, prefix: str) -> None:
         require(self.episodes >= 0, f"{prefix}.episodes", "must be >= 0")
@@ -64,6 +70,11 @@ class RetrainConfig:
         require(self.max_steps >= 1, f"{prefix}.max_steps", "must be >= 1")
         require(self.eval_every >= 1, f"{prefix}.eval_every", "must be >= 1")
         require(self.ann_only_evals >= 1, f"{prefix}.ann_only_evals", "must be >= 1")
+        require(0 < self.ann_only_lr <= 1, f"{prefix}.ann_only_lr", f"must be in (0, 1], got {self.ann_only_lr}")
+        require(self.ann_only_lr_hidden > 0, f"{prefix}.ann_only_lr_hidden", "must be > 0")
+        require(self.ann_only_start in ANN_ONLY_STARTS, f"{prefix}.ann_only_start",
+                f"must be one of {', '.join(ANN_ONLY_STARTS)}, got {self.ann_only_start!r}")
+        require(self.ann_only_bootstrap >= 100, f"{prefix}.ann_only_bootstrap", "must be >= 100")
 
 
 class TableCritic:
@@ -204,7 +215,7 @@ def reward_learning(model, worlds, env_cfg, reward_cfg, cfg: RetrainConfig, vali
     curve: list[dict] = []
     bar = progress_bar(progress, total=episodes if episodes is not None else step_budget, desc=desc,
                        unit="ep" if episodes is not None else "step")
-    steps, episode, next_eval = 0, 0, 1
+    steps, episode, next_eval, diverged = 0, 0, 1, 0
     s_cfg = ecfg.sonar
     if compiled is None:
         compiled = s_cfg.model == "cone" and s_cfg.noise_std == 0 and s_cfg.dropout == 0
@@ -243,7 +254,11 @@ def reward_learning(model, worlds, env_cfg, reward_cfg, cfg: RetrainConfig, vali
                     next_eval += 1
         if due:
             evals.append(evaluate(episode, steps))
-            if evals[-1]["success_rate"] >= kept[0]:
+            # a signed rule can diverge (a row pushed away at every step grows without bound): weights
+            # that are no longer finite are never kept (the evaluation records it)
+            finite = all(bool(v.isfinite().all()) for v in model.state_dict().values())
+            diverged += not finite
+            if finite and evals[-1]["success_rate"] >= kept[0]:
                 kept = (evals[-1]["success_rate"], episode, {k: v.clone() for k, v in model.state_dict().items()})
     if bar is not None:
         bar.close()
@@ -252,7 +267,8 @@ def reward_learning(model, worlds, env_cfg, reward_cfg, cfg: RetrainConfig, vali
     return {"before": {k: v for k, v in evals[0].items() if k not in ("episode", "steps")},
             "after": {k: v for k, v in after.items() if k not in ("episode", "steps")},
             "kept_episode": kept[1], "curve": curve, "evals": evals, "updates": learner.updates,
-            "episodes": episode, "steps": steps, "wall_time_s": time.perf_counter() - start}
+            "episodes": episode, "steps": steps, "wall_time_s": time.perf_counter() - start,
+            **({"non_finite_evaluations": diverged} if diverged else {})}
 
 
 def retrain(model, worlds, env_cfg, reward_cfg, cfg: RetrainConfig, progress: bool = False, validation=None,
@@ -263,31 +279,193 @@ def retrain(model, worlds, env_cfg, reward_cfg, cfg: RetrainConfig, progress: bo
                            seed=seed, progress=progress, critic=critic)
 
 
-def random_qann(n_hidden: int, input_low, input_high, score_scale: float, seed: int, input_scaling: str = "minmax"):
+def random_qann(n_hidden: int, input_low, input_high, score_scale: float, seed: int, input_scaling: str = "minmax",
+                start: str = "uniform"):
     """The ANN-only arm's start: the Q-ANN's architecture from random weights (torch's default
-    initialisation of W_ij and b; each output row W_m uniform in the hidden layer's range (0, 1)^n),
-    with the input map ``input_scaling`` (minmax or log_sonar: standard needs data)."""
+    initialisation of W_ij and b), with the input map ``input_scaling`` (minmax or log_sonar:
+    standard needs data). The output rows W_m, for ``start``:
+
+    - ``uniform``: each uniform in the hidden layer's range (0, 1)^n. With torch's small W_ij the
+      hidden activations of every input lie within a few hundredths of one point, so the row
+      nearest to that point wins everywhere: a constant policy from the first step;
+    - ``spread``: each at the hidden activation h(x) of an input x drawn uniformly from the
+      network's input box [0, 1]^10 (seeded): the rows lie among the activations, and each motion
+      action wins somewhere (around its own x at least; 15-39 % of the box each, seed 0)."""
     import torch
 
     from .ann import QANN, input_map
 
+    if start not in ANN_ONLY_STARTS:
+        raise ValueError(f"unknown ANN-only start {start!r}: one of {', '.join(ANN_ONLY_STARTS)}")
     torch.manual_seed(seed)
     low, high, log_mask, clip = input_map(input_scaling, input_low, input_high)
     model = QANN(n_hidden, low, high, score_scale, input_log=log_mask, input_clip=clip)
     gen = torch.Generator().manual_seed(seed)
     with torch.no_grad():
-        model.prototypes.copy_(torch.rand(model.prototypes.shape, generator=gen))
+        if start == "uniform":
+            model.prototypes.copy_(torch.rand(model.prototypes.shape, generator=gen))
+        else:
+            x = torch.rand((model.prototypes.shape[0], model.hidden.in_features), generator=gen, dtype=torch.float32)
+            model.prototypes.copy_(torch.sigmoid(model.hidden(x)))
     return model
+
+
+def ann_only_config(cfg: RetrainConfig) -> RetrainConfig:
+    """The rule the ANN-only arm trains by, from ``cfg`` (the Q-ANN's retraining section): both
+    layers adapt (``hidden: reward_gradient``, whatever the Q-ANN's retraining uses) at the arm's
+    own rates ``ann_only_lr`` and ``ann_only_lr_hidden``; the same signal (``td``, which needs the
+    Q-table as critic, falls back to r_t: this arm has no table), exploration ``epsilon``,
+    episode length and evaluation count."""
+    return replace(cfg, hidden="reward_gradient", lr=cfg.ann_only_lr, lr_hidden=cfg.ann_only_lr_hidden,
+                   signal="r" if cfg.signal == "td" else cfg.signal)
 
 
 def ann_only(worlds, env_cfg, reward_cfg, cfg: RetrainConfig, n_hidden: int, input_low, input_high,
              score_scale: float, step_budget: int, seed: int = 0, validation=None, progress: bool = False,
              input_scaling: str = "minmax"):
-    """DESIGN.md section 2, "ANN only": the same 10-n-5 network from random weights, trained by
-    the retraining rule alone for ``step_budget`` env steps (that seed's Q-learning plus
-    retraining steps). Returns the model (the weights of its best validation evaluation) and the
-    figures of :func:`reward_learning`."""
-    model = random_qann(n_hidden, input_low, input_high, score_scale, seed, input_scaling)
-    res = reward_learning(model, worlds, env_cfg, reward_cfg, cfg, validation=validation, step_budget=step_budget,
-                          n_evals=cfg.ann_only_evals, seed=seed, progress=progress, desc="ann_only")
+    """DESIGN.md section 2, "ANN only": the same 10-n-5 network from random weights
+    (:func:`random_qann`, ``cfg.ann_only_start``), trained by reward alone for ``step_budget``
+    env steps (that seed's Q-learning plus retraining steps), both layers adapting
+    (:func:`ann_only_config` of ``cfg``). Returns the model (the weights of its best validation
+    evaluation) and the figures of :func:`reward_learning`."""
+    arm = ann_only_config(cfg)
+    model = random_qann(n_hidden, input_low, input_high, score_scale, seed, input_scaling, arm.ann_only_start)
+    res = reward_learning(model, worlds, env_cfg, reward_cfg, arm, validation=validation, step_budget=step_budget,
+                          n_evals=arm.ann_only_evals, seed=seed, progress=progress, desc="ann_only")
     return model, res
+
+
+# -- the ANN-only arm's status: did it learn anything a no-learning policy does not do? ---------------
+
+REFERENCES = ("constant_forward", "constant_left", "constant_right", "constant_rotate", "random")
+
+
+class _Counting:
+    """A controller's batch form that also counts the actions it returns (stop included)."""
+
+    def __init__(self, controller):
+        self.c = controller
+        self.goal_radius = controller.goal_radius
+        self.counts = np.zeros(N_MOTION_ACTIONS + 1, dtype=np.int64)
+
+    def batch(self, n_slots: int):
+        from .controllers import BatchPolicy
+
+        inner = self.c.batch(n_slots)
+        if inner is None:
+            raise ValueError(f"{type(self.c).__name__} has no batch form")
+        counts = self.counts
+
+        class Counted(BatchPolicy):
+            def reset(self, slot):
+                inner.reset(slot)
+
+            def actions(self, obs, slots, goal_radius):
+                a = inner.actions(obs, slots, goal_radius)
+                np.add.at(counts, a, 1)
+                return a
+
+            def observe(self, slots, obs, actions, rewards, next_obs, dones):
+                inner.observe(slots, obs, actions, rewards, next_obs, dones)
+
+        return Counted()
+
+
+class StatusTasks:
+    """Every task of ``worlds`` (the validation worlds), run at once on the rollout engine with
+    ``cfg.max_steps`` per episode (as the retraining's evaluations): per task, whether a
+    controller reached the goal. With sonar noise each episode draws from its own seed (the
+    training seed, world, task), the same for every controller of one seed."""
+
+    def __init__(self, worlds, env_cfg, reward_cfg, cfg: RetrainConfig):
+        from .envs.engine import RolloutEngine
+
+        self.env_cfg = replace(env_cfg, max_steps=cfg.max_steps)
+        self.jobs = [(w, t) for w, world in enumerate(worlds) for t in range(len(world.tasks))]
+        self.world_of = np.array([w for w, _ in self.jobs], dtype=np.int64)
+        self.engine = RolloutEngine(worlds, self.env_cfg, reward_cfg, n_slots=len(self.jobs))
+        s = self.env_cfg.sonar
+        self.noisy = s.noise_std > 0 or s.dropout > 0
+        self._constants: list[np.ndarray] | None = None  # without noise they do not depend on the seed
+
+    def run(self, controller, seed: int) -> tuple[np.ndarray, np.ndarray]:
+        """(success per task (n_tasks,) 0/1, counts of each action over all steps (5,))."""
+        from .controllers import run_episodes
+
+        seeds = [int(np.random.SeedSequence([seed, 13, w, t]).generate_state(1)[0]) if self.noisy else None
+                 for w, t in self.jobs]
+        counted = _Counting(controller)
+        res = run_episodes(self.engine, counted, [(w, t, sd) for (w, t), sd in zip(self.jobs, seeds)])
+        return np.array([float(r.success) for r in res]), counted.counts
+
+    def references(self, seed: int) -> dict[str, np.ndarray]:
+        """Per task, the success of each no-learning reference (:data:`REFERENCES`): each motion
+        action held for every step, and uniform random actions (seeded by ``seed``)."""
+        from .controllers import ConstantController, RandomController
+
+        g = self.env_cfg.goal_radius
+        if self.noisy or self._constants is None:
+            self._constants = [self.run(ConstantController(g, a), seed)[0] for a in range(N_MOTION_ACTIONS)]
+        return dict(zip(REFERENCES, [*self._constants, self.run(RandomController(g, seed=seed), seed)[0]]))
+
+
+def _resampled_means(rows: np.ndarray, world_of: np.ndarray, n_boot: int, rng: np.random.Generator,
+                     chunk: int = 256) -> np.ndarray:
+    """Two-level resamples of the tasks: the worlds with replacement, then each drawn world's
+    tasks with replacement; per resample, the mean of each row of ``rows`` (n_rows, n_tasks) over
+    the drawn tasks. Returns (n_boot, n_rows)."""
+    worlds = np.unique(world_of)
+    members = [np.flatnonzero(world_of == w) for w in worlds]
+    counts = np.array([len(m) for m in members])
+    table = np.zeros((len(worlds), counts.max()), dtype=np.int64)
+    for k, m in enumerate(members):
+        table[k, :len(m)] = m
+    out = np.empty((n_boot, rows.shape[0]))
+    for start in range(0, n_boot, chunk):
+        b = min(chunk, n_boot - start)
+        drawn = rng.integers(len(worlds), size=(b, len(worlds)))
+        c = counts[drawn][..., None]  # (b, n_worlds, 1)
+        pick = np.minimum((rng.random((b, len(worlds), counts.max())) * c).astype(np.int64), c - 1)
+        idx = table[drawn[..., None], pick]  # (b, n_worlds, max tasks)
+        mask = np.arange(counts.max()) < c  # each drawn world contributes its own number of tasks
+        vals = rows[:, idx]  # (n_rows, b, n_worlds, max tasks)
+        out[start:start + b] = ((vals * mask).sum(axis=(2, 3)) / mask.sum(axis=(1, 2))).T
+    return out
+
+
+def status_test(learner: np.ndarray, references: dict[str, np.ndarray], world_of, n_boot: int = 2000,
+                seed=0) -> dict:
+    """Is ``learner``'s success above every reference's on the same tasks? ``learner`` and each
+    reference: per task success, (n_tasks,) or (n_seeds, n_tasks) (then averaged over seeds per
+    task: the pooled test); ``world_of``: each task's world. The margin: the learner's success
+    minus the best reference's; its 95 % percentile interval from ``n_boot`` two-level
+    resamples (worlds, then tasks within; the best reference taken afresh in each resample) of
+    a generator seeded by ``seed`` (an int or a sequence of ints). ``learned`` when the interval
+    lies wholly above 0, else ``degenerate``."""
+    world_of = np.asarray(world_of)
+    names = list(references)
+    rows = np.array([np.atleast_2d(np.asarray(learner, dtype=np.float64)).mean(axis=0)] +
+                    [np.atleast_2d(np.asarray(references[n], dtype=np.float64)).mean(axis=0) for n in names])
+    if rows.shape[1] != len(world_of):
+        raise ValueError(f"{rows.shape[1]} tasks of success against {len(world_of)} world labels")
+    means = rows.mean(axis=1)
+    best = int(np.argmax(means[1:]))  # ties: the first in order
+    m = _resampled_means(rows, world_of, n_boot, np.random.default_rng(np.random.SeedSequence(seed)))
+    stats = m[:, 0] - m[:, 1:].max(axis=1)
+    lo, hi = np.percentile(stats, [2.5, 97.5])
+    value = float(means[0] - means[1:].max())
+    return {"status": "learned" if lo > 0 else "degenerate",
+            "validation_success": float(means[0]),
+            "best_reference": {"name": names[best], "success_rate": float(means[1 + best])},
+            "references": {n: float(v) for n, v in zip(names, means[1:])},
+            "margin": {"value": round(value, 9), "ci95": [round(float(lo), 9), round(float(hi), 9)],
+                       "bootstrap_samples": int(n_boot)}}
+
+
+def action_share(counts) -> dict[str, float]:
+    """Each motion action's share of the motion steps (``counts``: per action, stop last)."""
+    from .envs.config import ACTION_NAMES
+
+    c = np.asarray(counts, dtype=np.float64)[:N_MOTION_ACTIONS]
+    total = c.sum()
+    return {ACTION_NAMES[k]: (float(c[k] / total) if total else 0.0) for k in range(N_MOTION_ACTIONS)}

@@ -12,7 +12,7 @@ bad value, whichever stage would have read it.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 from .ann import ANNConfig
@@ -45,10 +45,22 @@ class PipelineConfig:
     seeds: tuple[int, ...] = (0, 1, 2, 3, 4)  # training seeds: every learner once per seed
     jobs: int = 2  # seeds trained in parallel within a stage (joblib processes)
     sweep: SweepConfig = SweepConfig()  # a Hydra multirun job's settings (no stage reads them)
+    # the paper's arms (conf/arm/, qann_pipeline.arms): name -> overlay of the Q-ANN family's
+    # sections; dvc repro trains the Q-ANN chain once per arm. {}: one chain on the sections above
+    arms: dict[str, Any] = field(default_factory=dict)
+    primary_arm: str = "faithful"  # the arm whose claims the report's headline judges
 
     def check(self, prefix: str) -> None:
+        from .arms import _merge, check_arms
+        from .config import from_mapping, to_dict
+
         seeds_of(self)
         jobs_of(self)
+        check_arms(self.arms, self.primary_arm)
+        classes = section_classes()
+        for name, over in self.arms.items():
+            for sec, value in (over or {}).items():
+                from_mapping(classes[sec], _merge(to_dict(getattr(self, sec)), value), f"arms.{name}.{sec}")
         method = self.sweep.objective.rpartition(".")[0]
         if method not in self.evaluate.methods:
             raise ConfigError(f"sweep.objective: {self.sweep.objective!r} names {method}, which is not in "
@@ -56,6 +68,15 @@ class PipelineConfig:
 
 
 SECTIONS = tuple(f.name for f in fields(PipelineConfig))
+
+
+def section_classes() -> dict[str, type]:
+    """The dataclass of every section that is one (``ann`` -> ANNConfig, ...)."""
+    import dataclasses
+    import typing
+
+    hints = typing.get_type_hints(PipelineConfig)
+    return {f.name: hints[f.name] for f in fields(PipelineConfig) if dataclasses.is_dataclass(hints[f.name])}
 
 
 def load_config(data: Any) -> PipelineConfig:

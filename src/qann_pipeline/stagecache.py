@@ -73,16 +73,48 @@ def stage_specs(dvc_yaml: Path = DVC_YAML) -> dict[str, dict[str, list[str]]]:
     def names(items):
         return [next(iter(i)) if isinstance(i, dict) else i for i in items or []]
 
-    return {name: {"params": names(s.get("params")), "deps": names(s.get("deps")),
-                   "outs": names(s.get("outs")) + names(s.get("plots")) + names(s.get("metrics"))}
-            for name, s in stages.items()}
+    # A sweep job trains one chain on the base config (qann_pipeline.arms): a stage dvc.yaml runs
+    # once per arm (``foreach``) is read as that one chain's stage (its ``--arm`` params dropped,
+    # its arm folders read back as the chain's own by :func:`resolve`), and the shared stages'
+    # deps on the arms' folders as deps on what those stages write.
+    specs, arm_data, arm_reports = {}, [], []
+    for name, st in stages.items():
+        body = st.get("do", st)
+        outs = names(body.get("outs")) + names(body.get("plots")) + names(body.get("metrics"))
+        specs[name] = {"params": [p for p in names(body.get("params")) if "${key}" not in p],
+                       "deps": names(body.get("deps")), "outs": outs}
+        if "foreach" in st:
+            arm_data += [o for o in outs if o.startswith(ARM_DATA_REF)]
+            arm_reports += [o for o in outs if o.startswith(ARM_REPORTS_REF)]
+    for spec in specs.values():
+        spec["deps"] = [x for d in spec["deps"] for x in
+                        (arm_data if d == "${paths.arms}" else arm_reports if d == "${paths.arm_reports}" else [d])]
+    return specs
+
+
+ARM_DATA_REF = "${paths.arms}/${key}/"
+ARM_REPORTS_REF = "${paths.arm_reports}/${key}/"
 
 
 _PATH_REF = re.compile(r"\$\{paths\.([a-z_]+)\}")
 
 
 def resolve(item: str, paths: dict[str, str]) -> str:
-    """A dvc.yaml path with its ``${paths.key}`` references filled in from the config's paths."""
+    """A dvc.yaml path with its ``${paths.key}`` references filled in from the config's paths;
+    an arm's folder (``${paths.arms}/${key}/qtable``, ``${paths.arm_reports}/${key}/metrics/``)
+    as the one chain's (``data/qtable``, ``reports/metrics/``): the layout of
+    :meth:`qann_pipeline.paths.Paths.arm`."""
+    from .paths import ARM_FOLDERS
+
+    if item.startswith(ARM_DATA_REF):
+        item = f"{Path(paths['arms']).parent.as_posix()}/{item[len(ARM_DATA_REF):]}"
+    elif item.startswith(ARM_REPORTS_REF):
+        rest = item[len(ARM_REPORTS_REF):]
+        for k in ARM_FOLDERS:
+            folder = Path(paths[k]).name + "/"
+            if rest.startswith(folder):
+                item = f"{paths[k]}/{rest[len(folder):]}"
+                break
     return _PATH_REF.sub(lambda m: str(paths[m.group(1)]), item)
 
 

@@ -31,7 +31,6 @@ from __future__ import annotations
 import contextlib
 import json
 import logging
-import math
 import os
 import sys
 import time
@@ -40,6 +39,7 @@ from typing import Any
 
 from .errors import QannError
 from .io import atomic_write_json
+from .metrics import t_half_width
 from .paths import STAGES, Paths
 from .settings import load_config
 from .stagecache import SweepConfig
@@ -94,8 +94,10 @@ def run_pipeline(cfg: dict[str, Any], root: Path, progress: bool = False, stages
 
     from .stagecache import StageCache, job_key, stage_keys, stage_outs
 
-    data = cfg
-    cfg = load_config(cfg)  # the whole config: what dvc.yaml's check_config stage does, so it is not run
+    # one chain on the base config: the paper's arms are dvc repro's (qann_pipeline.arms; a study of
+    # an arm applies it to the base, `+arm@_global_=NAME`)
+    data = {**cfg, "arms": {}} if isinstance(cfg, dict) else cfg
+    cfg = load_config(data)  # the whole config: what dvc.yaml's check_config stage does, so it is not run
     stages = [s for s in stages if s != "check_config"]
     root = Path(root)
     skip = skipped_stages(cfg)
@@ -164,18 +166,6 @@ def _seed_mean(stage: dict, *keys: str) -> float | None:
     """The mean over seeds of a stage's per-seed figure (``keys`` into each seed's metrics)."""
     vals = _seed_values(stage, *keys)
     return sum(vals) / len(vals) if vals else None
-
-
-def t_half_width(vals) -> float | None:
-    """The half-width of the 95 % t-interval of the mean of ``vals``; None below two values."""
-    from scipy import stats
-
-    x = [float(v) for v in vals if v is not None and math.isfinite(v)]
-    if len(x) < 2:
-        return None
-    mean = sum(x) / len(x)
-    sd = math.sqrt(sum((v - mean) ** 2 for v in x) / (len(x) - 1))
-    return float(stats.t.ppf(0.975, len(x) - 1) * sd / math.sqrt(len(x)))
 
 
 # the per-seed training figures of a job: summary key, stage, keys into each seed's metrics

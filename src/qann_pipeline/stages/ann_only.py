@@ -1,30 +1,46 @@
-"""DVC stage ``ann_only``: the ANN-only arm (DESIGN.md section 2), once per seed.
+"""DVC stage ``ann_only``: the ANN-only arm (DESIGN.md section 2), once per seed, and its status.
 
-The Q-ANN's 10-n-5 network from random weights, trained by the reward-driven retraining rule
-alone, with as many env steps as that seed's Q-learning and retraining used together. Reads the
-training and validation worlds, ``paths.metrics``/qlearn.json and retrain_ann.json (the step
-budgets), ``env``, ``reward``, ``ann``, ``retrain``, ``seeds``; writes ``paths.ann_only`` per
-seed, ``paths.metrics``/ann_only.json and ``paths.ann_only_evals``.
+The Q-ANN's 10-n-5 network from random weights, trained by reward alone with both layers adapting
+(:func:`..retrain.ann_only_config`), with as many env steps as that seed's Q-learning and
+retraining used together; the weights of its best validation evaluation are kept.
+
+Its **status**: ``learned`` when the kept network's validation success lies above that of every
+policy that needs no learning (each motion action held for every step, and uniform random
+actions) with the 95 % interval of the margin (its success minus the best reference's, paired
+by task, two-level bootstrap over the validation worlds and their tasks) wholly above 0; else
+``degenerate`` (a comparator that never learned does not test C1: :mod:`..claims` then reads its
+half of C1 as untestable). Per seed, and over the seeds pooled (per task, the mean over seeds):
+the overall status. The evidence beside it: the kept network's share of each motion action
+over all steps of the validation episodes, and its validation curve (``paths.ann_only_evals``).
+
+Reads the training and validation worlds, ``paths.metrics``/qlearn.json and retrain_ann.json
+(the step budgets), ``env``, ``reward``, ``ann``, ``retrain``, ``seeds``; writes ``paths.ann_only``
+per seed, ``paths.metrics``/ann_only.json (``seeds``: per seed its figures and status;
+``overall``: the pooled status) and ``paths.ann_only_evals``.
 """
 
 from __future__ import annotations
 
 import json
 import sys
-from dataclasses import replace
+import time
 from typing import Any
 
-from ..ann import ANNConfig, hidden_size, save_model
+import numpy as np
+
+from ..ann import ANNConfig, hidden_size, load_model, save_model
 from ..config import section, to_dict
+from ..controllers import ANNController
 from ..envs.config import EnvConfig
 from ..errors import MissingInputError
+from ..io import atomic_write_json
 from ..observation import obs_bounds
 from ..paths import Paths
-from ..retrain import RetrainConfig, ann_only
+from ..retrain import RetrainConfig, StatusTasks, action_share, ann_only, ann_only_config, status_test
 from ..reward import RewardConfig
 from ..seeds import seeds_of
 from ..worlds import load_split
-from .common import inline_progress, run_seeds, stage_main, with_seed
+from .common import inline_progress, run_seeds, stage_main, with_seed, write_timings
 
 
 def step_budgets(paths: Paths, seeds) -> dict[int, int]:
@@ -44,6 +60,7 @@ def step_budgets(paths: Paths, seeds) -> dict[int, int]:
 
 
 def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, Any]:
+    start = time.perf_counter()
     env = section(cfg, "env", EnvConfig)
     reward = section(cfg, "reward", RewardConfig)
     a_cfg = section(cfg, "ann", ANNConfig)
@@ -54,28 +71,99 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
     low, high = obs_bounds(env.sonar, worlds)
     budgets = step_budgets(paths, seeds)
 
-    # No Q-table exists in this arm: the td signal (the table as critic) falls back to r_t, and
-    # a standardised input (which needs the table's samples) to the min-max map.
-    arm = replace(r_cfg, signal="r") if r_cfg.signal == "td" else r_cfg
+    # The arm's own rule (both layers adapt; no Q-table here, so td falls back to r_t), and a
+    # standardised input (which needs the table's samples) falls back to the min-max map.
+    arm = ann_only_config(r_cfg)
     scaling = "minmax" if a_cfg.input_scaling == "standard" else a_cfg.input_scaling
 
     def one(seed: int):
-        model, res = ann_only(worlds, env, reward, arm, hidden_size(a_cfg.a), low, high, a_cfg.score_scale,
+        model, res = ann_only(worlds, env, reward, r_cfg, hidden_size(a_cfg.a), low, high, a_cfg.score_scale,
                               budgets[seed], seed=seed, validation=validation, progress=bars,
                               input_scaling=scaling)
-        save_model(model, paths.seed(seed).ann_only, extra={"ann_only": to_dict(r_cfg), "seed": seed})
+        save_model(model, paths.seed(seed).ann_only, extra={"ann_only": to_dict(arm), "seed": seed})
         m = {k: res[k] for k in ("episodes", "steps", "updates", "kept_episode", "before", "after")}
         m["step_budget"] = budgets[seed]
         m["signal"], m["input_scaling"] = arm.signal, scaling
+        m["rule"] = {"hidden": arm.hidden, "lr": arm.lr, "lr_hidden": arm.lr_hidden, "epsilon": arm.epsilon,
+                     "start": arm.ann_only_start}
         return m, with_seed(seed, res["evals"])
 
-    return run_seeds("ann_only", cfg, paths, one, progress, curves=(paths.ann_only_evals,))
+    metrics = run_seeds("ann_only", cfg, paths, one, progress, curves=(paths.ann_only_evals,))
+    learned = time.perf_counter()
+    metrics = with_status(metrics, validation, env, reward, r_cfg, seeds, paths)
+    atomic_write_json(paths.metrics_file("ann_only"), metrics)
+    end = time.perf_counter()
+    write_timings(paths, "ann_only", end - start, learning_s=round(learned - start, 3),
+                  status_s=round(end - learned, 3))
+    return metrics
+
+
+def with_status(metrics: dict, validation, env, reward, r_cfg: RetrainConfig, seeds, paths: Paths) -> dict:
+    """``metrics`` with each seed's status and the pooled one (``overall``): the kept networks
+    (read back from ``paths.ann_only``) and the no-learning references on the validation tasks."""
+    tasks = StatusTasks(validation, env, reward, r_cfg)
+    curve = _relative(paths, paths.ann_only_evals)
+    n_boot = r_cfg.ann_only_bootstrap
+    learner, refs, counts = [], [], []
+    out = {**metrics, "seeds": {}}
+    for s in seeds:
+        model, _ = load_model(paths.seed(s).ann_only)
+        success, c = tasks.run(ANNController(model, env.goal_radius), s)
+        ref = tasks.references(s)
+        learner.append(success)
+        refs.append(ref)
+        counts.append(c)
+        st = status_test(success, ref, tasks.world_of, n_boot, seed=[17, s])
+        st["action_share"], st["validation_steps"] = action_share(c), int(c.sum())
+        st["curve"] = curve
+        out["seeds"][str(s)] = {**metrics["seeds"][str(s)], "status": st}
+    pooled = status_test(np.array(learner), {n: np.array([r[n] for r in refs]) for n in refs[0]}, tasks.world_of,
+                         n_boot, seed=[17, *seeds])
+    total = np.sum(counts, axis=0)
+    pooled["action_share"], pooled["validation_steps"] = action_share(total), int(total.sum())
+    pooled["seeds"] = {str(s): out["seeds"][str(s)]["status"]["status"] for s in seeds}
+    pooled["curve"] = curve
+    out["status"], out["status_text"], out["overall"] = pooled["status"], status_text(pooled), pooled
+    return out
+
+
+def status_text(st: dict) -> str:
+    """A status block's evidence in words (the report and C1's text quote it)."""
+    lo, hi = st["margin"]["ci95"]
+    best = st["best_reference"]
+    share = st["action_share"]
+    top = max(share, key=share.get)
+    verb = "clear above" if st["status"] == "learned" else "not clear above"
+    return (f"kept validation success {100 * st['validation_success']:.1f} %, {verb} the best policy that needs no "
+            f"learning ({best['name']}, {100 * best['success_rate']:.1f} %): margin {100 * st['margin']['value']:+.1f} "
+            f"points, 95 % interval [{100 * lo:+.1f}, {100 * hi:+.1f}]; {100 * share[top]:.0f} % of its validation "
+            f"steps are {top}")
+
+
+def _relative(paths: Paths, p) -> str:
+    """``p`` as the config names it (relative to the project root), so that the metrics do not
+    depend on where the project lies."""
+    try:
+        return p.relative_to(paths.root).as_posix()
+    except ValueError:
+        return str(p)
 
 
 def describe(m: dict) -> str:
-    return "\n".join(f"ann_only seed {s}: {v['steps']} steps ({v['episodes']} episodes); validation success "
-                     f"{v['before']['success_rate']:.0%} -> {v['after']['success_rate']:.0%}"
-                     for s, v in m["seeds"].items())
+    lines = []
+    for s, v in m["seeds"].items():
+        st = v.get("status", {})
+        tail = "" if not st else (f"; {st['status']} against {st['best_reference']['name']} "
+                                  f"({st['best_reference']['success_rate']:.0%})")
+        lines.append(f"ann_only seed {s}: {v['steps']} steps ({v['episodes']} episodes); validation success "
+                     f"{v['before']['success_rate']:.0%} -> {v['after']['success_rate']:.0%}{tail}")
+    if "overall" in m:
+        o = m["overall"]
+        lo, hi = o["margin"]["ci95"]
+        lines.append(f"ann_only overall: {o['status']} (validation success {o['validation_success']:.1%} against "
+                     f"{o['best_reference']['name']}'s {o['best_reference']['success_rate']:.1%}, margin "
+                     f"{100 * o['margin']['value']:+.1f} points [{100 * lo:+.1f}, {100 * hi:+.1f}])")
+    return "\n".join(lines)
 
 
 main = stage_main(run, describe)

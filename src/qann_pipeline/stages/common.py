@@ -20,12 +20,18 @@ def stage_main(run: Callable[..., dict], describe: Callable[[dict], str]) -> Cal
     exit 2 with a one-line error on bad input (a bug keeps its traceback; so does bad input
     with ``HYDRA_FULL_ERROR=1``, as in ``qann`` and Hydra)."""
 
-    def main() -> int:
+    def main(argv: list[str] | None = None) -> int:
         from ..config import ConfigError, load_params
 
         try:
             cfg = load_params()
-            metrics = run(cfg, Paths(cfg))
+            arm = arm_argument(sys.argv[1:] if argv is None else argv)
+            paths = Paths(cfg)
+            if arm is not None:  # one arm's chain (qann_pipeline.arms): its overlay applied, its folders
+                from ..arms import apply_arm
+
+                cfg, paths = apply_arm(cfg, arm), paths.arm(arm)
+            metrics = run(cfg, paths)
         except QannError as exc:
             if full_error():
                 raise
@@ -38,6 +44,17 @@ def stage_main(run: Callable[..., dict], describe: Callable[[dict], str]) -> Cal
         return 0
 
     return main
+
+
+def arm_argument(argv: list[str]) -> str | None:
+    """``--arm NAME`` (dvc.yaml's foreach stages), or None."""
+    from ..config import ConfigError
+
+    if not argv:
+        return None
+    if len(argv) == 2 and argv[0] == "--arm":
+        return argv[1]
+    raise ConfigError(f"stage arguments: expected nothing or --arm NAME, got {' '.join(argv)}")
 
 
 def full_error() -> bool:

@@ -17,6 +17,7 @@ from __future__ import annotations
 import sys
 from typing import Any
 
+from ..arms import arm_names, primary_arm
 from ..config import section
 from ..envs.config import EnvConfig
 from ..evaluation import (
@@ -39,21 +40,34 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
     folder = paths.validation_worlds if evaluate.split == "validation" else paths.test_worlds
     worlds, _ = load_worlds_for_eval([folder], env.robot.radius, "refuse")
     outputs = EvalOutputs(paths.episodes, paths.trajectories, paths.robustness, paths.metrics_file("evaluate"))
+    arms = arm_names(cfg)
     with Timer() as t:
         files = {s: model_files(paths.seed(s)) for s in seeds_of(cfg)}
+        # the paper's arms: each arm's chain from its own folders (qann_pipeline.arms)
+        arm_files = {a: {s: model_files(paths.arm(a).seed(s)) for s in seeds_of(cfg)} for a in arms} or None
         summary = run_evaluation(worlds, files, env, reward, evaluate, outputs, progress=progress, jobs=jobs_of(cfg),
-                                 extra={"split": evaluate.split})
+                                 extra={"split": evaluate.split}, arm_files=arm_files,
+                                 primary_arm=primary_arm(cfg) if arms else None)
     write_timings(paths, "evaluate", t.seconds)
     return summary
 
 
 def describe(m: dict) -> str:
     lines = [f"on the {m.get('split', 'test')} worlds:"]
+    for arm, ev in (m["arms"].items() if "arms" in m else [(None, m)]):
+        if arm is not None:
+            lines.append(f"arm {arm}{' (primary)' if arm == m.get('primary_arm') else ''}:")
+        lines += _methods(ev)
+    return "\n".join(lines)
+
+
+def _methods(m: dict) -> list[str]:
+    lines = []
     for name, v in m["methods"].items():
         pr = v["path_ratio"]["value"]
         lines.append(f"{name:18s} success {v['success_rate']['value']:.2f}  SPL {v['spl']['value']:.2f}  "
                      f"path ratio {'n/a' if pr is None else f'{pr:.3f}'}")
-    return "\n".join(lines)
+    return lines
 
 
 main = stage_main(run, describe)

@@ -9,13 +9,12 @@ from typing import Any
 
 from ..paths import Paths
 from ..report import build_report
-from ..settings import load_config
 from .common import Timer, stage_main, write_timings
 
 
 def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, Any]:
     with Timer() as t:
-        out = build_report(load_config(cfg), paths)
+        out = build_report(cfg, paths)
     write_timings(paths, "report", t.seconds)
     return out
 

@@ -13,14 +13,13 @@ import sys
 from typing import Any
 
 import numpy as np
-import pandas as pd
 
 from ..ann import ANNConfig, hidden_size, save_model, train_ann
+from ..ann_data import read_samples as _read
 from ..ann_data import training_set
 from ..config import section, to_dict
 from ..controllers import ANNController
 from ..envs.config import ACTION_NAMES, EnvConfig
-from ..errors import MissingInputError
 from ..export import (
     OBS_COLUMNS,
     label_observations,
@@ -33,12 +32,6 @@ from ..qlearning import QLearningConfig
 from ..qtable import load_qtable
 from ..worlds import load_split
 from .common import inline_progress, run_seeds, stage_main, with_seed
-
-
-def _read(path) -> pd.DataFrame:
-    if not path.is_file():
-        raise MissingInputError(path, "no samples")
-    return pd.read_parquet(path)
 
 
 def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, Any]:
