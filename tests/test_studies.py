@@ -330,3 +330,29 @@ def test_a_point_study_runs_with_its_file_and_makes_its_page(tmp_path):
     assert res["dimensions"] == {"quantization.sonar_edges.0": {
         "key": "quantization.sonar_edges.0", "rows": {"sonar_edge_1.0": 1.0}, "base": 0.75, "pure": True}}
     assert (tmp_path / "page" / "figures" / "dim_quantization.sonar_edges.0.png").is_file()
+
+
+def test_a_failed_trial_does_not_end_a_tuning_study():
+    """The sweeper's double tell of a NaN trial (hydra-optuna-sweeper 1.3 with Optuna 2.10) is
+    absorbed: the trial ends FAIL, the study goes on."""
+    import math
+
+    import optuna
+
+    from qann_pipeline.tuning import tolerate_failed_trials
+
+    study = optuna.create_study(direction="maximize", sampler=optuna.samplers.RandomSampler(seed=0))
+    raw = optuna.create_study(direction="maximize")
+    t = raw.ask()
+    with pytest.raises(ValueError):  # the plugin's first tell of a NaN: Optuna marks it FAIL and raises
+        raw.tell(t, [math.nan])
+    with pytest.raises(ValueError, match="Values were told"):  # its second tell: what ended the sweep
+        raw.tell(t, state=optuna.trial.TrialState.FAIL, values=[math.nan])
+    tolerate_failed_trials(study)
+    t = study.ask()
+    with pytest.raises(ValueError):
+        study.tell(t, [math.nan])
+    study.tell(t, state=optuna.trial.TrialState.FAIL, values=[math.nan])  # absorbed
+    t2 = study.ask()
+    study.tell(t2, [0.5])
+    assert [s.state.name for s in study.trials] == ["FAIL", "COMPLETE"] and study.best_value == 0.5

@@ -38,3 +38,28 @@ def warm_start_params(cfg) -> dict[str, Any]:
                 raise ConfigError(f"sweep.warm_start.{key}: {value!r} is not the config's own value {own!r} "
                                   "(the first trial must be the defaults)")
     return ws
+
+
+def tolerate_failed_trials(study) -> None:
+    """Let a failed trial (a job that returned NaN: its config or input was bad, or its learner
+    diverged) end as FAIL instead of ending the sweep. hydra-optuna-sweeper 1.3 tells Optuna the
+    NaN, Optuna marks the trial FAIL and raises, and the sweeper then tells it again, as FAIL but
+    with the values, which Optuna refuses ("Values were told ... TrialState.FAIL"): the whole study
+    stopped at its first failed trial. Patched on ``study`` (an instance attribute): a FAIL is told
+    without values, and not at all when the trial has already finished."""
+    import optuna
+
+    told = study.tell
+
+    def tell(trial, values=None, state=None, **kwargs):
+        if state == optuna.trial.TrialState.FAIL:
+            number = trial if isinstance(trial, int) else trial.number
+            done = [t for t in study.get_trials(deepcopy=False) if t.number == number and t.state.is_finished()]
+            if done:
+                return done[0]
+            values = None
+        if state is not None:
+            kwargs["state"] = state
+        return told(trial, values, **kwargs)
+
+    study.tell = tell

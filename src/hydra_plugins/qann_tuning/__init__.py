@@ -8,7 +8,7 @@ import logging
 
 from hydra_plugins.hydra_optuna_sweeper.optuna_sweeper import OptunaSweeper
 
-from qann_pipeline.tuning import warm_start_params
+from qann_pipeline.tuning import tolerate_failed_trials, warm_start_params
 
 log = logging.getLogger(__name__)
 
@@ -24,6 +24,7 @@ class WarmStartOptunaSweeper(OptunaSweeper):
 
         def create_study(*args, **kwargs):
             study = real(*args, **kwargs)
+            tolerate_failed_trials(study)  # a failed trial does not end the sweep
             if params and not study.trials:
                 study.enqueue_trial(dict(params))
                 log.info(f"Warm start: trial 0 runs the defaults {params}")
