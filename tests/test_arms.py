@@ -123,8 +123,12 @@ def test_arms_end_to_end_each_chain_and_the_report(tmp_path):
     for arm in cfg["arms"]:
         assert (tmp_path / f"data/arms/{arm}/qtable/seed_0/qtable.npz").is_file()
         assert (tmp_path / f"reports/arms/{arm}/metrics/retrain_ann.json").is_file()
-    # the two arms trained different networks: faithful's eq. (7) is the winner rule, beyond's LVQ1
-    f = json.loads((tmp_path / "reports/arms/faithful/metrics/train_ann.json").read_text())
+    # each arm trained under its own overlay: faithful's eq. (7) is the winner rule, beyond's LVQ1
+    from qann_pipeline.ann import load_model
+
+    rules = {arm: load_model(tmp_path / f"data/arms/{arm}/models/qann/seed_0/qann.pt")[1]["ann"]["output_rule"]
+             for arm in cfg["arms"]}
+    assert rules == {"faithful": "winner", "beyond": "lvq1"}
     assert not (tmp_path / "data/qtable").exists()
     ep = pd.read_csv(tmp_path / "reports/eval/episodes.csv")
     assert set(ep.loc[ep["method"] == "q_ann", "arm"]) == {"faithful", "beyond"}
@@ -143,4 +147,3 @@ def test_arms_end_to_end_each_chain_and_the_report(tmp_path):
     assert "Beyond the paper's rules:" in report.split("## Arm `beyond`")[1]  # beyond lists its departures
     assert (tmp_path / "reports/headline/faithful/q_ann_retrained.json").is_file()
     assert set(pd.read_csv(tmp_path / "reports/plots/learning_speed.csv")["arm"]) == {"faithful", "beyond"}
-    assert f["seeds"]["0"]

@@ -700,28 +700,24 @@ def figures(results: list[dict], curves: dict, names, out: Path) -> list[str]:
 
     # 3: near vs far accuracy, missed turns, validation success
     fig = Figure(figsize=(11, 3.2))
-    ax = fig.add_subplot(1, 3, 1)
     xs = np.arange(k)
-    ax.bar(xs - 0.2, [r["disk"]["near_far"]["near"]["accuracy"] for r in results], 0.4, label="near (front < edge)")
-    ax.bar(xs + 0.2, [r["disk"]["near_far"]["far"]["accuracy"] for r in results], 0.4, label="far")
-    ax.set_xticks(xs, [str(s) for s in seeds])
-    ax.set_xlabel("seed")
-    ax.set_title("copy accuracy on validation samples", fontsize=9)
-    ax.legend(fontsize=7)
-    ax = fig.add_subplot(1, 3, 2)
-    ax.bar(xs - 0.2, [r["disk"]["near_far"]["near"]["missed_turns"] for r in results], 0.4, label="near")
-    ax.bar(xs + 0.2, [r["disk"]["near_far"]["far"]["missed_turns"] for r in results], 0.4, label="far")
-    ax.set_xticks(xs, [str(s) for s in seeds])
-    ax.set_xlabel("seed")
-    ax.set_title("missed turns: teacher turns, copy goes forward", fontsize=9)
-    ax.legend(fontsize=7)
-    ax = fig.add_subplot(1, 3, 3)
-    ax.bar(xs - 0.2, [r["disk"]["closed_loop"]["success_rate"] for r in results], 0.4, label="copy")
-    ax.bar(xs + 0.2, [r["teacher"]["success_rate"] for r in results], 0.4, label="its Q-table")
-    ax.set_xticks(xs, [str(s) for s in seeds])
-    ax.set_xlabel("seed")
-    ax.set_title("success on the validation worlds", fontsize=9)
-    ax.legend(fontsize=7)
+    panels = (
+        ([r["disk"]["near_far"]["near"]["accuracy"] for r in results], "near (front < edge)",
+         [r["disk"]["near_far"]["far"]["accuracy"] for r in results], "far", "copy accuracy on validation samples"),
+        ([r["disk"]["near_far"]["near"]["missed_turns"] for r in results], "near",
+         [r["disk"]["near_far"]["far"]["missed_turns"] for r in results], "far",
+         "missed turns: teacher turns, copy goes forward"),
+        ([r["disk"]["closed_loop"]["success_rate"] for r in results], "copy",
+         [r["teacher"]["success_rate"] for r in results], "its Q-table", "success on the validation worlds"),
+    )
+    for i, (left, left_label, right, right_label, title) in enumerate(panels, start=1):
+        ax = fig.add_subplot(1, 3, i)
+        ax.bar(xs - 0.2, left, 0.4, label=left_label)
+        ax.bar(xs + 0.2, right, 0.4, label=right_label)
+        ax.set_xticks(xs, [str(s) for s in seeds])
+        ax.set_xlabel("seed")
+        ax.set_title(title, fontsize=9)
+        ax.legend(fontsize=7)
     save(fig, "near_far.png")
 
     # 4: on-policy: agreement along the copy's own trajectories, the action before each crash

@@ -389,12 +389,12 @@ def build_report(cfg, paths, n_trajectory_figures: int = 3) -> dict:
     if primary in arms:
         arms = [primary] + [a for a in arms if a != primary]
     traj = pd.read_csv(paths.trajectories)
-    speeds, sections, verdicts, heads, figs = [], {}, {}, {}, []
+    speeds, sections, verdicts, heads, figs, statuses = [], {}, {}, {}, [], {}
     for arm in arms:
         p = paths if arm is None else paths.arm(arm)
         metrics = {**shared, **{s: _read(p.metrics_file(s)) for s in ARM_STAGES}}
         ev = arm_summary(ev_all, arm)
-        status = _ann_only_status(metrics.get("ann_only") or {})
+        status = statuses[arm] = _ann_only_status(metrics.get("ann_only") or {})
         verdicts[arm] = claims(ev, ann_only_status=metrics["ann_only"] if status else None)
         tr = traj if arm is None or "arm" not in traj else traj[traj["arm"].isin([arm, "all"])]
         figures = paths.figures if arm is None else paths.figures / arm
@@ -405,7 +405,7 @@ def build_report(cfg, paths, n_trajectory_figures: int = 3) -> dict:
                                         status, departures(a_cfg), n_trajectory_figures)
         sections[arm] = lines
         figs += traj_figs
-        heads[arm] = headline(ev, {k: c for k, c in verdicts[arm].items()})
+        heads[arm] = headline(ev, verdicts[arm])
     seeds = ev_all.get("seeds", [])
     first = arm_summary(ev_all, primary)
     n_worlds = first["methods"][next(iter(first["methods"]))]["n_worlds"]
@@ -423,7 +423,7 @@ def build_report(cfg, paths, n_trajectory_figures: int = 3) -> dict:
                   f"comparator) on the same tasks; **`{primary}` is the primary arm**. The arms:", ""]
         lines += [f"- `{a}`{' (primary)' if a == primary else ''}: {ARM_ABOUT.get(a, 'a user-defined arm')}."
                   for a in arms]
-        lines += ["", _arms_table(arms, primary, ev_all, verdicts, paths), ""]
+        lines += ["", _arms_table(arms, primary, ev_all, verdicts, statuses), ""]
     lines += [*context_lines(first), "",
               f"Rule: a claim {RULE}. {len(seeds)} training seeds ({', '.join(map(str, seeds))}) x {n_worlds} test "
               "worlds; every selection (kept table, early stopping, checkpoints, kept weights) was made on the "
@@ -470,7 +470,7 @@ def build_report(cfg, paths, n_trajectory_figures: int = 3) -> dict:
     return out
 
 
-def _arms_table(arms, primary, ev_all, verdicts, paths) -> str:
+def _arms_table(arms, primary, ev_all, verdicts, statuses) -> str:
     """One row per arm: its claims' verdicts, the ANN-only status, the three Q-ANN-family methods' success."""
     from .evaluation import arm_summary
 
@@ -479,7 +479,7 @@ def _arms_table(arms, primary, ev_all, verdicts, paths) -> str:
     for a in arms:
         ev = arm_summary(ev_all, a)
         m = ev["methods"]
-        st = _ann_only_status(_read(paths.arm(a).metrics_file("ann_only"))) or "n/a"
+        st = statuses[a] or "n/a"
         v = verdicts[a]
         cell = lambda k: _fmt(m[k]["success_rate"], True) if k in m else "n/a"  # noqa: E731
         lines.append(f"| `{a}`{' (primary)' if a == primary else ''} | {v['C1']['verdict']} | {v['C2']['verdict']} | "
