@@ -1,6 +1,6 @@
 """Statistics over training seeds (DESIGN.md section 5, "Seeds"): the mean over seeds of the
-per-seed figure, with a stratified two-level bootstrap (seeds, then worlds within each drawn seed),
-against references; the pairing by (seed, world, task)."""
+per-seed figure, with a crossed bootstrap (seeds drawn, one world resample shared by every drawn
+seed), against references and the variance it must carry; the pairing by (seed, world, task)."""
 
 import numpy as np
 import pandas as pd
@@ -9,6 +9,9 @@ from scipy import stats
 
 from qann_pipeline.metrics import (
     bootstrap_mean,
+    bootstrap_se,
+    holm_levels,
+    level_key,
     method_metrics,
     method_metrics_over_seeds,
     paired_over_seeds,
@@ -26,85 +29,44 @@ def frame(seeds, worlds) -> pd.DataFrame:
     return pd.DataFrame({"seed": np.asarray(seeds), "world": np.asarray(worlds)})
 
 
-def two_level_reference(seeds, worlds, values, weights, n_boot, rng, wrong=None):
-    """By hand, one replicate at a time: draw the seeds with replacement; each drawn seed (each
-    copy independently) resamples its own worlds with replacement; the replicate is the mean over
-    drawn seeds of their weighted means, a seed of zero resampled weight left out. ``wrong`` gives a
-    wrong variant, for the tests to tell apart: "share_resample" (a seed drawn twice reuses one
-    world resample) or "empty_as_zero" (a seed of zero resampled weight counts as 0)."""
+def crossed_by_hand(seeds, worlds, values, weights, n_boot, seed):
+    """One replicate at a time, from the draws the docstring names (``default_rng(seed)``: the
+    world indices (n_boot, n_worlds) over the union of worlds, then the seed indices (n_boot,
+    n_seeds)): each drawn seed's ratio over its rows on the drawn worlds, concatenated with
+    multiplicity (a world drawn twice brings its rows twice; a seed drawn twice is scored on the
+    same worlds), a seed of zero resampled weight left out, a replicate with none left dropped.
+    Returns the replicates of the crossed, seeds-only (all worlds) and worlds-only (every seed
+    once) bootstraps, and crossed - seeds-only - worlds-only where all three are defined."""
     values = np.where(weights > 0, values, 0.0)
-    names = np.unique(seeds)
-    groups = {s: [np.flatnonzero((seeds == s) & (worlds == w)) for w in np.unique(worlds[seeds == s])]
-              for s in names}
-    out = []
-    for _ in range(n_boot):
-        ratios, cache = [], {}
-        for s in names[rng.integers(0, len(names), len(names))]:
-            g = groups[s]
-            if wrong == "share_resample" and s in cache:
-                idx = cache[s]
-            else:
-                idx = np.concatenate([g[k] for k in rng.integers(0, len(g), len(g))])
-                cache[s] = idx
-            if weights[idx].sum() > 0:
-                ratios.append((weights[idx] * values[idx]).sum() / weights[idx].sum())
-            elif wrong == "empty_as_zero":
-                ratios.append(0.0)
-        if ratios:
-            out.append(np.mean(ratios))
-    out = np.array(out)
-    return np.percentile(out, [2.5, 97.5]), out.std()
+    names, world_names = np.unique(seeds), np.unique(worlds)
+    rng = np.random.default_rng(seed)
+    picks = rng.integers(0, len(world_names), (n_boot, len(world_names)))
+    drawn = rng.integers(0, len(names), (n_boot, len(names)))
+    rows = {(s, w): np.flatnonzero((seeds == s) & (worlds == w)) for s in names for w in world_names}
+
+    def ratio(s, ws):
+        idx = np.concatenate([rows[(s, w)] for w in ws])
+        return (weights[idx] * values[idx]).sum() / weights[idx].sum() if weights[idx].sum() > 0 else None
+
+    def mean(rs):
+        rs = [r for r in rs if r is not None]
+        return float(np.mean(rs)) if rs else None
+
+    out = ([], [], [], [])
+    for b in range(n_boot):
+        ws = world_names[picks[b]]
+        three = (mean([ratio(s, ws) for s in names[drawn[b]]]), mean([ratio(s, world_names) for s in names[drawn[b]]]),
+                 mean([ratio(s, ws) for s in names]))
+        for xs, x in zip(out, three):
+            if x is not None:
+                xs.append(x)
+        if None not in three:
+            out[3].append(three[0] - three[1] - three[2])
+    return [np.array(xs) for xs in out]
 
 
-def test_constant_worlds_reduce_to_the_percentile_bootstrap_over_seeds():
-    """Every world of seed s holds v_s: the world level adds nothing, and the interval is the
-    plain percentile bootstrap of the mean of the v_s. Half the seeds ran on 1 of the 20 worlds
-    only: a seed resamples its own worlds (resampling all 20 would often leave it empty)."""
-    v = np.random.default_rng(4).normal(0.6, 0.15, 12)
-    rng = np.random.default_rng(6)
-    names = [f"w{k:02d}" for k in range(20)]
-    seeds, worlds = [], []
-    for s in range(12):
-        for w in rng.choice(names, 1 if s % 2 else 20, replace=False):
-            seeds += [s, s]  # two tasks per world
-            worlds += [w, w]
-    seeds, worlds = np.array(seeds), np.array(worlds)
-    n = 50_000
-    ours = seed_world_bootstrap(frame(seeds, worlds), v[seeds], n_boot=n, seed=0)
-    ref = stats.bootstrap((v,), np.mean, n_resamples=n, method="percentile", confidence_level=0.95,
-                          random_state=np.random.default_rng(100))
-    assert ours["value"] == pytest.approx(v.mean(), rel=1e-12)
-    assert ours["per_seed"] == {s: pytest.approx(v[s]) for s in range(12)}
-    assert ours["n_seeds"] == 12 and ours["n_worlds"] == 20
-    tol = 0.07 * ref.standard_error  # about 4 sigma of the Monte-Carlo difference (see test_verdicts_and_stats)
-    assert ours["ci95"][0] == pytest.approx(ref.confidence_interval.low, abs=tol)
-    assert ours["ci95"][1] == pytest.approx(ref.confidence_interval.high, abs=tol)
-
-
-@pytest.mark.parametrize("weighted", [False, True])
-def test_one_seed_is_the_world_bootstrap(weighted):
-    rng = np.random.default_rng(5)
-    n_rows = rng.integers(1, 6, 25)
-    worlds = np.repeat([f"w{k:02d}" for k in range(25)], n_rows)
-    values = np.repeat(rng.normal(0, 2.0, 25), n_rows) + rng.normal(0, 0.3, len(worlds))
-    weights = (rng.random(len(worlds)) < 0.6).astype(float) if weighted else None
-    if weighted:
-        values = np.where(weights > 0, values, np.nan)  # failed episodes may hold NaN
-    df = frame(np.full(len(worlds), -1), worlds)
-    n = 20_000
-    ours = seed_world_bootstrap(df, values, weights=weights, n_boot=n, seed=0)
-    ref = bootstrap_mean(df, values, weights=weights, n_boot=n, seed=123)
-    assert ours["value"] == pytest.approx(ref["value"], rel=1e-12)
-    assert ours["per_seed"] == {-1: pytest.approx(ref["value"], rel=1e-12)} and ours["n_seeds"] == 1
-    sd = (ref["ci95"][1] - ref["ci95"][0]) / 3.92
-    tol = 0.12 * sd  # about 4 sigma of the Monte-Carlo difference of two 2.5 % quantiles at 20,000
-    assert ours["ci95"][0] == pytest.approx(ref["ci95"][0], abs=tol)
-    assert ours["ci95"][1] == pytest.approx(ref["ci95"][1], abs=tol)
-
-
-def design_duplicates(rng):
-    """4 seeds on 6-12 of 12 worlds, a strong world effect shared by the seeds (the world level
-    dominates, so a seed drawn twice must bring two independent world resamples), sparse weights on
+def design_unequal(rng):
+    """4 seeds on 6-12 of 12 worlds, 1-3 tasks per world, a strong world effect, sparse weights on
     seed 3."""
     effect = {f"w{k:02d}": e for k, e in enumerate(rng.normal(0, 2.0, 12))}
     seeds, worlds = [], []
@@ -116,12 +78,12 @@ def design_duplicates(rng):
     seeds, worlds = np.array(seeds), np.array(worlds)
     values = np.array([effect[w] for w in worlds]) + rng.normal(0, 0.3, len(worlds))
     weights = (rng.random(len(worlds)) < np.where(seeds == 3, 0.15, 0.8)).astype(float)
-    return seeds, worlds, values, weights, "share_resample"
+    return seeds, worlds, values, weights
 
 
-def design_empty(rng):
-    """5 seeds on 3-16 of 16 worlds, values around 3, and seed 4 with a single weighted row: a
-    third of its resamples have zero weight, and leaving it out is not counting it as 0."""
+def design_single_row(rng):
+    """5 seeds on 3-16 of 16 worlds, and seed 4 with a single weighted row: about a third of the
+    world resamples leave it no weight, and it is then left out, not counted as 0."""
     effect = {f"w{k:02d}": e for k, e in enumerate(rng.normal(3.0, 2.0, 16))}
     seeds, worlds = [], []
     for s, n_w in zip(range(5), (16, 11, 16, 3, 8)):
@@ -135,26 +97,148 @@ def design_empty(rng):
     rows4 = np.flatnonzero(seeds == 4)
     weights[rows4] = 0.0
     weights[rows4[0]] = 1.0
-    return seeds, worlds, values, weights, "empty_as_zero"
+    return seeds, worlds, values, weights
 
 
-@pytest.mark.parametrize("design", [design_duplicates, design_empty])
-def test_interval_matches_the_two_level_bootstrap_by_hand(design):
-    """Seeds with different world sets and numbers of rows, weights with zeros (NaN values there):
-    the interval is the hand-written two-level bootstrap's, and not a wrong variant's."""
-    seeds, worlds, values, weights, wrong = design(np.random.default_rng(7))
+def design_disjoint(rng):
+    """2 seeds on the same 4 worlds, each weighted on one world only (seed 0 on w0, seed 1 on
+    w1): many replicates hold no defined seed and are dropped."""
+    seeds = np.repeat([0, 1], 8)
+    worlds = np.tile(np.repeat(["w0", "w1", "w2", "w3"], 2), 2)
+    values = rng.normal(0, 1, 16)
+    weights = (((seeds == 0) & (worlds == "w0")) | ((seeds == 1) & (worlds == "w1"))).astype(float)
+    return seeds, worlds, values, weights
+
+
+@pytest.mark.parametrize("design", [design_unequal, design_single_row, design_disjoint])
+def test_replicates_are_the_crossed_bootstrap_by_hand(design):
+    """Seeds on different world sets, weights with zeros (NaN values there), seeds whose resampled
+    weight is often 0: the interval, the Holm-level intervals and the four standard errors are the
+    hand-written crossed bootstrap's on the same draws (so not the nested one, where each drawn seed
+    resamples its own worlds, nor one counting an undefined seed as 0)."""
+    seeds, worlds, values, weights = design(np.random.default_rng(7))
     values = np.where(weights > 0, values, np.nan)
-    n = 8000
-    ours = seed_world_bootstrap(frame(seeds, worlds), values, weights=weights, n_boot=n, seed=0)
+    n = 300
+    ours = seed_world_bootstrap(frame(seeds, worlds), values, weights=weights, n_boot=n, seed=3, levels=holm_levels())
     names = np.unique(seeds)
     per = [np.average(np.nan_to_num(values[seeds == s]), weights=weights[seeds == s]) for s in names]
     assert ours["value"] == pytest.approx(np.mean(per), rel=1e-12)
     assert ours["n_seeds"] == len(names) and ours["n_worlds"] == len(np.unique(worlds))
-    (lo, hi), sd = two_level_reference(seeds, worlds, values, weights, n, np.random.default_rng(11))
-    tol = 0.17 * sd  # about 4 sigma of the Monte-Carlo difference at 8,000 resamples
-    assert ours["ci95"][0] == pytest.approx(lo, abs=tol) and ours["ci95"][1] == pytest.approx(hi, abs=tol)
-    (wlo, whi), _ = two_level_reference(seeds, worlds, values, weights, n, np.random.default_rng(11), wrong=wrong)
-    assert abs(wlo - lo) > 2 * tol or abs(whi - hi) > 2 * tol  # the test tells the two apart
+    crossed, seeds_only, worlds_only, interaction = crossed_by_hand(seeds, worlds, values, weights, n, 3)
+    if design is design_disjoint:
+        assert 0.2 * n < len(crossed) < 0.9 * n  # replicates with no defined seed were dropped
+    assert ours["ci95"] == pytest.approx(list(np.percentile(crossed, [2.5, 97.5])), rel=1e-9)
+    for lv in holm_levels():
+        a = 100 * (1 - lv) / 2
+        assert ours["ci_levels"][level_key(lv)] == pytest.approx(list(np.percentile(crossed, [a, 100 - a])), rel=1e-9)
+    assert ours["boot_se"] == pytest.approx(crossed.std(ddof=1), rel=1e-9)
+    assert ours["boot_se_seeds"] == pytest.approx(seeds_only.std(ddof=1), rel=1e-9)
+    assert ours["boot_se_worlds"] == pytest.approx(worlds_only.std(ddof=1), rel=1e-9)
+    assert ours["boot_se_interaction"] == pytest.approx(interaction.std(ddof=1), rel=1e-9)
+
+
+@pytest.mark.parametrize("weighted", [False, True])
+def test_one_seed_is_the_world_bootstrap(weighted):
+    """One seed: the same world draws as bootstrap_mean at the same seed, so the same interval;
+    the seeds-only bootstrap has no spread and the worlds-only one is the crossed one."""
+    rng = np.random.default_rng(5)
+    n_rows = rng.integers(1, 6, 25)
+    worlds = np.repeat([f"w{k:02d}" for k in range(25)], n_rows)
+    values = np.repeat(rng.normal(0, 2.0, 25), n_rows) + rng.normal(0, 0.3, len(worlds))
+    weights = (rng.random(len(worlds)) < 0.6).astype(float) if weighted else None
+    if weighted:
+        values = np.where(weights > 0, values, np.nan)  # failed episodes may hold NaN
+    df = frame(np.full(len(worlds), -1), worlds)
+    ours = seed_world_bootstrap(df, values, weights=weights, n_boot=2000, seed=4)
+    ref = bootstrap_mean(df, values, weights=weights, n_boot=2000, seed=4)
+    assert ours["value"] == pytest.approx(ref["value"], rel=1e-12)
+    assert ours["per_seed"] == {-1: pytest.approx(ref["value"], rel=1e-12)} and ours["n_seeds"] == 1
+    assert ours["ci95"] == pytest.approx(ref["ci95"], rel=1e-9)
+    assert ours["boot_se_seeds"] < 1e-12 and ours["boot_se_worlds"] == pytest.approx(ours["boot_se"], rel=1e-12)
+
+
+def balanced(rng, S, W, T, sd_seed, sd_world, sd_task):
+    """S seeds on the same W worlds, T tasks per seed and world: value = seed effect + world
+    effect + task noise."""
+    seeds = np.repeat(np.arange(S), W * T)
+    worlds = np.tile(np.repeat(np.arange(W), T), S)
+    v = (rng.normal(0, sd_seed, S)[seeds] + rng.normal(0, sd_world, W)[worlds]
+         + rng.normal(0, sd_task, len(seeds)))
+    return frame(seeds, worlds), v
+
+
+def test_the_bootstrap_variance_splits_into_the_seed_world_and_interaction_shares():
+    """Balanced design: with d the (S, W) cell means, alpha, beta, gamma its row, column and
+    interaction effects, the crossed bootstrap's variance is exactly sum alpha^2 / S^2 +
+    sum beta^2 / W^2 + sum gamma^2 / (S W)^2, the seeds-only one the first term and the
+    worlds-only one the second, the interaction one the third (up to the Monte-Carlo error of
+    20,000 replicates)."""
+    S, W, T = 6, 30, 3
+    df, v = balanced(np.random.default_rng(11), S, W, T, 0.2, 0.3, 0.5)
+    d = v.reshape(S, W, T).mean(axis=2)
+    alpha, beta = d.mean(axis=1) - d.mean(), d.mean(axis=0) - d.mean()
+    gamma = d - d.mean(axis=1)[:, None] - d.mean(axis=0)[None, :] + d.mean()
+    a, b, g = (alpha ** 2).sum() / S ** 2, (beta ** 2).sum() / W ** 2, (gamma ** 2).sum() / (S * W) ** 2
+    r = seed_world_bootstrap(df, v, n_boot=20_000, seed=0)
+    tol = 0.06  # 4 sigma of a variance estimated from 20,000 replicates, and some
+    assert r["boot_se"] ** 2 == pytest.approx(a + b + g, rel=tol)
+    assert r["boot_se_seeds"] ** 2 == pytest.approx(a, rel=tol)
+    assert r["boot_se_worlds"] ** 2 == pytest.approx(b, rel=tol)
+    assert r["boot_se_interaction"] ** 2 == pytest.approx(g, rel=tol)
+
+
+def nested_se(df, v, S, W, T, n_boot, rng):
+    """The old scheme on a balanced design: seeds drawn, then each drawn seed resampling its own
+    worlds independently."""
+    d = v.reshape(S, W, T).mean(axis=2)
+    drawn = rng.integers(0, S, (n_boot, S))
+    picks = rng.integers(0, W, (n_boot, S, W))
+    return d[drawn[..., None], picks].mean(axis=(1, 2)).std(ddof=1)
+
+
+def test_many_seeds_on_shared_worlds_keep_the_worlds_share():
+    """50 seeds on the same 40 worlds with a large world effect: over 20 simulated data sets the
+    crossed bootstrap's variance is the sampling variance var_seed / S + var_world / W +
+    var_resid / (S W) (less the (S - 1) / S, (W - 1) / W of resampling) and its two parts are the
+    seed and world shares, while the nested scheme would report a fifth of it."""
+    S, W, T = 50, 40, 2
+    sd_seed, sd_world, sd_task = 0.1, 0.2, 0.1
+    vs, vw, ve = sd_seed ** 2, sd_world ** 2, sd_task ** 2 / T  # ve: of a cell mean
+    rng = np.random.default_rng(2)
+    boot, seeds_only, worlds_only, nested = [], [], [], []
+    for k in range(20):
+        df, v = balanced(rng, S, W, T, sd_seed, sd_world, sd_task)
+        r = seed_world_bootstrap(df, v, n_boot=600, seed=k)
+        boot.append(r["boot_se"] ** 2)
+        seeds_only.append(r["boot_se_seeds"] ** 2)
+        worlds_only.append(r["boot_se_worlds"] ** 2)
+        nested.append(nested_se(df, v, S, W, T, 300, rng) ** 2)
+    truth = vs / S + vw / W + ve / (S * W)
+    assert np.mean(boot) == pytest.approx(truth, rel=0.15)
+    assert np.mean(boot) == pytest.approx(bootstrap_se({"var_seed": vs, "var_world": vw, "var_resid": ve}, S, W) ** 2,
+                                          rel=0.15)
+    assert np.mean(seeds_only) == pytest.approx((S - 1) / S * (vs + ve / W) / S, rel=0.2)
+    assert np.mean(worlds_only) == pytest.approx((W - 1) / W * (vw + ve / S) / W, rel=0.2)
+    assert np.mean(nested) < 0.3 * truth  # the old scheme averaged the worlds' share away over seeds
+
+
+def test_constant_worlds_reduce_to_the_percentile_bootstrap_over_seeds():
+    """Every world of seed s holds v_s: the world resample changes no seed's figure, and the
+    interval is the plain percentile bootstrap of the mean of the v_s."""
+    v = np.random.default_rng(4).normal(0.6, 0.15, 12)
+    seeds = np.repeat(np.arange(12), 40)
+    worlds = np.tile(np.repeat([f"w{k:02d}" for k in range(20)], 2), 12)  # two tasks per world
+    n = 50_000
+    ours = seed_world_bootstrap(frame(seeds, worlds), v[seeds], n_boot=n, seed=0)
+    ref = stats.bootstrap((v,), np.mean, n_resamples=n, method="percentile", confidence_level=0.95,
+                          random_state=np.random.default_rng(100))
+    assert ours["value"] == pytest.approx(v.mean(), rel=1e-12)
+    assert ours["per_seed"] == {s: pytest.approx(v[s]) for s in range(12)}
+    assert ours["n_seeds"] == 12 and ours["n_worlds"] == 20
+    tol = 0.07 * ref.standard_error  # about 4 sigma of the Monte-Carlo difference (see test_verdicts_and_stats)
+    assert ours["ci95"][0] == pytest.approx(ref.confidence_interval.low, abs=tol)
+    assert ours["ci95"][1] == pytest.approx(ref.confidence_interval.high, abs=tol)
+    assert ours["boot_se_worlds"] < 1e-12 and ours["boot_se_seeds"] == pytest.approx(ours["boot_se"], rel=1e-9)
 
 
 def test_stratified_interval_is_wider_than_pooling_all_rows():
@@ -189,9 +273,15 @@ def test_value_is_the_mean_of_per_seed_values():
     assert r["per_seed"] == {0: pytest.approx(3.0), 1: pytest.approx(1.5), 2: None}
     assert r["value"] == pytest.approx((3.0 + 1.5) / 2)
     assert r["ci95"][0] is not None and np.isfinite(r["ci95"]).all()
-    # No weight anywhere: no value, no interval (as bootstrap_mean).
-    r = seed_world_bootstrap(df, np.zeros(7), weights=np.zeros(7), n_boot=100)
+    assert all(np.isfinite(r[k]) for k in ("boot_se", "boot_se_seeds", "boot_se_worlds", "boot_se_interaction"))
+    # No weight anywhere: no value, no interval, no standard errors (as bootstrap_mean).
+    r = seed_world_bootstrap(df, np.zeros(7), weights=np.zeros(7), n_boot=100, levels=(0.95, 0.975))
     assert r["value"] is None and r["ci95"] == [None, None] and r["per_seed"] == {0: None, 1: None, 2: None}
+    assert all(r[k] is None for k in ("boot_se", "boot_se_seeds", "boot_se_worlds", "boot_se_interaction"))
+    assert r["ci_levels"] == {level_key(0.95): [None, None], level_key(0.975): [None, None]}
+    # One replicate defined: no spread to report.
+    r = seed_world_bootstrap(frame([0], ["w0"]), [1.0], n_boot=1)
+    assert r["ci95"] == [1.0, 1.0] and r["boot_se"] is None and r["boot_se_worlds"] is None
 
 
 def test_seeded():
@@ -201,7 +291,8 @@ def test_seeded():
     values = rng.normal(0, 1, 120) + seeds
     df = frame(seeds, worlds)
     assert seed_world_bootstrap(df, values, n_boot=1000, seed=5) == seed_world_bootstrap(df, values, n_boot=1000, seed=5)
-    assert seed_world_bootstrap(df, values, n_boot=1000, seed=5) != seed_world_bootstrap(df, values, n_boot=1000, seed=6)
+    a, b = seed_world_bootstrap(df, values, n_boot=1000, seed=5), seed_world_bootstrap(df, values, n_boot=1000, seed=6)
+    assert all(a[k] != b[k] for k in ("ci95", "boot_se", "boot_se_seeds", "boot_se_worlds"))
 
 
 def seeded_episodes(n_seeds=3, n_worlds=8, n_tasks=3, seed=0, method="m"):

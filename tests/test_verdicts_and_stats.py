@@ -79,8 +79,8 @@ def test_a_null_effect_on_many_seeds_reads_no_effect_and_a_small_one_is_not_show
         ep = seeded_episodes(0.0, 1.0, seeds=seeds, n_worlds=n_worlds, n_tasks=5, seed=3)
         if not same:
             ev = summarize(ep, EvaluateConfig(bootstrap_samples=500))
-            ev["seeds"] = list(seeds)
-            return claims(ev)
+            ev["seeds"], ev["worlds"] = list(seeds), n_worlds
+            return ev
         # pair the Q-ANN with Q-only task by task: the same outcome, so the difference is exactly 0
         q = ep[ep["method"] == "q_only"].set_index(["seed", "world", "task"])["success"]
         main = ep["method"] == "q_ann_retrained"
@@ -93,12 +93,21 @@ def test_a_null_effect_on_many_seeds_reads_no_effect_and_a_small_one_is_not_show
     prim = [t for t in c1["tests"] if t["role"] == "primary"]
     assert len(prim) == 1 and prim[0]["verdict"] == "no effect" and prim[0]["ci"] == [0.0, 0.0]
     assert c1["verdict"] == "no effect" and c1["seeds_needed"] is None  # the Q-only half decides C1
-    # independent coin flips (sd of a task's difference ~0.7) on 3 seeds x 20 worlds: not shown
-    c1 = run((0, 1, 2), 20, same=False)["C1"]
+    # independent coin flips (sd of a task's difference ~0.7) on 3 seeds x 20 worlds: not shown; a
+    # pilot that found no between-world variance leaves the seeds to decide it
+    from qann_pipeline.claims import PILOT_FIGURES
+
+    pilot = {"figures": {key: {"var_world": 0.0} for key, *_ in PILOT_FIGURES}}
+    ev = run((0, 1, 2), 20, same=False)
+    c1 = claims(ev, pilot=pilot)["C1"]
     prim = [t for t in c1["tests"] if t["role"] == "primary"][0]
     assert prim["verdict"] == "not shown" and c1["verdict"] == "not shown"
     assert isinstance(prim["seeds_needed"], int) and prim["seeds_needed"] > 3
     assert c1["seeds_needed"] >= prim["seeds_needed"]
+    # without a pilot the floor is the run's own estimate (20 worlds pin it poorly): a count or
+    # the worlds it would take
+    for t in claims(ev)["C1"]["tests"]:
+        assert isinstance(t["seeds_needed"], int) or "worlds" in t["why_no_seeds"]
     assert {t["role"] for t in c1["tests"]} == {"primary", "secondary"}
     assert all(t["level"] > 0.95 for t in c1["tests"] if t["role"] == "secondary")  # Holm: none decided
 
@@ -141,8 +150,8 @@ def test_holm_step_down_judges_each_figure_at_its_adjusted_level():
     assert [x["verdict"] for x in (d, e)] == ["not shown", "not shown"] and d["level"] == 0.975
 
 
-def test_the_power_of_a_decision_matches_a_simulation_and_seeds_needed_is_the_fewest():
-    from qann_pipeline.metrics import decision_power, seeds_needed
+def test_the_power_of_a_decision_matches_a_simulation():
+    from qann_pipeline.metrics import decision_power
 
     delta, se = 0.03, 0.009
     rng = np.random.default_rng(0)
@@ -154,15 +163,9 @@ def test_the_power_of_a_decision_matches_a_simulation_and_seeds_needed_is_the_fe
         worst = min(worst, decided.mean())
     assert abs(decision_power(se, delta) - worst) < 0.01
     assert decision_power(delta / 4, delta) == 1.0  # half-width < delta / 2: every outcome decides
-    var = 0.2 ** 2
-    n = seeds_needed(var, delta)
-    assert decision_power((var / n) ** 0.5, delta) >= 0.8 > decision_power((var / (n - 1)) ** 0.5, delta)
-    assert seeds_needed(0.0, delta) == 2 and seeds_needed(var, delta, level=0.99) > n
-    with pytest.raises(ValueError, match="per_seed_var"):
-        seeds_needed(float("nan"), delta)
 
 
-def test_variance_components_recover_a_simulated_design_and_predict_the_bootstrap():
+def test_variance_components_recover_a_simulated_design_and_predict_the_crossed_bootstrap():
     from qann_pipeline.metrics import bootstrap_se, seed_world_bootstrap, variance_components
 
     rng = np.random.default_rng(1)
@@ -177,7 +180,7 @@ def test_variance_components_recover_a_simulated_design_and_predict_the_bootstra
     assert 0.5 * 0.0225 < c["var_world"] < 1.6 * 0.0225
     assert 0.8 * 0.16 / T < c["var_resid"] < 1.2 * 0.16 / T  # cell means over T tasks
     boot = seed_world_bootstrap(df, df["value"].to_numpy(), n_boot=1000, seed=0)
-    assert abs(bootstrap_se(c, S, W) / boot["boot_se"] - 1) < 0.2
+    assert abs(bootstrap_se(c, S, W) / boot["boot_se"] - 1) < 0.1  # the nested scheme's formula: 35 % below
     with pytest.raises(ValueError, match="2 seeds"):
         variance_components(df[df["seed"] == 0], df[df["seed"] == 0]["value"].to_numpy())
 
@@ -410,3 +413,60 @@ def test_a_success_difference_at_the_floor_is_not_judged():
     assert "2 % success" in c1["tests"][1]["not_judged"]  # SPL at a success floor is a floor too
     assert c1["halves"]["q_only"] == "not shown"  # not "no effect": both fail
     assert c1["tests"][2]["not_judged"] is None  # vs ANN-only at 30 %: no floor
+
+
+def test_the_run_shares_recover_the_per_seed_variance_and_the_world_floor():
+    """5 seeds on the same 100 worlds, the residual share var_resid / (S W) as large as the
+    worlds' var_world / W: over 20 simulated runs, claims.shares gives var_seed + var_resid / W per
+    seed and var_world / W as the floor, where W / (W - 1) boot_se_worlds^2 alone would double it."""
+    from qann_pipeline.claims import shares
+    from qann_pipeline.metrics import seed_world_bootstrap
+
+    S, W, T = 5, 100, 4
+    vs, vw, ve = 0.03, 0.01, 0.05  # ve: of a cell mean
+    seeds, worlds = np.repeat(np.arange(S), W * T), np.tile(np.repeat(np.arange(W), T), S)
+    df = pd.DataFrame({"seed": seeds, "world": worlds})
+    rng = np.random.default_rng(4)
+    per, floor, raw = [], [], []
+    for k in range(20):
+        v = (rng.normal(0, vs ** 0.5, S)[seeds] + rng.normal(0, vw ** 0.5, W)[worlds]
+             + rng.normal(0, (ve * T) ** 0.5, len(seeds)))
+        r = seed_world_bootstrap(df, v, n_boot=1000, seed=k)
+        p, fl = shares(r)
+        per.append(p)
+        floor.append(fl)
+        raw.append(W / (W - 1) * r["boot_se_worlds"] ** 2)
+    assert np.mean(floor) == pytest.approx(vw / W, rel=0.25)
+    assert np.mean(raw) == pytest.approx(vw / W + ve / (S * W), rel=0.25)
+    assert np.mean(per) == pytest.approx(vs + ve / W, rel=0.4)  # 4 degrees of freedom per run
+
+
+def test_seeds_needed_take_the_world_floor_from_the_pilot_or_else_from_the_run():
+    """claims._need: the per-seed part from boot_se_seeds; the floor from the pilot where it sized
+    the figure, else from the run's boot_se_worlds less its interaction share; a floor above the
+    target: no number of seeds, and the worlds it would take."""
+    import math
+
+    from qann_pipeline.claims import PILOT_FIGURES, _need, max_se, plan, shares
+
+    S, W = 5, 100
+    f = {"claim": "C2", "figure": "path_length_ratio", "half": "", "delta": 0.05, "level": 0.975, "n_seeds": S,
+         "n_worlds": W, "boot_se": 0.016, "boot_se_seeds": 0.012, "boot_se_worlds": 0.01, "boot_se_interaction": 0.003}
+    per, floor = shares(f)
+    assert per == pytest.approx(S * S / (S - 1) * 0.012 ** 2)
+    assert floor == pytest.approx(W / (W - 1) * 0.01 ** 2 - S * W / ((S - 1) * (W - 1)) * 0.003 ** 2)
+    s, why = _need(f)  # no pilot: the run's own floor, not 0
+    assert s == plan(per, floor, 0.05, 0.975) and why is None and s > plan(per, 0.0, 0.05, 0.975)
+    assert _need({**f, "boot_se_interaction": None})[0] == plan(per, W / (W - 1) * 0.01 ** 2, 0.05, 0.975)
+    # the worlds' share alone above the target: more worlds, not more seeds
+    big = {**f, "boot_se_worlds": 0.02}
+    target = max_se(0.05, 0.975) ** 2
+    s, why = _need(big, n_worlds=W)
+    assert s is None and f"at least {math.ceil(shares(big)[1] * W / target)} worlds" in why
+    # a figure the pilot sized: the pilot's var_world over the run's worlds, whatever the run's floor
+    c1 = {**big, "claim": "C1", "figure": "success_rate_diff", "half": "q_only", "delta": 0.03, "level": 0.95}
+    pilot = {"figures": {PILOT_FIGURES[0][0]: {"var_world": 0.002}}}
+    assert _need(c1, pilot, W)[0] == plan(per, 0.002 / W, 0.03, 0.95)
+    # metrics written before the crossed bootstrap: say so rather than guess
+    assert "rerun the evaluate stage" in _need({**f, "has_shares": False})[1]
+    assert _need({**f, "n_seeds": 1}) == (None, "no estimate from this run")

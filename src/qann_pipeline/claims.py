@@ -1,7 +1,8 @@
 """The paper's claims (DESIGN.md section 5), each with a verdict computed from the evaluation.
 
-Rule (four verdicts): each paired figure a claim rests on gets an interval from the two-level
-bootstrap over training seeds and test worlds, paired by task, and reads
+Rule (four verdicts): each paired figure a claim rests on gets an interval from the crossed
+bootstrap over training seeds and test worlds (:func:`qann_pipeline.metrics.seed_world_bootstrap`),
+paired by task, and reads
 
 - **no effect** when the whole interval lies inside the equivalence band line +- delta (:data:`DELTA`,
   fixed before any result was read: 3 success points and 0.03 SPL on paired differences, 5 % on the
@@ -11,8 +12,8 @@ bootstrap over training seeds and test worlds, paired by task, and reads
 
 A claim **does not hold** when one of its figures does not; else reads **no effect** when one of
 them does (it is not better there, and worse nowhere); else **holds** when all hold; else is **not
-shown**, and then prints the seeds a decision would need (:func:`qann_pipeline.metrics.seeds_needed`,
-80 % power in the worst case over the true difference).
+shown**, and then prints the seeds a decision would need (:func:`plan`, 80 % power in the worst case
+over the true difference, from the bootstrap's seed and world shares: :func:`_need`).
 
 Levels. The primary comparison (:data:`PRIMARY`: C1's success rate against Q-learning only, in the
 primary arm) is tested at 95 %. The primary arm's other figures form one secondary family, tested
@@ -39,6 +40,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 
+import functools
 import math
 
 from .methods import BASELINE, MAIN, label
@@ -67,7 +69,7 @@ RULE = ("a figure reads no effect when its whole interval lies inside the band +
         "the other, not shown otherwise; a claim does not hold if one figure does not, else no effect if one figure "
         "shows none, else holds if all hold, else not shown. The primary comparison (C1's success vs Q-learning "
         "only, primary arm) at 95 %; the primary arm's other figures by Holm's step-down at family-wise 5 %; the "
-        "other arms exploratory (95 %, uncorrected). Intervals from a two-level bootstrap over training seeds and "
+        "other arms exploratory (95 %, uncorrected). Intervals from a crossed bootstrap over training seeds and "
         "test worlds, paired by task; a claim not shown gives the seeds that would decide it at 80 % power")
 UNTESTABLE = "untestable"  # the verdict of a half of C1 whose comparator learned nothing
 ANN_ONLY_STATUSES = ("learned", "degenerate")
@@ -215,6 +217,7 @@ def _thin(f: dict) -> str | None:
     return None
 
 
+@functools.lru_cache(maxsize=None)  # a pure function of three floats, asked for again and again
 def max_se(delta: float, level: float = 1 - ALPHA, power: float = POWER) -> float:
     """The largest standard error at which an interval at ``level`` still decides against
     +- ``delta`` with worst-case ``power`` (:func:`qann_pipeline.metrics.decision_power`; about
@@ -258,20 +261,55 @@ def _pilot_key(f: dict) -> str | None:
     return None
 
 
+def shares(f: dict) -> tuple[float | None, float | None]:
+    """(per-seed variance, world floor) of figure ``f`` from its own crossed bootstrap
+    (:func:`qann_pipeline.metrics.seed_world_bootstrap`) on S seeds and W worlds (``n_seeds``,
+    ``n_worlds``), the terms of se^2 = floor + per_seed / S that :func:`plan` takes; None where the
+    bootstrap gives none (fewer than 2 seeds, or 2 worlds for the floor).
+
+    - per seed: S^2 / (S - 1) boot_se_seeds^2 (the seeds-only bootstrap sees (S - 1) / S of the
+      per-seed variance over S), about var_seed + var_resid / W;
+    - floor: W / (W - 1) boot_se_worlds^2, about var_world / W + var_resid / (S W), less that
+      residual share (the worlds-only bootstrap's world means hold the residual averaged over the
+      S seeds of the run, which more seeds shrink), estimated from the interaction share as
+      S W / ((S - 1)(W - 1)) boot_se_interaction^2 (the crossed bootstrap sees (S - 1)(W - 1) / (S W)
+      of var_resid / (S W), :func:`qann_pipeline.metrics.bootstrap_se`); at least 0. Without
+      ``boot_se_interaction`` the residual share stays in (a conservative floor)."""
+    se_s, se_w, se_g = f.get("boot_se_seeds"), f.get("boot_se_worlds"), f.get("boot_se_interaction")
+    n, w = f.get("n_seeds") or 0, f.get("n_worlds") or 0
+    if se_s is None or n < 2:
+        return None, None
+    per_seed = n * n / (n - 1) * se_s * se_s
+    if se_w is None or w < 2:
+        return per_seed, None
+    resid = 0.0 if se_g is None else n * w / ((n - 1) * (w - 1)) * se_g * se_g
+    return per_seed, max(0.0, w / (w - 1) * se_w * se_w - resid)
+
+
 def _need(f: dict, pilot: dict | None = None, n_worlds: int = 0) -> tuple[int | None, str | None]:
-    """(seeds, why none) to decide figure ``f`` at its level. The run's own bootstrap gives the
-    part that shrinks with seeds: S se^2 S / (S - 1) (resampling S seeds sees (S - 1) / S of their
-    variance); the pilot's between-world variance (:func:`world_floor`) gives the part that does
-    not, since every seed is scored on the same worlds. Without a pilot figure the floor is
-    taken as 0 (an optimistic count)."""
-    se, n = f.get("boot_se"), f.get("n_seeds") or 0
-    if se is None or n < 2:
+    """(seeds, why none) to decide figure ``f`` at its level (:func:`plan`). The part that shrinks
+    with the seeds comes from the run's own bootstrap (:func:`shares`); the part that does not,
+    every seed being scored on the same worlds, from the pilot's between-world variance over
+    ``n_worlds`` (:func:`world_floor`) where the pilot sized this figure, else from the run's own
+    bootstrap (:func:`shares`; 0 where it gives none, an optimistic count). ``has_shares`` False
+    (set by :func:`claims`): the figure comes from metrics without ``boot_se_seeds``."""
+    if f.get("boot_se") is None or (f.get("n_seeds") or 0) < 2:
+        return None, "no estimate from this run"
+    if not f.get("has_shares", True):
+        return None, ("the evaluation's metrics predate the crossed bootstrap (no boot_se_seeds): "
+                      "rerun the evaluate stage")
+    per_seed, own_floor = shares(f)
+    if per_seed is None:
         return None, "no estimate from this run"
     floor, var_w = world_floor(pilot, f, n_worlds)
-    s = plan(n * n / (n - 1) * se * se, floor or 0.0, f["delta"], f["level"])
-    if s is None and floor is not None and floor >= max_se(f["delta"], f["level"]) ** 2:
-        w = math.ceil(var_w / max_se(f["delta"], f["level"]) ** 2)
-        return None, f"no number of seeds on these {n_worlds} worlds: at least {w} worlds"
+    where = n_worlds
+    if floor is None and own_floor is not None:
+        where = f["n_worlds"]
+        floor, var_w = own_floor, own_floor * where
+    s = plan(per_seed, floor or 0.0, f["delta"], f["level"])
+    target = max_se(f["delta"], f["level"]) ** 2
+    if s is None and floor is not None and floor >= target:
+        return None, f"no number of seeds on these {where} worlds: at least {math.ceil(var_w / target)} worlds"
     return s, (None if s is not None else "more than 100,000")
 
 
@@ -348,6 +386,9 @@ def claims(ev: dict, ann_only_status=None, role: str = "primary", pilot: dict | 
             f = {"claim": name, "text": t.text, "figure": t.figure, "half": t.half, "side": t.side, "line": t.line,
                  "delta": DELTA[t.figure], "v": v, "pct": pct, "ci_levels": v.get("ci_levels"),
                  "boot_se": v.get("boot_se"), "n_seeds": v.get("n_seeds", n_seeds), "pair": p,
+                 "boot_se_seeds": v.get("boot_se_seeds"), "boot_se_worlds": v.get("boot_se_worlds"),
+                 "boot_se_interaction": v.get("boot_se_interaction"),
+                 "n_worlds": v.get("n_worlds"), "has_shares": "boot_se_seeds" in v,
                  "rates": _rates(ev, t.pair)}
             if role == "primary" and (name, t.figure, t.half) == PRIMARY:
                 f["role"] = "primary"

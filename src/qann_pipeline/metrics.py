@@ -13,8 +13,9 @@ success in the resample (with few successes it is wide, and says so).
 
 Over training seeds (DESIGN.md section 5, "Seeds"; the method of Agarwal et al. 2021, "Deep RL at
 the edge of the statistical precipice", written on numpy): a figure is the mean over seeds of each
-seed's figure, and its interval comes from a stratified two-level bootstrap, seeds then worlds
-within each drawn seed (``seed_world_bootstrap``, ``method_metrics_over_seeds``,
+seed's figure, and its interval comes from a crossed bootstrap over seeds and worlds: each replicate
+draws the seeds and one resample of the worlds shared by every drawn seed, since every seed is scored
+on the same test worlds (``seed_world_bootstrap``, ``method_metrics_over_seeds``,
 ``paired_over_seeds``).
 """
 
@@ -146,36 +147,74 @@ def level_key(level: float) -> str:
     return f"{level:.6g}"
 
 
+def _counts(picks: np.ndarray, n: int) -> np.ndarray:
+    """How often each of ``n`` items is drawn in each row of ``picks`` (indices in [0, n)), as a
+    float (rows, n) matrix."""
+    rows = picks.shape[0]
+    flat = (picks + n * np.arange(rows)[:, None]).ravel()
+    return np.bincount(flat, minlength=rows * n).reshape(rows, n).astype(float)
+
+
+def _mean_of_drawn(copies: np.ndarray, bn: np.ndarray, bd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per replicate (row), the mean over the drawn seeds (``copies``: how often each seed is
+    drawn) of their ratios bn / bd, a seed with bd = 0 left out, and the mask of the replicates
+    where some seed is left (the mean is 0 elsewhere). All three broadcast to (replicates, seeds)."""
+    defined = bd > 0
+    ratio = np.divide(bn, bd, out=np.zeros(np.broadcast(bn, bd).shape), where=defined)
+    weight = copies * defined
+    total = weight.sum(axis=1)
+    ok = total > 0
+    return np.divide((weight * ratio).sum(axis=1), total, out=np.zeros(total.shape), where=ok), ok
+
+
+def _sd(stats: np.ndarray) -> float | None:
+    return float(stats.std(ddof=1)) if stats.size > 1 else None
+
+
 def seed_world_bootstrap(df: pd.DataFrame, values, weights=None, n_boot: int = 2000, seed: int = 0,
                          levels: tuple[float, ...] = ()) -> dict:
-    """Mean over ``df['seed']`` of each seed's weighted mean of ``values``, with a 95 % stratified
-    two-level bootstrap interval (seeds, then worlds within each drawn seed).
+    """Mean over ``df['seed']`` of each seed's weighted mean of ``values``, with a 95 % crossed
+    bootstrap interval over seeds and worlds (every seed is scored on the same test worlds).
 
     Per seed s, over its rows i: r_s = sum_i v_i w_i / sum_i w_i (``weights`` default 1; rows of
     weight 0 may hold NaN). The figure is mean_s r_s over the seeds where r_s is defined (sum of
     weights > 0); ``None`` if there is none. Units are those of ``values``.
 
-    Each of the ``n_boot`` replicates draws n_seeds seeds with replacement; for each drawn seed,
-    independently (a seed drawn twice gets two independent resamples), it draws that seed's worlds
-    (the worlds the seed has rows in) with replacement, each drawn world bringing all its rows of
-    that seed, and recomputes the seed's r_s; the replicate is the mean of those r_s over the drawn
-    seeds. As in ``bootstrap_mean``, a drawn seed whose resampled weight is 0 has no r_s: it is left
-    out of that replicate's mean, and a replicate with none left is dropped (the interval is then
-    conditional on a defined ratio). The interval is the 2.5 and 97.5 percentiles of the replicates,
-    from ``np.random.default_rng(seed)``. With one seed this is the world bootstrap of
-    ``bootstrap_mean``.
+    Each of the ``n_boot`` replicates draws the worlds (the union over all seeds, n_worlds of them)
+    with replacement ONCE, and n_seeds seeds with replacement; every drawn seed (each copy of a seed
+    drawn twice alike) is scored on that one world resample: its r_s is the sum over the drawn worlds,
+    with multiplicity, of its sums of v w over the sum of its sums of w (a seed with no rows on a
+    drawn world gets nothing from it). The replicate is the mean of those r_s over the drawn seeds.
+    The worlds' share of the variance is so shared by all seeds and does not shrink with their
+    number (Owen 2007, "The pigeonhole bootstrap": mildly conservative, see :func:`bootstrap_se`).
+    As in ``bootstrap_mean``, a drawn seed whose resampled weight is 0 has no r_s: it is left out of
+    that replicate's mean, and a replicate with none left is dropped (the interval is then
+    conditional on a defined ratio). The interval is the 2.5 and 97.5 percentiles of the replicates.
+
+    Random numbers: ``np.random.default_rng(seed)`` draws the worlds first (an (n_boot, n_worlds)
+    array of indices, as ``bootstrap_mean`` draws them), then the seeds ((n_boot, n_seeds)); with one
+    seed this is therefore exactly ``bootstrap_mean`` at the same ``seed``. The one-factor
+    bootstraps below reuse those draws (no further random numbers): replicate b of
+    ``boot_se_seeds`` takes replicate b's seeds on all worlds, replicate b of ``boot_se_worlds``
+    every seed once on replicate b's worlds.
 
     Returns ``{"value", "ci95": [lo, hi], "per_seed": {seed: r_s or None}, "n_seeds", "n_worlds",
-    "boot_se"}`` (``n_worlds``: distinct worlds over all seeds; ``boot_se``: the standard deviation
-    of the replicates, what the power analysis scales with the number of seeds, see
-    :func:`seeds_needed`). With ``levels``, also ``ci_levels``: {level_key(level): [lo, hi]}, the
-    percentile intervals of the same replicates at those levels (Holm's adjusted levels).
+    "boot_se", "boot_se_seeds", "boot_se_worlds", "boot_se_interaction"}`` (``n_worlds``: distinct
+    worlds over all seeds; ``boot_se``: the standard deviation of the crossed replicates; ``boot_se_seeds``: that of the
+    replicates resampling the seeds only, the worlds held fixed, the part that shrinks as 1 / S;
+    ``boot_se_worlds``: that of the replicates resampling the worlds only, the seeds held fixed,
+    the part no number of seeds removes; ``boot_se_interaction``: that of crossed - seeds-only -
+    worlds-only, replicate by replicate, the seed x world interaction share, which the worlds-only
+    part also carries over S seeds; each None with fewer than two defined replicates; the seeds
+    needed are planned from the last three, :func:`qann_pipeline.claims.shares`). With
+    ``levels``, also ``ci_levels``: {level_key(level): [lo, hi]}, the percentile intervals of the
+    crossed replicates at those levels (Holm's adjusted levels).
     """
     values = np.asarray(values, dtype=float)
     weights = np.ones(len(values)) if weights is None else np.asarray(weights, dtype=float)
     values = np.where(weights > 0, values, 0.0)  # unweighted rows may hold NaN (failed episodes)
-    seeds, worlds, num, den, present = _seed_world_sums(df, values, weights)
-    n_seeds = len(seeds)
+    seeds, worlds, num, den, _present = _seed_world_sums(df, values, weights)
+    n_seeds, n_worlds = num.shape
     tot_num, tot_den = num.sum(axis=1), den.sum(axis=1)
     has = tot_den > 0  # seeds whose ratio is defined (a NaN in a weighted row propagates, as in bootstrap_mean)
     per = np.divide(tot_num, tot_den, out=np.zeros(n_seeds), where=has)
@@ -184,33 +223,32 @@ def seed_world_bootstrap(df: pd.DataFrame, values, weights=None, n_boot: int = 2
         "ci95": [None, None],
         "per_seed": {s: (float(r) if h else None) for s, r, h in zip(seeds.tolist(), per, has)},
         "n_seeds": int(n_seeds),
-        "n_worlds": len(worlds),
+        "n_worlds": int(n_worlds),
         "boot_se": None,
+        "boot_se_seeds": None,
+        "boot_se_worlds": None,
+        "boot_se_interaction": None,
     }
     if levels:
         out["ci_levels"] = {level_key(lv): [None, None] for lv in levels}
     if out["value"] is None:
         return out
     rng = np.random.default_rng(seed)
-    drawn = rng.integers(0, n_seeds, size=(n_boot, n_seeds))  # level 1: seeds
-    ratio = np.zeros(drawn.shape)  # r_s of each drawn seed in each replicate
-    defined = np.zeros(drawn.shape, dtype=bool)  # ... where its resampled weight is > 0
-    for k in range(n_seeds):  # level 2: each drawn copy of seed k resamples its own worlds
-        slots = np.flatnonzero(drawn == k)
-        if slots.size == 0:
-            continue
-        own = np.flatnonzero(present[k])
-        picks = own[rng.integers(0, own.size, size=(slots.size, own.size))]
-        bn, bd = num[k, picks].sum(axis=1), den[k, picks].sum(axis=1)
-        ratio.flat[slots] = np.divide(bn, bd, out=np.zeros(slots.size), where=bd > 0)
-        defined.flat[slots] = bd > 0
-    ok = defined.any(axis=1)
-    if not ok.any():
+    world_copies = _counts(rng.integers(0, n_worlds, size=(n_boot, n_worlds)), n_worlds)  # one world draw per replicate
+    seed_copies = _counts(rng.integers(0, n_seeds, size=(n_boot, n_seeds)), n_seeds)
+    bn, bd = world_copies @ num.T, world_copies @ den.T  # (n_boot, n_seeds): each seed's sums on the drawn worlds
+    crossed, ok = _mean_of_drawn(seed_copies, bn, bd)
+    by_seeds, ok_s = _mean_of_drawn(seed_copies, tot_num[None, :], tot_den[None, :])
+    by_worlds, ok_w = _mean_of_drawn(np.ones((1, n_seeds)), bn, bd)
+    out["boot_se_seeds"], out["boot_se_worlds"] = _sd(by_seeds[ok_s]), _sd(by_worlds[ok_w])
+    both = ok & ok_s & ok_w
+    out["boot_se_interaction"] = _sd((crossed - by_seeds - by_worlds)[both])
+    stats = crossed[ok]
+    if stats.size == 0:
         return out
-    stats = np.where(defined, ratio, 0.0)[ok].sum(axis=1) / defined[ok].sum(axis=1)
     lo, hi = np.percentile(stats, [2.5, 97.5])
     out["ci95"] = [float(lo), float(hi)]
-    out["boot_se"] = float(stats.std(ddof=1)) if stats.size > 1 else None
+    out["boot_se"] = _sd(stats)
     for lv in levels:
         a = 100 * (1 - lv) / 2
         lo, hi = np.percentile(stats, [a, 100 - a])
@@ -335,15 +373,23 @@ def variance_components(df: pd.DataFrame, values) -> dict:
 
 
 def bootstrap_se(components: dict, n_seeds: int, n_worlds: int) -> float:
-    """The standard error the two-level bootstrap (seeds, then worlds within each drawn seed)
-    gives a mean over ``n_seeds`` seeds and ``n_worlds`` worlds, from :func:`variance_components`.
+    """The standard error the crossed bootstrap (:func:`seed_world_bootstrap`: seeds drawn, one
+    world resample shared by every drawn seed) is expected to give a mean over ``n_seeds`` seeds
+    and ``n_worlds`` worlds, every seed on every world, from :func:`variance_components`.
 
-    A seed's mean carries var_seed + var_resid / W across seeds (the worlds are common to all
-    seeds), and the world level adds (var_world + var_resid) / W within each drawn seed: so
-    se^2 = var_seed / S + (var_world + 2 var_resid) / (S W). The world term shrinks with the seeds
-    because the bootstrap resamples the worlds within each seed independently."""
+    The sampling variance of that mean is var_seed / S + var_world / W + var_resid / (S W). The
+    bootstrap's, over the seed x world cell means d = m + a_s + b_w + e_sw, splits exactly into
+    the seed means' spread over S, the world means' over W and the interaction's over S W
+    (resampling S seeds sees (S - 1) / S of their variance, W worlds (W - 1) / W of theirs):
+    se^2 = (S-1)/S (var_seed + var_resid / W) / S + (W-1)/W (var_world + var_resid / S) / W
+    + (S-1)(W-1)/(S W) var_resid / (S W). The residual enters about three times instead of once
+    (the seed means and the world means carry it too): the bootstrap is mildly conservative
+    (Owen 2007, "The pigeonhole bootstrap")."""
     vs, vw, ve = components["var_seed"], components["var_world"], components["var_resid"]
-    return float(np.sqrt(vs / n_seeds + (vw + 2.0 * ve) / (n_seeds * n_worlds)))
+    S, W = float(n_seeds), float(n_worlds)
+    var = ((S - 1) / S * (vs + ve / W) / S + (W - 1) / W * (vw + ve / S) / W
+           + (S - 1) * (W - 1) / (S * W) * ve / (S * W))
+    return float(np.sqrt(var))
 
 
 def decision_power(se: float, delta: float, level: float = 1 - ALPHA) -> float:
@@ -363,28 +409,3 @@ def decision_power(se: float, delta: float, level: float = 1 - ALPHA) -> float:
     und = (stats.norm.cdf(hi - d / se) - stats.norm.cdf(lo - d / se)
            + stats.norm.cdf(-lo - d / se) - stats.norm.cdf(-hi - d / se))
     return float(1.0 - und.max())
-
-
-def seeds_needed(per_seed_var: float, delta: float, level: float = 1 - ALPHA, power: float = 0.8,
-                 max_seeds: int = 100_000) -> int | None:
-    """The fewest seeds S >= 2 whose standard error sqrt(per_seed_var / S) decides against
-    +- ``delta`` at ``level`` with worst-case ``power`` (:func:`decision_power`); None above
-    ``max_seeds``. ``per_seed_var``: S times the squared standard error at any S (the bootstrap's
-    se^2 scales as 1 / S, :func:`bootstrap_se`)."""
-    if not np.isfinite(per_seed_var) or per_seed_var < 0:
-        raise ValueError(f"seeds_needed: per_seed_var must be finite and >= 0, got {per_seed_var}")
-
-    def ok(n: int) -> bool:
-        return decision_power(float(np.sqrt(per_seed_var / n)), delta, level) >= power
-
-    if ok(2):
-        return 2
-    lo, hi = 2, 4
-    while not ok(hi):
-        lo, hi = hi, hi * 2
-        if hi > max_seeds:
-            return None
-    while hi - lo > 1:  # ok(hi), not ok(lo); power grows with n
-        mid = (lo + hi) // 2
-        lo, hi = (lo, mid) if ok(mid) else (mid, hi)
-    return hi

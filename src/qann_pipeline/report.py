@@ -742,8 +742,8 @@ def _arm_section(arm, primary, cfg, ev, metrics, p, paths, traj, figures, speed,
         am = metrics.get("ann_only") or {}
         lines += [f"ANN-only status: **{status}**" + (f" ({am['status_text']})" if am.get("status_text") else "") + ".", ""]
     lines += [f"{h} Test worlds: every method", "", summary_table(ev), "",
-              "Each figure is the mean over training seeds of the per-seed figure; intervals: stratified two-level "
-              "bootstrap (seeds, then worlds within each; Agarwal et al. 2021). SPL: success weighted by optimal / "
+              "Each figure is the mean over training seeds of the per-seed figure; intervals: crossed "
+              "bootstrap over seeds and worlds (one world resample shared by every seed; Agarwal et al. 2021, Owen 2007). SPL: success weighted by optimal / "
               "actual path length (Anderson et al. 2018). Path ratio: path length over the optimal (planner, robot "
               "radius inflated) on successful episodes. The references (straight-to-goal, Bug2, random) are not "
               "trained: one seed."]

@@ -186,7 +186,7 @@ def job_summary(metrics: dict[str, Any]) -> dict[str, Any]:
     Training figures (:data:`TRAINING`): the mean over training seeds, ``_ci95`` the half-width of
     its 95 % t-interval over them (None with one seed) and ``_n`` the seeds. Per evaluated method:
     success, collision rate, SPL and path ratio, each the mean over seeds of the per-seed figure
-    (evaluate's ``value``); ``success_rate_lo/_hi`` and ``spl_lo/_hi``, evaluate's two-level
+    (evaluate's ``value``); ``success_rate_lo/_hi`` and ``spl_lo/_hi``, evaluate's crossed
     bootstrap interval (seeds x worlds); ``success_rate_seed_ci95`` and ``spl_seed_ci95``, the
     t-interval over seeds of evaluate's per-seed figures; ``n_seeds``. ``evaluate.split``: the
     worlds the methods ran on. Then the paired comparisons and the report's verdicts."""

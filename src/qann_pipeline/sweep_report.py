@@ -545,7 +545,7 @@ def sweep_report(sweep_dir: str | Path, out_dir: str | Path | None = None, sort:
           + f". The methods were evaluated on {_split_text(splits)}, {_seeds_text(df)}.", "",
           "Rows of several jobs (n > 1, a seed swept): the mean over the jobs ± the 95 % t-interval over them. "
           "Rows of one job (n = 1, the training seeds inside it): the methods' figures with the job's 95 % "
-          "interval `[lo, hi]` (two-level bootstrap over its training seeds and worlds), the training figures "
+          "interval `[lo, hi]` (crossed bootstrap over its training seeds and worlds), the training figures "
           "(`ann.val_accuracy`: the supervised copy's accuracy on the table's labels; "
           "`qlearn.validation_success`) ± the 95 % t-interval over its training seeds."
           + (f" Rows in descending order of `{sort}`." if sort else ""), ""]
@@ -706,9 +706,11 @@ def _paired_rows(ep: pd.DataFrame, a: str, b: str, figure: str) -> pd.DataFrame 
 def power_analysis(job: str | Path, test_worlds: int, level: float = 0.95, power: float = 0.8) -> dict:
     """The pilot run in folder ``job`` (a finished `qann sweep -m study=pilot` job): per figure of
     :data:`PILOT_FIGURES`, the variance components (:func:`~qann_pipeline.metrics.variance_components`),
-    the per-seed variance the two-level bootstrap would see on ``test_worlds`` worlds, the seeds
-    that decide it against the claims' band at ``power`` (:func:`~qann_pipeline.metrics.seeds_needed`),
-    and the chain's wall time per seed on this machine (its stages' timings)."""
+    the per-seed variance and the between-world floor of a mean over seeds on ``test_worlds`` worlds,
+    the seeds that decide it against the claims' band at ``power`` (:func:`~qann_pipeline.claims.plan`),
+    the pilot's own crossed bootstrap se beside the one the components predict for it
+    (:func:`~qann_pipeline.metrics.bootstrap_se`), and the chain's wall time per seed on this machine
+    (its stages' timings)."""
     from .claims import DELTA, max_se, plan
     from .metrics import bootstrap_se, seed_world_bootstrap, variance_components
 
@@ -743,9 +745,9 @@ def power_analysis(job: str | Path, test_worlds: int, level: float = 0.95, power
         figures[key] = {
             "claim": claim, "pair": f"{a}_vs_{b}", "figure": fig, "delta": delta, **comp,
             "pilot_boot_se": boot["boot_se"],
-            # the pilot's own bootstrap, predicted from the components (resampling S seeds sees
-            # (S - 1) / S of their variance)
-            "predicted_pilot_se": bootstrap_se(comp, s_pilot, comp["n_worlds"]) * math.sqrt((s_pilot - 1) / s_pilot),
+            # the pilot's own crossed bootstrap, predicted from the components (it sees (S - 1) / S
+            # of the seeds' variance, (W - 1) / W of the worlds' and the residual about three times)
+            "predicted_pilot_se": bootstrap_se(comp, s_pilot, comp["n_worlds"]),
             "per_seed_var_test": per_seed_var,
             "world_floor_var_test": floor,
             "seeds_needed": plan(per_seed_var, floor, delta, level, power),
@@ -776,7 +778,7 @@ def power_page(res: dict) -> str:
              f"every reported set), scored on the {res['worlds']} validation worlds. Method: Colas, Sigaud, Oudeyer "
              "2018 (\"How many random seeds?\"), adapted to the four verdicts (docs/verdicts.md): a figure is "
              "decided when its interval excludes the line or lies inside +- delta; the seeds needed are the fewest "
-             f"at which the two-level bootstrap's {100 * res['level']:.0f} % interval decides with "
+             f"at which the crossed bootstrap's {100 * res['level']:.0f} % interval decides with "
              f"{100 * res['power']:.0f} % power in the worst case over the true difference, on "
              f"{res['test_worlds']} test worlds.", "",
              "| figure | delta | pilot mean | between-seed var | between-world var | residual var | "
@@ -797,9 +799,9 @@ def power_page(res: dict) -> str:
               "worlds is var_seed / S + var_world / W + var_resid / (S W): the worlds' share does not shrink with "
               "the seeds. When var_world / W alone is above what a decision allows, no number of seeds decides on "
               "W worlds; the table then gives the fewest worlds that could (with unlimited seeds) and the seeds "
-              "needed on twice that many. (The report's two-level bootstrap resamples the worlds within each drawn "
-              "seed and so does not carry the shared-world term; at 5 seeds it changes the interval by under 1 %, "
-              "at hundreds of seeds it would make it too narrow: docs/verdicts.md.) The secondary figures are "
+              "needed on twice that many. (The report's crossed bootstrap draws one world resample shared by every "
+              "seed and so carries the shared-world term; it counts the residual about three times, mildly "
+              "conservative: docs/verdicts.md.) The secondary figures are "
               "sized here at 95 %; the report judges them at Holm's levels, which need more.", ""]
     return "\n".join(lines)
 
