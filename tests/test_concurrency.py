@@ -134,9 +134,9 @@ def test_a_killed_stage_leaves_no_worker_behind(tmp_path):
     stage = subprocess.Popen([sys.executable, "-m", "qann_pipeline.stages.train_dqn"], cwd=tmp_path,
                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
     try:
-        # loky starts its workers (and a resource tracker) as children of the stage
-        assert _wait(lambda: len(_children(stage.pid)) >= 3, 120, 0.2), "the stage's workers never started"
-        time.sleep(3.0)  # the workers import torch and SB3 and start training
+        # the stage forks its two workers (seeds.per_seed; loky would add a resource tracker)
+        assert _wait(lambda: len(_children(stage.pid)) >= 2, 120, 0.2), "the stage's workers never started"
+        time.sleep(3.0)  # the workers start training
         kids = _children(stage.pid)
         os.kill(stage.pid, signal.SIGKILL)
         stage.wait()

@@ -111,3 +111,30 @@ def test_the_evaluation_reports_every_seed(debug_pipeline):
         assert sorted(ev["methods"][m]["success_rate"]["per_seed"], key=int) == [str(s) for s in cfg["seeds"]]
         assert ev["methods"][m]["n_seeds"] == len(cfg["seeds"])
     assert ev["methods"]["random"]["n_seeds"] == 1
+
+
+def test_forked_workers_run_closures_raise_errors_and_do_not_nest():
+    """The workers are forked: a local closure (which loky could not pickle) runs there; a seed's
+    error reaches the caller with its message; per_seed inside a worker runs its seeds in-process
+    (a pool's workers may not fork their own)."""
+    import os
+
+    from qann_pipeline.seeds import _can_fork
+
+    if not _can_fork():
+        pytest.skip("no fork here: loky's workers")
+    offset = 10
+    parent = os.getpid()
+    assert per_seed(lambda s: (s + offset, os.getpid() != parent), [1, 2, 3], jobs=2) == [(11, True), (12, True),
+                                                                                         (13, True)]
+
+    def boom(s):
+        if s == 2:
+            raise ValueError(f"seed {s} failed")
+        return s
+
+    with pytest.raises(ValueError, match="seed 2 failed"):
+        per_seed(boom, [1, 2, 3], jobs=2)
+    nested = per_seed(lambda s: per_seed(lambda t: (t, os.getpid()), [s, s + 1], jobs=2), [0, 5], jobs=2)
+    for (a, pa), (b, pb) in nested:
+        assert pa == pb != parent and b == a + 1  # both inner seeds in the same worker

@@ -541,3 +541,69 @@ def print_rollouts(res: dict) -> None:
                 if name in w:
                     r = w[name][500]
                     print(f"  {name:8s} {n_obs:24s}: {r:10,.0f}  {'met' if r >= target else 'NOT met'}")
+
+
+def bench_replay(tables: int = 3, repeats: int = 3, max_steps: int = 500, seed: int = 0) -> dict:
+    """``qann bench replay``: greedy rollouts of every validation task of the default config (20
+    worlds x 5 tasks, all at once on the engine, as ``qlearn``'s kept-table evaluation runs them)
+    with the cycle replay (:mod:`.envs.replay`) on and off, in the same run, for ``tables`` random
+    greedy tables (which oscillate, as trained ones do) and straight-to-goal (which rarely
+    repeats a pose): medians of ``repeats``, the share of steps replayed, and whether the episodes
+    were the same."""
+    from .controllers import QTableController, StraightToGoalController, run_episodes
+    from .envs import replay as replay_module
+    from .envs.config import EnvConfig
+    from .envs.engine import RolloutEngine
+    from .quantize import QuantizationConfig, Quantizer
+    from .reward import RewardConfig
+    from .worlds import WorldsConfig, generate_split
+
+    cfg = EnvConfig(max_steps=max_steps)
+    worlds = generate_split(WorldsConfig(), "validation", cfg.robot.radius)
+    jobs = [(w, t, None) for w, world in enumerate(worlds) for t in range(len(world.tasks))]
+    engine = RolloutEngine(worlds, cfg, RewardConfig(), n_slots=len(jobs))
+    qz = Quantizer(QuantizationConfig(), (cfg.sonar.min_range, cfg.sonar.max_range), 30.0)
+    ctls = {}
+    for k in range(tables):
+        rng = np.random.default_rng([seed, k])
+        ctls[f"random table {k}"] = QTableController(rng.random((qz.n_states, 4)), np.ones((qz.n_states, 4)), qz,
+                                                     cfg.goal_radius)
+    ctls["straight_to_goal"] = StraightToGoalController(cfg.goal_radius)
+    made = []
+
+    class Counted(replay_module.CycleReplay):
+        def __init__(self, *a, **k):
+            super().__init__(*a, **k)
+            made.append(self)
+
+    real = replay_module.CycleReplay
+    rows = {}
+    replay_module.CycleReplay = Counted
+    try:
+        run_episodes(engine, ctls["straight_to_goal"], jobs[:5])  # compiles the kernels
+        for name, ctl in ctls.items():
+            off, on = [], []
+            for _ in range(repeats):
+                t0 = time.perf_counter()
+                a = run_episodes(engine, ctl, jobs, replay=False)
+                t1 = time.perf_counter()
+                b = run_episodes(engine, ctl, jobs, replay=True)
+                on.append(time.perf_counter() - t1)
+                off.append(t1 - t0)
+            steps = sum(r.steps for r in a)
+            rows[name] = {"steps": steps, "off_s": statistics.median(off), "on_s": statistics.median(on),
+                          "replayed_share": made[-1].replayed / max(1, steps), "same": a == b,
+                          "timeouts": sum(r.timeout for r in a)}
+    finally:
+        replay_module.CycleReplay = real
+    return {"episodes": len(jobs), "max_steps": max_steps, "rows": rows}
+
+
+def print_replay(res: dict) -> None:
+    print(f"greedy rollouts of {res['episodes']} validation tasks (at most {res['max_steps']} steps), all at once "
+          f"on the engine; medians, the same run")
+    print(f"{'controller':20s} {'steps':>8s} {'time-outs':>9s} {'replay off':>11s} {'replay on':>10s} {'ratio':>6s} "
+          f"{'replayed':>9s}  same episodes")
+    for name, r in res["rows"].items():
+        print(f"{name:20s} {r['steps']:8d} {r['timeouts']:9d} {r['off_s']:10.3f}s {r['on_s']:9.3f}s "
+              f"{r['off_s'] / r['on_s']:5.2f}x {100 * r['replayed_share']:8.1f}%  {r['same']}")

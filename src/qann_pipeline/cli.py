@@ -9,6 +9,7 @@
     qann bench ann                              ANN inference per step against the env step
     qann bench planner                          planner time and memory for 15 to 2,000 obstacles
     qann bench rollouts                         batched engine robot-steps/s per controller and map size
+    qann bench replay                           greedy rollouts with the cycle replay on and off
     qann evaluate --worlds PATH... --out DIR    every method on any world files
     qann sweep -m key=v1,v2 ...                 Hydra multirun of the whole pipeline (joblib launcher)
     qann sweep-report DIR                       a multirun's jobs as one table and figures
@@ -236,6 +237,13 @@ def cmd_bench_rollouts(args) -> int:
                                   max_steps=args.max_steps, episodes=args.episodes, repeats=args.repeats,
                                   seed=args.seed))
     print_physics(bench_physics(sizes=args.sizes, seed=args.seed))
+    return 0
+
+
+def cmd_bench_replay(args) -> int:
+    from .bench import bench_replay, print_replay
+
+    print_replay(bench_replay(tables=args.tables, repeats=args.repeats, max_steps=args.max_steps, seed=args.seed))
     return 0
 
 
@@ -524,6 +532,12 @@ def build_parser() -> argparse.ArgumentParser:
     br.add_argument("--repeats", type=positive_int, default=1)
     br.add_argument("--seed", type=nonneg_int, default=0)
     br.set_defaults(func=cmd_bench_rollouts)
+    bz = bench.add_parser("replay", help="greedy rollouts with the cycle replay on and off")
+    bz.add_argument("--tables", type=positive_int, default=3)
+    bz.add_argument("--repeats", type=positive_int, default=3)
+    bz.add_argument("--max-steps", type=positive_int, default=500)
+    bz.add_argument("--seed", type=nonneg_int, default=0)
+    bz.set_defaults(func=cmd_bench_replay)
     bp = bench.add_parser("planner", help="planner time and memory against the number of obstacles")
     bp.add_argument("--sizes", type=positive_int, nargs="+", default=[15, 100, 500, 2000], metavar="N",
                     help="obstacle counts, each on a 100 x 100 m world (default: 15 100 500 2000)")

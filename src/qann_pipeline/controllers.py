@@ -298,13 +298,19 @@ def run_episode(env, controller: Controller, task: int, record=None, keep_trajec
                          unvisited, total, traj)
 
 
-def run_episodes(engine, controller: Controller, episodes, keep_trajectory=None) -> list[EpisodeResult]:
+def run_episodes(engine, controller: Controller, episodes, keep_trajectory=None,
+                 replay: bool = True, record=None) -> list[EpisodeResult]:
     """Every episode of ``episodes`` ((world, task, seed or None) of ``engine``'s worlds) with
     ``controller``, on the batched engine: the slots run in lockstep and a finished episode's
     slot takes the next one. Returns one :class:`EpisodeResult` per episode, in order, as
     ``run_episode`` on the env would (``keep_trajectory``: per episode, whether to keep its
-    (x, y) per step). A controller without a batch form runs on one slot."""
+    (x, y) per step). A controller without a batch form runs on one slot. On a noise-free
+    engine the steps of a slot caught in a cycle are written from its record instead of computed
+    (:mod:`.envs.replay`: the same results, bit for bit; ``replay=False`` computes every step).
+    ``record(episode_ids, obs)``, when given, sees the observations (float32 rows) the controller
+    acts on at each step, and the final one of each success, as ``run_episode``'s ``record``."""
     from .envs.engine import RUNNING, SUCCESS, COLLISION
+    from .envs.replay import CycleReplay
 
     episodes = list(episodes)
     keep = [False] * len(episodes) if keep_trajectory is None else [bool(k) for k in keep_trajectory]
@@ -318,6 +324,8 @@ def run_episodes(engine, controller: Controller, episodes, keep_trajectory=None)
     total = np.zeros(n)
     traj: list[list | None] = [None] * n
     nxt = 0
+    cycles = CycleReplay(engine) if replay and not engine._noisy else None
+    stepper = engine if cycles is None else cycles
 
     def start(slots: list[int]) -> None:
         nonlocal nxt
@@ -331,6 +339,8 @@ def run_episodes(engine, controller: Controller, episodes, keep_trajectory=None)
         seeds = [episodes[j][2] for j in ids]
         engine.reset(take, [episodes[j][0] for j in ids], [episodes[j][1] for j in ids],
                      None if all(sd is None for sd in seeds) else seeds)
+        if cycles is not None:
+            cycles.started(take)
         job[take] = ids
         total[take] = 0.0
         for s, j in zip(take, ids):
@@ -343,9 +353,11 @@ def run_episodes(engine, controller: Controller, episodes, keep_trajectory=None)
     goal_radius = engine.cfg.goal_radius
     active = np.flatnonzero(job >= 0)
     while active.size:
+        if record is not None:
+            record(job[active], engine.obs[active])
         obs = engine.obs[active].astype(np.float64)
         actions = policy.actions(obs, active, goal_radius)
-        engine.step(active, actions)
+        stepper.step(active, actions)
         rewards = engine.reward[active]
         done = engine.outcome[active] != RUNNING
         policy.observe(active, obs, actions, rewards, engine.obs[active], done)
@@ -355,6 +367,10 @@ def run_episodes(engine, controller: Controller, episodes, keep_trajectory=None)
                 if traj[s] is not None:
                     traj[s].append((float(engine.x[s]), float(engine.y[s])))
         finished = active[done].tolist()
+        if record is not None:
+            won = active[done][engine.outcome[active[done]] == SUCCESS]
+            if won.size:
+                record(job[won], engine.obs[won])
         for s in finished:
             o = int(engine.outcome[s])
             ok, hit = o == SUCCESS, o == COLLISION

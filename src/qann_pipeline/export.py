@@ -65,12 +65,21 @@ def rollout_observations(controller, worlds, env_cfg: EnvConfig, max_steps: int,
     """The observations ``controller`` acts on in rollouts of every task of ``worlds`` (at most
     ``max_steps`` each; each state at most ``max_state_repeats`` times per rollout, so a loop adds
     no more): (obs (n, 10), meta (n, 3): world, task, 0)."""
+    rollout_env_cfg = replace(env_cfg, max_steps=max_steps)
+    s_cfg = rollout_env_cfg.sonar
+    if s_cfg.model == "cone" and s_cfg.noise_std == 0 and s_cfg.dropout == 0:
+        return _engine_observations(controller, worlds, rollout_env_cfg, max_state_repeats, quantizer)
+    return _env_observations(controller, worlds, rollout_env_cfg, max_state_repeats, quantizer)
+
+
+def _env_observations(controller, worlds, rollout_env_cfg: EnvConfig, max_state_repeats: int, quantizer: Quantizer):
+    """:func:`rollout_observations` on the gymnasium env (pymunk), one task after another (each
+    world's env reset with seed = its index: its noise, where the sonar has some)."""
     from .controllers import run_episode
     from .envs import PioneerNavEnv
 
     rows_obs: list[np.ndarray] = []
     rows_meta: list[tuple[int, int, int]] = []
-    rollout_env_cfg = replace(env_cfg, max_steps=max_steps)
     for w, world in enumerate(worlds):
         env = PioneerNavEnv(world=world, config=rollout_env_cfg)
         env.reset(seed=w)
@@ -85,6 +94,37 @@ def rollout_observations(controller, worlds, env_cfg: EnvConfig, max_steps: int,
                     rows_meta.append((w, t, 0))
 
             run_episode(env, controller, t, record=record)
+    return np.array(rows_obs, dtype=np.float32).reshape(-1, 10), np.array(rows_meta, dtype=np.int64).reshape(-1, 3)
+
+
+def _engine_observations(controller, worlds, env_cfg: EnvConfig, max_state_repeats: int, quantizer: Quantizer):
+    """:func:`rollout_observations` on the batched rollout engine (the exact cone without noise:
+    the env's observations, bit for bit, tests/test_engine.py): every task at once, each
+    episode's observations kept apart and then taken in the env path's order (world, task, step)."""
+    from .controllers import run_episodes
+    from .envs.engine import RolloutEngine
+
+    jobs = [(w, t, None) for w, world in enumerate(worlds) for t in range(len(world.tasks))]
+    per_episode: list[list[np.ndarray]] = [[] for _ in jobs]
+
+    def record(ids, obs):
+        for j, row in zip(ids.tolist(), obs):
+            per_episode[j].append(row.copy())
+
+    if jobs:
+        run_episodes(RolloutEngine(worlds, env_cfg, n_slots=len(jobs)), controller, jobs, record=record)
+    rows_obs: list[np.ndarray] = []
+    rows_meta: list[tuple[int, int, int]] = []
+    for (w, t, _), rows in zip(jobs, per_episode):
+        if not rows:
+            continue
+        ids = quantizer.state_ids(np.array(rows, dtype=np.float32).astype(np.float64))
+        seen: dict[int, int] = {}
+        for row, s in zip(rows, ids.tolist()):
+            if seen.get(s, 0) < max_state_repeats:
+                seen[s] = seen.get(s, 0) + 1
+                rows_obs.append(row)
+                rows_meta.append((w, t, 0))
     return np.array(rows_obs, dtype=np.float32).reshape(-1, 10), np.array(rows_meta, dtype=np.int64).reshape(-1, 3)
 
 

@@ -36,9 +36,13 @@ def jobs_of(cfg: Any) -> int:
 def per_seed(fn: Callable[[int], Any], seeds: Sequence[int], jobs: int, desc: str = "", progress: bool = False) -> list:
     """``[fn(s) for s in seeds]``, on ``min(jobs, len(seeds))`` worker processes (a line per
     finished seed when ``progress``). The workers die with this process
-    (:mod:`qann_pipeline.core.lifeline`): a killed stage leaves none behind to write outputs."""
+    (:mod:`qann_pipeline.core.lifeline`): a killed stage leaves none behind to write outputs.
+
+    On Linux the workers are forked from this process (:func:`_forked`): they start with its
+    modules imported and its compiled kernels loaded, where a fresh (loky) worker spends seconds
+    importing and loading them again, each stage. Elsewhere, joblib's loky workers."""
     n = min(jobs, len(seeds))
-    if n <= 1:
+    if n <= 1 or _FORKED["fn"] is not None:  # a forked worker runs its own seeds in-process
         out = []
         for s in seeds:
             out.append(fn(s))
@@ -47,10 +51,50 @@ def per_seed(fn: Callable[[int], Any], seeds: Sequence[int], jobs: int, desc: st
         return out
     import os
 
-    from joblib import Parallel, delayed
-
     from .core.lifeline import in_worker
 
     parent = os.getpid()
+    if _can_fork():
+        return _forked(fn, list(seeds), n, desc, progress)
+    from joblib import Parallel, delayed
+
     return Parallel(n_jobs=n, backend="loky", verbose=10 if progress else 0)(
         delayed(in_worker)(fn, s, parent) for s in seeds)
+
+
+_FORKED: dict[str, Any] = {"fn": None, "parent": None}  # in a forked worker: the function it runs
+
+
+def _can_fork() -> bool:
+    import multiprocessing
+    import sys
+
+    return sys.platform.startswith("linux") and "fork" in multiprocessing.get_all_start_methods()
+
+
+def _run_forked(seed: int):
+    from .core.lifeline import in_worker
+
+    return in_worker(_FORKED["fn"], seed, _FORKED["parent"])
+
+
+def _forked(fn: Callable[[int], Any], seeds: list[int], n: int, desc: str, progress: bool) -> list:
+    """``fn`` on ``n`` processes forked from this one: ``fn`` itself is inherited, not pickled
+    (the seed goes in and the result comes back pickled). A seed's exception is raised here."""
+    import multiprocessing
+    import os
+
+    _FORKED.update(fn=fn, parent=os.getpid())
+    try:
+        with multiprocessing.get_context("fork").Pool(n) as pool:
+            pending = {s: pool.apply_async(_run_forked, (s,)) for s in seeds}
+            out = []
+            for s in seeds:
+                out.append(pending[s].get())
+                if progress:
+                    print(f"{desc}: seed {s} done", flush=True)
+            pool.close()
+            pool.join()
+        return out
+    finally:
+        _FORKED.update(fn=None, parent=None)

@@ -226,6 +226,16 @@ class RolloutEngine:
                    b.ticks(8 * len(slots)), self.ranges, self.goal_distance, self.goal_bearing, self._terms)
         self._make_obs(slots)
 
+    def reobserve(self, slots) -> None:
+        """Recompute ``slots``' readings, observation and reward terms from their poses, as a
+        reset does (after :mod:`.replay` has moved them without the physics)."""
+        slots = np.asarray(slots, dtype=np.int64).reshape(-1)
+        b = self.bank
+        _reset_obs(slots, self.world, self.x, self.y, self.heading, self._gx, self._gy, self._spec, self._w, b.geo,
+                   b.cell_start, b.items, b.walls, b.edges, b.poly_edges, b.bounds, b.circles, b.stamps,
+                   b.ticks(8 * len(slots)), self.ranges, self.goal_distance, self.goal_bearing, self._terms)
+        self._make_obs(slots)
+
     def step(self, slots, actions) -> None:
         """Step ``slots`` (running episodes) with ``actions`` (0..4, one per slot)."""
         slots = np.asarray(slots, dtype=np.int64)
