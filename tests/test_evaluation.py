@@ -92,6 +92,19 @@ def test_dqn_file_loads_without_pickle_and_matches_sb3(debug_pipeline):
     policy, low, high = load_policy(paths.seed(0).dqn)
     ctl = DQNController(policy, 0.3, low, high)
     import torch
+    from gymnasium import spaces
+    from stable_baselines3.dqn.policies import DQNPolicy
+
+    from qann_pipeline.dqn import _read_state, policy_bytes
+    import zipfile
+
+    with zipfile.ZipFile(paths.seed(0).dqn) as zf:  # SB3's own policy on the same weights
+        state = _read_state(paths.seed(0).dqn, zf.read("policy.pth"), policy_bytes(10 ** 6))
+    arch = [state["q_net.q_net.0.weight"].shape[0], state["q_net.q_net.2.weight"].shape[0]]
+    sb3 = DQNPolicy(spaces.Box(0.0, 1.0, shape=(10,), dtype=np.float32), spaces.Discrete(4), lr_schedule=lambda _: 0.0,
+                    net_arch=arch)
+    sb3.load_state_dict(state)
+    sb3.set_training_mode(False)
 
     rng = np.random.default_rng(0)
     for _ in range(20):
@@ -99,6 +112,8 @@ def test_dqn_file_loads_without_pickle_and_matches_sb3(debug_pipeline):
         x = np.clip((obs - np.array(low)) / (np.array(high) - np.array(low)), 0, 1).astype(np.float32)
         with torch.no_grad():
             q = policy.q_net(torch.tensor(x[None]))[0].numpy()
+            q_sb3 = sb3.q_net(torch.tensor(x[None]))[0].numpy()
+        assert np.array_equal(q, q_sb3)  # the loaded network is SB3's, bit for bit
         assert np.allclose(ctl.q_values(obs), q, atol=1e-5)
     broken = paths.root / "broken.zip"
     broken.write_bytes((paths.seed(0).dqn).read_bytes()[:100])

@@ -114,6 +114,7 @@ def train_dqn(worlds, env_cfg, reward_cfg, cfg: DQNConfig, progress: bool = Fals
     hp["policy_kwargs"] = {"net_arch": net_arch(cfg), "optimizer_kwargs": {"foreach": True}}
     model = DQN("MlpPolicy", env, device="cpu", seed=seed, verbose=0, **hp)
     _lean_policy_calls(model.policy)
+    undo = _lean_training(model)
     kept = {"success": -1.0, "timestep": cfg.total_timesteps, "state": None}  # no evaluation: the final weights
     curve: list[dict] = []
 
@@ -136,7 +137,10 @@ def train_dqn(worlds, env_cfg, reward_cfg, cfg: DQNConfig, progress: bool = Fals
             return True
 
     start = time.perf_counter()
-    model.learn(total_timesteps=cfg.total_timesteps, callback=EngineEval(), progress_bar=progress)
+    try:
+        model.learn(total_timesteps=cfg.total_timesteps, callback=EngineEval(), progress_bar=progress)
+    finally:
+        undo()
     wall = time.perf_counter() - start
     if kept["state"] is not None:
         model.policy.load_state_dict(kept["state"])
@@ -146,18 +150,29 @@ def train_dqn(worlds, env_cfg, reward_cfg, cfg: DQNConfig, progress: bool = Fals
 def _lean_policy_calls(policy) -> None:
     """SB3's per-step overhead, trimmed without changing a number: ``predict`` (one call per env
     step) goes straight to the Q-network with the same torch operations (float32 input, the
-    ``Flatten`` extractor a no-op on ``[n, 10]``, the argmax), and ``set_training_mode`` skips
-    the walk over every module when the mode is already set (SB3 sets it on every ``predict`` and
-    every ``train``). Instance attributes only: the saved zip names SB3's own ``DQNPolicy``."""
+    ``Flatten`` extractor a no-op on ``[n, 10]``, the layers as :func:`_lean_forward` calls them,
+    the argmax), and ``set_training_mode`` skips the walk over every module when the mode is
+    already set (SB3 sets it on every ``predict`` and every ``train``) and otherwise sets the
+    same ``training`` flags that ``Module.train`` would. Instance attributes only: the saved zip
+    names SB3's own ``DQNPolicy``."""
     import torch as th
+    from torch import nn
 
     q_net = policy.q_net
+    forward = _lean_forward(q_net) or q_net.q_net
     mode = {"training": None}
     full_set = policy.set_training_mode
+    modules = list(q_net.modules())  # what q_net.train(mode) walks (QNetwork.set_training_mode)
+    plain = all(type(m).train is nn.Module.train for m in modules)
 
     def set_training_mode(training: bool) -> None:
         if mode["training"] is not training:
-            full_set(training)
+            if plain and type(training) is bool:
+                for m in modules:  # the plain attribute Module.__setattr__ ends up setting
+                    object.__setattr__(m, "training", training)
+                object.__setattr__(policy, "training", training)
+            else:
+                full_set(training)
             mode["training"] = training
 
     def predict(observation, state=None, episode_start=None, deterministic=False):
@@ -165,12 +180,295 @@ def _lean_policy_calls(policy) -> None:
         obs = np.asarray(observation)
         if obs.ndim != 2 or obs.shape[1] != N_OBS:
             raise ValueError(f"the DQN expects observations [n, {N_OBS}], got shape {obs.shape}")
+        x = th.from_numpy(obs) if obs.dtype == np.float32 else th.as_tensor(obs, dtype=th.float32)  # (as_tensor's)
         with th.no_grad():
-            actions = q_net.q_net(th.as_tensor(obs, dtype=th.float32)).argmax(dim=1).reshape(-1)
+            actions = forward(x).argmax(dim=1).reshape(-1)
         return actions.numpy(), state
 
     policy.set_training_mode = set_training_mode
     policy.predict = predict
+
+
+def _lean_forward(q_network):
+    """``QNetwork.forward`` without ``Module.__call__`` (its hook dispatch is most of the cost of
+    a forward pass this small): the ``Sequential``'s ``Linear`` and ``ReLU`` layers as the
+    functions their ``forward`` calls (``F.linear``, ``torch.relu``) on the same parameter
+    tensors (updated in place by the optimizer, the target update and ``load_state_dict``), so
+    the same autograd graph and the same numbers. The ``FlattenExtractor`` and ``preprocess_obs``
+    are no-ops on the float32 ``[n, N_OBS]`` batches it is given. None for any other network
+    (or one with hooks): the caller then keeps SB3's own path."""
+    import torch as th
+    from stable_baselines3.common.torch_layers import FlattenExtractor
+    from torch import nn
+    from torch.nn import functional as F
+
+    space = q_network.observation_space
+    if (type(q_network.features_extractor) is not FlattenExtractor or not isinstance(space, spaces.Box)
+            or space.shape != (N_OBS,) or space.dtype != np.float32):
+        return None
+    layers = []
+    for m in q_network.modules():
+        if m._forward_hooks or m._forward_pre_hooks or m._backward_hooks:
+            return None
+    for m in q_network.q_net:
+        if type(m) is nn.Linear:
+            layers.append((m.weight, m.bias))
+        elif type(m) is nn.ReLU and not m.inplace:
+            layers.append(None)
+        else:
+            return None
+    linear, relu = F.linear, th.relu
+
+    def forward(x):
+        for layer in layers:
+            x = relu(x) if layer is None else linear(x, layer[0], layer[1])
+        return x
+
+    return forward
+
+
+def _lean_adam(optimizer):
+    """``optimizer.step()`` for the one Adam SB3's DQN trains here (one parameter group,
+    ``foreach=True``; not fused, capturable, amsgrad, maximize or differentiable; no weight decay;
+    float32 CPU parameters): the foreach operations of torch's ``_multi_tensor_adam`` on the same
+    state tensors, with the same Python-float bias corrections, in the same order, without the
+    wrapper, hook, grouping and checking around them (most of a step's cost for 6 small tensors).
+    The first step (the state's lazy initialisation), a step with hooks registered or with a
+    setting changed since runs torch's own ``step``. None for any other optimizer."""
+    import torch as th
+    from torch.optim import Adam
+    from torch.optim import optimizer as torch_optimizer
+
+    if type(optimizer) is not Adam or len(optimizer.param_groups) != 1:
+        return None
+    group = optimizer.param_groups[0]
+
+    def plain() -> bool:
+        return (len(optimizer.param_groups) == 1 and optimizer.param_groups[0] is group
+                and group.get("foreach") is True and not group.get("fused") and not group.get("capturable")
+                and not group.get("amsgrad") and group.get("weight_decay") == 0 and not group.get("maximize")
+                and not group.get("differentiable") and not group.get("decoupled_weight_decay")
+                and not optimizer.defaults.get("differentiable")
+                and all(type(v) is float for v in (group["lr"], group["eps"], *group["betas"]))
+                and "step" not in optimizer.__dict__  # (a wrapper put on this optimizer's step, as LR schedulers do)
+                and not (optimizer._optimizer_step_pre_hooks or optimizer._optimizer_step_post_hooks
+                         or torch_optimizer._global_optimizer_pre_hooks
+                         or torch_optimizer._global_optimizer_post_hooks))
+
+    if not plain() or not all(p.device.type == "cpu" and p.dtype == th.float32 for p in group["params"]):
+        return None
+    one = th.tensor(1.0, device="cpu")  # the step increment torch wraps anew on every step (never written to)
+
+    def step() -> None:
+        if not plain():
+            return optimizer.step()
+        params, grads, exp_avgs, exp_avg_sqs, state_steps = [], [], [], [], []
+        for p in group["params"]:  # Adam._init_group
+            if p.grad is not None:
+                state = optimizer.state.get(p)
+                if not state or p.grad.is_sparse or p.device.type != "cpu" or p.dtype != th.float32:
+                    return optimizer.step()  # the lazy state initialisation (or anything unusual): torch's own
+                params.append(p)
+                grads.append(p.grad)
+                exp_avgs.append(state["exp_avg"])
+                exp_avg_sqs.append(state["exp_avg_sq"])
+                state_steps.append(state["step"])
+        if not params or not all(s.is_cpu and s.dtype == th.float32 and s.dim() == 0 for s in state_steps):
+            return optimizer.step()
+        beta1, beta2 = group["betas"]
+        lr, eps = group["lr"], group["eps"]
+        prev = th.is_grad_enabled()
+        th.set_grad_enabled(False)  # the step's _use_grad_for_differentiable
+        try:  # _multi_tensor_adam: capturable=False, amsgrad=False, weight_decay=0, maximize=False
+            th._foreach_add_(state_steps, one, alpha=1.0)
+            th._foreach_lerp_(exp_avgs, grads, 1 - beta1)
+            th._foreach_mul_(exp_avg_sqs, beta2)
+            th._foreach_addcmul_(exp_avg_sqs, grads, grads, 1 - beta2)
+            steps = [s.item() for s in state_steps]  # (torch reads each twice: the same float)
+            bias_correction1 = [1 - beta1**t for t in steps]
+            bias_correction2 = [1 - beta2**t for t in steps]
+            step_size = [(lr / bc) * -1 for bc in bias_correction1]
+            bias_correction2_sqrt = [bc**0.5 for bc in bias_correction2]
+            exp_avg_sq_sqrt = th._foreach_sqrt(exp_avg_sqs)
+            th._foreach_div_(exp_avg_sq_sqrt, bias_correction2_sqrt)
+            th._foreach_add_(exp_avg_sq_sqrt, eps)
+            th._foreach_addcdiv_(params, exp_avgs, exp_avg_sq_sqrt, step_size)
+        finally:
+            th.set_grad_enabled(prev)
+
+    return step
+
+
+def _lean_training(model):
+    """SB3's ``DQN.train`` and ``OffPolicyAlgorithm.collect_rollouts`` (SB3 2.x), as instance
+    methods of ``model`` that do the same operations in the same order with less Python around
+    them: the same global-RNG draws (``np.random.rand`` for epsilon, ``randint`` for the replay
+    indices and the env indices, the action space's own generator for random actions), the same
+    replay buffer contents, the same torch operations on the same tensors (the replay batch as
+    tensors over the freshly indexed arrays rather than copies of them, the layers called as
+    :func:`_lean_forward` does, ``clip_grad_norm_``'s foreach norm and scaling written out, the
+    ``zero_grad(set_to_none=True)`` as setting the grads to None, Adam's step as
+    :func:`_lean_adam` does it). tests/test_dqn_lean.py trains both ways and compares the
+    weights, the optimizer state, the buffer, the counters and the RNG states. What is
+    left out only fed SB3's logger (the loss's ``.item()``, ``logger.record``, ``dump_logs``), and
+    only while that logger writes nowhere (``verbose=0``, no tensorboard); otherwise, or for a
+    setup this does not cover (another buffer, VecNormalize, action noise, episodic train_freq,
+    another network), SB3's own methods run. Returns the function that removes the instance
+    methods again, so that ``model.save`` sees SB3's attributes only."""
+    import torch as th
+    from stable_baselines3.common.buffers import ReplayBuffer
+    from stable_baselines3.common.type_aliases import RolloutReturn, TrainFrequencyUnit
+    from stable_baselines3.common.utils import polyak_update
+    from torch.nn import functional as F
+
+    policy = model.policy
+    online, target = _lean_forward(policy.q_net), _lean_forward(policy.q_net_target)
+    if (online is None or target is None or model.action_noise is not None or model.use_sde
+            or not isinstance(model.action_space, spaces.Discrete) or model.optimize_memory_usage):
+        return lambda: None
+    sb3_train, sb3_collect = model.train, model.collect_rollouts
+    params = list(policy.parameters())  # what clip_grad_norm_ walks (q_net's, then q_net_target's), fixed objects
+    adam = {"optimizer": None, "step": None}  # policy.optimizer's step, lean where _lean_adam can
+    action_space = model.action_space
+
+    def logging() -> bool:  # does SB3's logger write anywhere (then its own methods run)
+        return bool(model.logger.output_formats)
+
+    def train(gradient_steps: int, batch_size: int = 100) -> None:
+        rb = model.replay_buffer
+        if logging() or type(rb) is not ReplayBuffer or rb.optimize_memory_usage or model._vec_normalize_env is not None:
+            return sb3_train(gradient_steps, batch_size=batch_size)
+        policy.set_training_mode(True)
+        optimizer = policy.optimizer
+        if optimizer is not adam["optimizer"]:
+            adam.update(optimizer=optimizer, step=_lean_adam(optimizer) or optimizer.step)
+        adam_step = adam["step"]
+        lr = model.lr_schedule(model._current_progress_remaining)  # _update_learning_rate
+        for group in optimizer.param_groups:
+            group["lr"] = lr
+        gamma, max_norm = model.gamma, float(model.max_grad_norm)
+        for _ in range(gradient_steps):
+            # ReplayBuffer.sample / _get_samples
+            upper_bound = rb.buffer_size if rb.full else rb.pos
+            batch_inds = np.random.randint(0, upper_bound, size=batch_size)
+            if rb.n_envs == 1:
+                # randint(0, high=1) is all zeros and leaves the legacy global RNG's state as it
+                # is (NumPy draws nothing for a range of one value), so it is not called; the
+                # rows are the same ones indexed through env 0
+                next_obs = th.from_numpy(rb.next_observations[:, 0][batch_inds])
+                obs = th.from_numpy(rb.observations[:, 0][batch_inds])
+                actions = th.from_numpy(rb.actions[:, 0][batch_inds])
+                dones = th.from_numpy((rb.dones[:, 0][batch_inds] * (1 - rb.timeouts[:, 0][batch_inds])).reshape(-1, 1))
+                rewards = th.from_numpy(rb.rewards[:, 0][batch_inds].reshape(-1, 1))
+            else:
+                env_indices = np.random.randint(0, high=rb.n_envs, size=(len(batch_inds),))
+                next_obs = th.from_numpy(rb.next_observations[batch_inds, env_indices, :])
+                obs = th.from_numpy(rb.observations[batch_inds, env_indices, :])
+                actions = th.from_numpy(rb.actions[batch_inds, env_indices, :])
+                dones = th.from_numpy((rb.dones[batch_inds, env_indices]
+                                       * (1 - rb.timeouts[batch_inds, env_indices])).reshape(-1, 1))
+                rewards = th.from_numpy(rb.rewards[batch_inds, env_indices].reshape(-1, 1))
+            with th.no_grad():
+                next_q_values = target(next_obs)
+                next_q_values, _ = next_q_values.max(dim=1)
+                next_q_values = next_q_values.reshape(-1, 1)
+                target_q_values = rewards + (1 - dones) * gamma * next_q_values
+            current_q_values = online(obs)
+            current_q_values = th.gather(current_q_values, dim=1, index=actions.long())
+            loss = F.smooth_l1_loss(current_q_values, target_q_values)
+            for group in optimizer.param_groups:  # optimizer.zero_grad() (set_to_none)
+                for p in group["params"]:
+                    p.grad = None
+            loss.backward()
+            with th.no_grad():  # clip_grad_norm_(policy.parameters(), max_grad_norm): foreach on CPU
+                grads = [p.grad for p in params if p.grad is not None]
+                if grads:
+                    norms = th._foreach_norm(grads, 2.0)
+                    total_norm = th.linalg.vector_norm(th.stack(norms), 2.0)
+                    clip_coef = max_norm / (total_norm + 1e-6)
+                    th._foreach_mul_(grads, th.clamp(clip_coef, max=1.0))
+            adam_step()
+        model._n_updates += gradient_steps
+
+    def collect_rollouts(env, callback, train_freq, replay_buffer, action_noise=None, learning_starts=0,
+                         log_interval=None):
+        rb = replay_buffer
+        if (logging() or action_noise is not None or train_freq.unit != TrainFrequencyUnit.STEP
+                or type(rb) is not ReplayBuffer or rb.optimize_memory_usage or model._vec_normalize_env is not None
+                or not isinstance(rb.observation_space, spaces.Box)):
+            return sb3_collect(env, callback, train_freq, replay_buffer, action_noise=action_noise,
+                               learning_starts=learning_starts, log_interval=log_interval)
+        policy.set_training_mode(False)
+        num_collected_steps, num_collected_episodes = 0, 0
+        n_envs = env.num_envs
+        action_dim = rb.action_dim
+        every = max(model.target_update_interval // model.n_envs, 1)
+        callback.on_rollout_start()
+        continue_training = True
+        while num_collected_steps < train_freq.frequency:
+            # _sample_action, DQN.predict (not deterministic) for a vectorized observation
+            if model.num_timesteps < learning_starts:
+                actions = np.array([action_space.sample() for _ in range(n_envs)])
+            elif np.random.rand() < model.exploration_rate:
+                actions = np.array([action_space.sample() for _ in range(model._last_obs.shape[0])])
+            else:
+                actions, _ = policy.predict(model._last_obs, None, None, False)
+            buffer_actions = actions
+            new_obs, rewards, dones, infos = env.step(actions)
+            model.num_timesteps += n_envs
+            num_collected_steps += 1
+            callback.update_locals(locals())
+            if not callback.on_step():
+                return RolloutReturn(num_collected_steps * n_envs, num_collected_episodes, continue_training=False)
+            ended = dones.tolist()
+            for idx, info in enumerate(infos):  # _update_info_buffer
+                maybe_ep_info = info.get("episode")
+                maybe_is_success = info.get("is_success")
+                if maybe_ep_info is not None:
+                    model.ep_info_buffer.extend([maybe_ep_info])
+                if maybe_is_success is not None and ended[idx]:
+                    model.ep_success_buffer.append(maybe_is_success)
+            # _store_transition and ReplayBuffer.add: the same rows written into the buffer
+            model._last_original_obs = model._last_obs
+            pos = rb.pos
+            rb.observations[pos] = model._last_original_obs
+            next_obs = rb.next_observations[pos]
+            next_obs[...] = new_obs
+            for i, done in enumerate(ended):
+                if done and infos[i].get("terminal_observation") is not None:
+                    next_obs[i] = infos[i]["terminal_observation"]
+            rb.actions[pos] = buffer_actions.reshape((rb.n_envs, action_dim))
+            rb.rewards[pos] = rewards
+            rb.dones[pos] = dones
+            if rb.handle_timeout_termination:
+                rb.timeouts[pos] = np.array([info.get("TimeLimit.truncated", False) for info in infos])
+            rb.pos += 1
+            if rb.pos == rb.buffer_size:
+                rb.full = True
+                rb.pos = 0
+            model._last_obs = new_obs
+            model._current_progress_remaining = 1.0 - float(model.num_timesteps) / float(model._total_timesteps)
+            # DQN._on_step
+            model._n_calls += 1
+            if model._n_calls % every == 0:
+                polyak_update(model.q_net.parameters(), model.q_net_target.parameters(), model.tau)
+                polyak_update(model.batch_norm_stats, model.batch_norm_stats_target, 1.0)
+            model.exploration_rate = model.exploration_schedule(model._current_progress_remaining)
+            for done in ended:
+                if done:
+                    num_collected_episodes += 1
+                    model._episode_num += 1  # (dump_logs only feeds the logger)
+        callback.on_rollout_end()
+        return RolloutReturn(num_collected_steps * n_envs, num_collected_episodes, continue_training)
+
+    model.train = train
+    model.collect_rollouts = collect_rollouts
+
+    def undo() -> None:
+        model.__dict__.pop("train", None)
+        model.__dict__.pop("collect_rollouts", None)
+
+    return undo
 
 
 META_NAME = "qann_meta.json"
@@ -250,8 +548,6 @@ def load_policy(path: str | Path):
     most :data:`MAX_META` bytes, ``policy.pth`` at most the size of the architecture it declares;
     its tensors' shapes are checked against that architecture before the policy is built. Any
     problem is a :class:`DQNFileError` naming the file and the field or limit."""
-    from stable_baselines3.dqn.policies import DQNPolicy
-
     path = Path(path)
     if not path.is_file():
         raise MissingInputError(path, "no such DQN model file")
@@ -269,11 +565,37 @@ def load_policy(path: str | Path):
     except ZIP_ERRORS as exc:
         raise DQNFileError(f"{path}: unreadable DQN model file, truncated or altered ({reason(exc)})") from None
     _check_state(path, state, arch)
-    policy = DQNPolicy(spaces.Box(0.0, 1.0, shape=(N_OBS,), dtype=np.float32), spaces.Discrete(N_MOTION_ACTIONS),
-                       lr_schedule=lambda _: 0.0, net_arch=arch)
-    policy.load_state_dict(state)
-    policy.set_training_mode(False)
-    return policy, low, high
+    return LoadedPolicy(arch, state), low, high
+
+
+class LoadedPolicy:
+    """What :func:`load_policy` returns: the trained ``q_net`` as SB3's ``DQNPolicy`` holds it
+    (a module whose ``q_net`` is the ``nn.Sequential`` of Linear layers and ReLUs, the
+    ``Flatten`` extractor a no-op on ``[n, 10]``), built with torch alone: building SB3's policy
+    would import SB3 and make an optimizer (torch imports its compiler for that, seconds in each
+    evaluation process) only to be discarded. ``q_net_target`` is checked but not kept."""
+
+    def __init__(self, arch: list[int], state: dict):
+        import torch
+
+        dims = [N_OBS, *arch, N_MOTION_ACTIONS]
+        layers: list = []
+        for k, (n_in, n_out) in enumerate(zip(dims, dims[1:])):
+            layers.append(torch.nn.Linear(n_in, n_out))
+            if k < len(dims) - 2:
+                layers.append(torch.nn.ReLU())
+
+        class QNetwork(torch.nn.Module):
+            def __init__(self):
+                super().__init__()
+                self.q_net = torch.nn.Sequential(*layers)
+
+            def forward(self, obs):
+                return self.q_net(obs.float())
+
+        self.q_net = QNetwork()
+        self.q_net.load_state_dict({k[len("q_net."):]: v for k, v in state.items() if k.startswith("q_net.")})
+        self.q_net.eval()
 
 
 def _no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:

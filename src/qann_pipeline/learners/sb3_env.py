@@ -36,7 +36,8 @@ class MotionActions(VectorActionWrapper):
 
     def actions(self, actions):
         a = np.asarray(actions, dtype=np.int64)
-        if a.size and (a.min() < 0 or a.max() >= N_MOTION_ACTIONS):
+        # (the check on Python ints: two NumPy reductions cost more than the step's own overhead)
+        if a.size and not all(0 <= v < N_MOTION_ACTIONS for v in a.ravel().tolist()):
             raise ValueError(f"motion actions must be in [0, {N_MOTION_ACTIONS}), got {a}")
         return a
 
@@ -99,9 +100,11 @@ class SB3VecEnv(VecEnv):
         # an ended episode's figures are in final_info (infos holds the next episode's start)
         success = infos["final_info"]["is_success"] if "final_info" in infos else infos["is_success"]
         out = []
-        for i in range(self.num_envs):
-            info = {"TimeLimit.truncated": bool(truncs[i] and not terms[i]), "is_success": bool(success[i])}
-            if dones[i]:
+        # per sub-env flags as Python values (indexing NumPy arrays one element at a time is slower)
+        for i, (trunc, term, ok, done) in enumerate(zip(truncs.tolist(), terms.tolist(), np.asarray(success).tolist(),
+                                                        dones.tolist())):
+            info = {"TimeLimit.truncated": bool(trunc and not term), "is_success": bool(ok)}
+            if done:
                 info["terminal_observation"] = infos["final_obs"][i]
             out.append(info)
         return obs, rewards.astype(np.float32), dones, out
