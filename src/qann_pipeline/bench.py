@@ -377,14 +377,15 @@ def bench_controllers(env_cfg, seed: int = 0) -> dict:
 
 
 def _rollout_rate(world, env_cfg, controller, n_slots: int, episodes: int) -> float:
-    """Robot-steps/s of the engine: ``episodes`` episodes (tasks cycled) on ``n_slots`` slots."""
+    """Robot-steps/s of the engine: ``episodes`` episodes (tasks cycled) on ``n_slots`` slots,
+    every step computed (the cycle replay off: ``qann bench replay`` measures it)."""
     from .controllers import run_episodes
     from .envs.engine import RolloutEngine
 
     engine = RolloutEngine([world], env_cfg, n_slots=n_slots)
     jobs = [(0, k % len(world.tasks), None) for k in range(episodes)]
     t0 = time.perf_counter()
-    res = run_episodes(engine, controller, jobs)
+    res = run_episodes(engine, controller, jobs, replay=False)
     return sum(r.steps for r in res) / (time.perf_counter() - t0)
 
 
