@@ -62,7 +62,7 @@ def per_seed(fn: Callable[[int], Any], seeds: Sequence[int], jobs: int, desc: st
         delayed(in_worker)(fn, s, parent) for s in seeds)
 
 
-_FORKED: dict[str, Any] = {"fn": None, "parent": None}  # in a forked worker: the function it runs
+_FORKED: dict[str, Any] = {"fn": None, "parent": None, "threads": None}  # in a forked worker: what it runs
 
 
 def _can_fork() -> bool:
@@ -73,9 +73,15 @@ def _can_fork() -> bool:
 
 
 def _run_forked(seed: int):
+    from threadpoolctl import threadpool_limits
+
     from .core.lifeline import in_worker
 
-    return in_worker(_FORKED["fn"], seed, _FORKED["parent"])
+    # each worker's BLAS and OpenMP pools at cpu_count // workers threads, as joblib gives loky's
+    # workers (a forked one inherits the parent's: two workers of 2 threads each on 2 cores made
+    # the beyond arm's numpy training 1.4x slower)
+    with threadpool_limits(limits=_FORKED["threads"]):
+        return in_worker(_FORKED["fn"], seed, _FORKED["parent"])
 
 
 def _forked(fn: Callable[[int], Any], seeds: list[int], n: int, desc: str, progress: bool) -> list:
@@ -84,7 +90,7 @@ def _forked(fn: Callable[[int], Any], seeds: list[int], n: int, desc: str, progr
     import multiprocessing
     import os
 
-    _FORKED.update(fn=fn, parent=os.getpid())
+    _FORKED.update(fn=fn, parent=os.getpid(), threads=max(1, (os.cpu_count() or 1) // n))
     try:
         with multiprocessing.get_context("fork").Pool(n) as pool:
             pending = {s: pool.apply_async(_run_forked, (s,)) for s in seeds}
@@ -97,4 +103,4 @@ def _forked(fn: Callable[[int], Any], seeds: list[int], n: int, desc: str, progr
             pool.join()
         return out
     finally:
-        _FORKED.update(fn=None, parent=None)
+        _FORKED.update(fn=None, parent=None, threads=None)
