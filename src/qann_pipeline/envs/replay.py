@@ -23,10 +23,10 @@ from __future__ import annotations
 import numpy as np
 
 from .config import STOP
+from .engine import RUNNING, TIMEOUT
 from .physics import jit
 
 DEPTH = 32  # steps of each slot's record: cycles up to 31 steps long are replayed
-RUNNING, TIMEOUT = 0, 3
 
 
 @jit
