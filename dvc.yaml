@@ -1,4 +1,4 @@
-# Stages of the Q-ANN pipeline (DESIGN.md section 3), in the order of qann_pipeline.paths.STAGES.
+# Stages of the Q-ANN pipeline (docs/design.md section 3), in the order of qann_pipeline.paths.STAGES.
 # Every path comes from params.yaml (`paths`, composed from conf/paths/default.yaml): no file name
 # is typed here. Each stage lists the project modules its entry imports, transitively (a test,
 # tests/test_dvc_deps.py, derives them from the code and fails on a missing one), and only the

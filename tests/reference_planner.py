@@ -19,7 +19,7 @@ part), and it never admits a path that the exact shape forbids. Gaps narrower th
 most ``2 * max_slack`` may be reported closed: the conservative side for proving reachability.
 
 Used to prove that a world's goals are reachable (``worlds.world_problems``) and as the optimal-
-path reference of the evaluation (DESIGN.md section 5).
+path reference of the evaluation (docs/design.md section 5).
 """
 
 from __future__ import annotations

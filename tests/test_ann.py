@@ -114,6 +114,7 @@ def test_paper_trainer_learns_a_separable_toy_set():
     assert res.model.n_hidden == 8
 
 
+@pytest.mark.slow
 def test_modern_trainer_is_an_ablation():
     x, y = toy_set()
     res = train_ann(x, y, np.arange(len(y)), parse(ANNConfig, {"epochs": 30, "trainer": "modern", "lr_hidden": 0.01}, "ann"), LOW, HIGH)

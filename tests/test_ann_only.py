@@ -1,4 +1,4 @@
-"""The ANN-only comparator (DESIGN.md section 2): both layers adapt, its status (learned /
+"""The ANN-only comparator (docs/design.md section 2): both layers adapt, its status (learned /
 degenerate) against the policies that need no learning, and C1's ANN-only half reading
 "untestable" when it is degenerate. On the `debug` experiment's worlds and budgets."""
 

@@ -103,6 +103,7 @@ def test_dvc_yaml_arm_outs_are_where_the_stages_write(params):
                 assert path in known, f"{name}@{arm}: {raw} -> {path} is not a path of Paths.arm"
 
 
+@pytest.mark.slow
 def test_arms_end_to_end_each_chain_and_the_report(tmp_path):
     """Two arms on the debug budgets, as dvc repro runs them: each arm's chain in its folders,
     evaluate once (the shared methods once, each arm's per arm), the report per arm."""

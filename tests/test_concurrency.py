@@ -50,6 +50,7 @@ def _wait(cond, timeout: float, step: float = 0.1) -> bool:
     return cond()
 
 
+@pytest.mark.slow
 def test_workers_of_a_killed_parent_die_and_publish_nothing(tmp_path):
     """per_seed's loky workers, parent killed with SIGKILL while they work: they are gone within a
     second or so and never rename their output into place (before: they finished and wrote it)."""
@@ -187,6 +188,7 @@ def _sweep(args, cwd=REPO, **kw):
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
 
 
+@pytest.mark.slow
 def test_two_sweeps_on_one_folder_never_mix_and_a_killed_sweep_takes_its_jobs(tmp_path):
     """The issue's case: two sweeps on one hydra.sweep.dir at once (before: both exit 0, job 0 said
     ann.a=3 and held ann.a=2's results). The second is refused in one line naming the folder and the
@@ -222,6 +224,7 @@ def test_two_sweeps_on_one_folder_never_mix_and_a_killed_sweep_takes_its_jobs(tm
         first.kill()
 
 
+@pytest.mark.slow
 def test_a_sweep_whose_every_job_is_bad_launches_nothing(tmp_path):
     """Every job fails its config check (a value out of range, an interpolation loop): one line
     each, then the sweep stops before launching (exit 2); no job folder is made."""

@@ -178,6 +178,7 @@ CONE = SonarArray(SonarConfig(), R)
 RAYS = {k: SonarArray(SonarConfig(model="ray", rays_per_cone=k), R) for k in (41, 161)}
 
 
+@pytest.mark.slow
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(seed=st.integers(0, 2**32 - 1))
 def test_cone_is_the_limit_of_many_rays(seed):

@@ -164,7 +164,7 @@ def _same(a: EpisodeResult, b: EpisodeResult) -> bool:
         (b.success, b.collision, b.timeout, b.steps, b.path_length, b.unvisited_steps, b.reward, b.trajectory)
 
 
-@pytest.mark.parametrize("name", ["q_only", "q_ann", "dqn", "straight_to_goal", "bug2"])
+@pytest.mark.parametrize("name", ["q_only", *(pytest.param(n, marks=pytest.mark.slow) for n in ("q_ann", "dqn", "straight_to_goal", "bug2"))])
 def test_batch_forms_give_the_same_episodes(validation_worlds, name):
     """Each built-in controller on every validation task, one at a time on the env and as a batch
     on the engine: identical episodes; for the networks, a differing episode is allowed only

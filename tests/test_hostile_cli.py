@@ -59,6 +59,7 @@ def test_an_interpolation_loop_is_one_line():
     assert one_line(res) == "config error: ann.a: Recursive interpolation detected"
 
 
+@pytest.mark.slow
 def test_an_output_folder_under_a_file_fails_before_the_evaluation(tmp_path):
     (tmp_path / "file").write_text("")
     res = qann("evaluate", "--worlds", OFFICE, "--methods", "straight_to_goal", "--out", tmp_path / "file/out", cwd=tmp_path)
@@ -77,6 +78,7 @@ def tiny_fs(tmp_path):
     subprocess.run(["umount", "-l", str(mnt)], capture_output=True)
 
 
+@pytest.mark.slow
 def test_a_full_or_read_only_file_system_fails_before_the_evaluation(tiny_fs):
     res = qann("evaluate", "--worlds", OFFICE, "--methods", "straight_to_goal", "--out", tiny_fs / "out")
     assert one_line(res) == f"error: {tiny_fs / 'out'}: cannot write here (No space left on device)"

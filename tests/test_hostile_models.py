@@ -250,6 +250,7 @@ def test_a_damaged_deflate_stream_is_one_line(dqn_zip, tmp_path):
                                     "decompressing data")
 
 
+@pytest.mark.slow
 def test_qann_evaluate_refuses_a_bad_dqn_in_one_line(dqn_zip, tmp_path):
     folder = tmp_path / "models"
     folder.mkdir()
@@ -264,6 +265,7 @@ def test_qann_evaluate_refuses_a_bad_dqn_in_one_line(dqn_zip, tmp_path):
         f"error: {folder / 'dqn.zip'}: qann_meta.json: net_arch[0] is -1, expected an integer in [1, 4096]"]
 
 
+@pytest.mark.slow
 def test_qann_evaluate_checks_the_models_before_the_worlds(dqn_zip, tmp_path):
     """A bad model file is refused before any world is read and planned (a large map can take
     seconds): with a broken world and `--on-invalid refuse` beside it, the model's line is the one

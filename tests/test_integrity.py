@@ -42,7 +42,7 @@ def _imports(path: Path, source: str | None = None) -> set[str]:
 def library_modules():
     for path in sorted(PKG.rglob("*.py")):
         rel = path.relative_to(PKG).as_posix()
-        if rel.startswith("stages/") or rel in ("cli.py", "sweep.py"):
+        if rel.startswith("stages/") or rel in ("cli.py", "sweep.py", "__main__.py"):
             continue
         yield path
 
@@ -123,6 +123,7 @@ def _hashes(root: Path) -> dict[str, str]:
             for p in sorted(root.rglob("*")) if p.is_file()}
 
 
+@pytest.mark.slow
 def test_the_debug_pipeline_reruns_byte_for_byte(tmp_path):
     """Same config and seed, same bytes in every output but the timings."""
     import subprocess

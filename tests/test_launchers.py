@@ -49,6 +49,7 @@ def _slurm_idle() -> bool:
     return r.returncode == 0 and "idle" in r.stdout.split()
 
 
+@pytest.mark.slow
 def test_a_two_job_study_on_slurm(tmp_path):
     """submitit_slurm on a running SLURM cluster with a partition `cpu` (.ci/run starts a one-node one
     with scripts/slurm-local.sh): both jobs' summaries, the page, no sacct warnings; and the same

@@ -243,3 +243,24 @@ def test_qann_evaluate_keeps_worlds_with_the_same_stem_apart(two_folders, tmp_pa
     assert all(m["n_worlds"] == 2 for m in summary["methods"].values())
     traj = pd.read_csv(out / "trajectories.csv")
     assert set(traj["world"]) == {wa, wb}
+
+
+def test_the_version_and_python_dash_m(capsys):
+    """``qann --version`` prints the installed distribution's version, and ``python -m
+    qann_pipeline`` is the same command."""
+    import subprocess
+    import sys
+    from importlib.metadata import version
+
+    import qann_pipeline
+    from qann_pipeline.cli import main
+
+    assert qann_pipeline.__version__ == version("qann-pipeline")
+    with pytest.raises(SystemExit) as exc:
+        main(["--version"])
+    assert exc.value.code == 0 and capsys.readouterr().out.strip() == f"qann-pipeline {qann_pipeline.__version__}"
+    r = subprocess.run([sys.executable, "-m", "qann_pipeline", "--version"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and r.stdout.strip() == f"qann-pipeline {qann_pipeline.__version__}", r.stderr[-500:]
+    r = subprocess.run([sys.executable, "-m", "qann_pipeline", "no-such-command"], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 2 and "invalid choice" in r.stderr

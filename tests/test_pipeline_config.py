@@ -76,6 +76,7 @@ def tiny(params, n_train=2, n_test=3):
     return cfg
 
 
+@pytest.mark.slow
 def test_generate_worlds_stage(tmp_path, params):
     cfg = tiny(params)
     m = generate_worlds.run(cfg, Paths(cfg, tmp_path), progress=False)

@@ -1,6 +1,7 @@
 """Property tests over random worlds and action sequences (hypothesis)."""
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -18,6 +19,7 @@ GEN = GeneratorConfig(size=(6.0, 6.0), n_obstacles=(4, 12), min_start_goal_dista
     noise=st.sampled_from([0.0, 0.1]),
     rays=st.sampled_from([1, 3]),
 )
+@pytest.mark.slow
 def test_robot_never_overlaps_and_readings_stay_in_range(world_seed, actions, noise, rays):
     world = generate_world(np.random.default_rng(world_seed), GEN, 0.25, 2, 2)
     env = PioneerNavEnv(world=world, config={"sonar": {"noise_std": noise, "rays_per_cone": rays}})

@@ -281,6 +281,7 @@ def test_states_dagger_and_td_through_the_stages(debug_pipeline, tmp_path):
 # -- the named readings compose ------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_every_variant_and_paper_literal_compose_into_a_valid_config():
     from pathlib import Path
 

@@ -239,6 +239,7 @@ def test_qann_world_validate_prints_the_limit_line(tmp_path, capsys):
     assert out == [f"{path}: obstacles: 21,000 obstacles, over the limit of 20,000 (worlds.limits.max_obstacles)"]
 
 
+@pytest.mark.slow
 def test_a_2000_obstacle_world_validates(tmp_path):
     world = planner_world(2000)
     path = tmp_path / "w2000.json"
@@ -276,6 +277,7 @@ def test_colour_pixels_are_the_mean_of_their_channels_as_map_server_reads_them(t
     assert [ob.center for ob in world.obstacles] == [pytest.approx((0.05, 0.95))]
 
 
+@pytest.mark.slow
 def test_validation_reads_only_nearby_obstacles_and_says_the_same(tmp_path):
     # The clearance checks look only at obstacles whose bounding box lies within the needed
     # clearance of the point: the messages equal those of the check against every obstacle.

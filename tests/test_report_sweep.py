@@ -16,6 +16,7 @@ from qann_pipeline.stages import report as report_stage
 ROOT = Path(__file__).resolve().parents[1]
 
 
+@pytest.mark.slow
 def test_report_from_the_debug_pipeline(debug_pipeline):
     cfg, paths, _ = debug_pipeline
     out = report_stage.run(cfg, paths)
@@ -55,6 +56,7 @@ def _interval(value, lo, hi):
     return {"value": value, "ci95": [lo, hi], "ci_levels": {level_key(lv): [lo, hi] for lv in holm_levels()}}
 
 
+@pytest.mark.slow
 def test_report_changes_with_the_metrics(debug_pipeline, tmp_path):
     """The verdicts are computed: rewrite the paired figures, the claims follow."""
     cfg, paths, _ = debug_pipeline

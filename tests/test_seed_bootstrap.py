@@ -1,4 +1,4 @@
-"""Statistics over training seeds (DESIGN.md section 5, "Seeds"): the mean over seeds of the
+"""Statistics over training seeds (docs/design.md section 5, "Seeds"): the mean over seeds of the
 per-seed figure, with a crossed bootstrap (seeds drawn, one world resample shared by every drawn
 seed), against references and the variance it must carry; the pairing by (seed, world, task)."""
 

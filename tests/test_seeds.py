@@ -34,6 +34,7 @@ def test_per_seed_is_the_same_in_processes():
     assert per_seed(_square, [3, 1, 2], jobs=2) == per_seed(_square, [3, 1, 2], jobs=1) == [9, 1, 4]
 
 
+@pytest.mark.slow
 def test_a_seed_trains_the_same_alone_or_beside_others_in_parallel(tmp_path):
     """A seed's run is a pure function of the config and the seed: the same bytes whether it runs
     alone in-process or with another seed on two worker processes."""

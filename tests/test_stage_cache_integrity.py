@@ -97,6 +97,7 @@ def _truncate(path: Path) -> None:
     path.write_bytes(path.read_bytes()[: len(path.read_bytes()) // 30])
 
 
+@pytest.mark.slow
 def test_a_job_on_a_damaged_cache_recomputes_and_matches_an_uncached_run(tmp_path):
     """run_pipeline end to end: the cached Q-table truncated between two jobs of the same key; the
     second job says so, recomputes the stage and gets the figures of a job without any cache."""
@@ -149,6 +150,7 @@ def test_prune_by_age_and_by_size_keeps_a_held_entry_and_removes_leftovers(tmp_p
     assert (tmp_path / "cache/qlearn/.keep").is_dir() and (tmp_path / "cache/notes").is_dir()
 
 
+@pytest.mark.slow
 def test_qann_cache_verify_and_prune_on_the_command_line(tmp_path):
     store, _ = _stored(tmp_path)
     _truncate(store.entry("qlearn", K1) / "outs/reports/plots/qlearn_curve.csv")

@@ -197,6 +197,21 @@ def test_the_pipeline_scores_the_structured_family_beside_the_test_split(debug_p
     assert fam["worlds"] == len(files) and set(fam["methods"]) == set(ev["methods"])
     ep = pd.read_csv(paths.families / "structured" / "episodes.csv")
     assert set(ep["world"]) == {f.stem for f in files} and set(ep["method"]) == set(ev["methods"])
+    # the sensor perturbations on the family too: every nominal episode again under each condition,
+    # summarised as the test split's are, and tabled in the report
+    from qann_pipeline.report import family_lines, robustness_table
+
+    pe = pd.read_csv(paths.families / "structured" / "robustness.csv")
+    n_conds = len(cfg["evaluate"]["perturbations"])
+    assert n_conds > 0 and pe["perturbation"].nunique() == n_conds
+    key = ["world", "task", "method", "seed"]
+    for _, group in pe.groupby("perturbation"):
+        assert sorted(map(tuple, group[key].values.tolist())) == sorted(map(tuple, ep[key].values.tolist()))
+    assert list(fam["robustness"]) == ["none", *pe["perturbation"].drop_duplicates()]
+    table = robustness_table(fam)
+    assert table and all(c in table.splitlines()[0] for c in pe["perturbation"].unique())
+    lines = family_lines(None, {"structured": fam}, {}, None, None, paths.figures, paths)
+    assert "Robustness on the structured family" in "\n".join(lines) and table in lines
     d = pd.read_csv(paths.families / "difficulty.csv")
     assert set(d["family"]) == {"test", "structured"}
     test_tasks = pd.read_csv(paths.episodes)[["world", "task"]].drop_duplicates()

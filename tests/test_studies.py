@@ -24,6 +24,7 @@ def _points(study):
     return sorted(f.stem for f in (ROOT / "conf" / "point" / study).glob("*.yaml"))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("study", POINT_STUDIES)
 def test_every_point_of_a_study_composes_validates_and_changes_something(study):
     base = _cfg([f"study={study}", f"+point/{study}=base"])
@@ -38,6 +39,7 @@ def test_every_point_of_a_study_composes_validates_and_changes_something(study):
             assert changed, f"point {study}/{point} changes nothing"
 
 
+@pytest.mark.slow
 def test_the_study_files_sweep_their_points_on_the_validation_worlds():
     from hydra import compose, initialize_config_dir
 
@@ -84,6 +86,7 @@ def _tree(root: Path, rel: str) -> dict[str, bytes]:
     return {str(f.relative_to(base)): f.read_bytes() for f in sorted(base.rglob("*")) if f.is_file()}
 
 
+@pytest.mark.slow
 def test_the_stage_cache_copies_shared_stages_and_a_rerun_skips_a_finished_job(tmp_path):
     """Two points of a study that differ in the network only: the second copies the worlds, the
     Q-table and the export from the cache and gets what an uncached run gets; the first, run again
@@ -112,6 +115,7 @@ def test_the_stage_cache_copies_shared_stages_and_a_rerun_skips_a_finished_job(t
     assert "generate_worlds: the same inputs ran before" in out4  # the worlds do not read gamma
 
 
+@pytest.mark.slow
 def test_stage_keys_follow_dvc_yaml_params_and_upstream():
     from qann_pipeline.stagecache import stage_keys
 
@@ -160,6 +164,7 @@ def test_sweep_best_writes_a_config_that_composes(tmp_path):
     load_config(yaml.safe_load(compose_params(conf, ["+tuned=probe"])))
 
 
+@pytest.mark.slow
 def test_the_page_of_a_point_study_has_its_dimensions_and_best_point(tmp_path):
     """Fake jobs of a reward study: the dimensions come from the resolved configs (the sonar
     weights' scale as one dimension reward.w.0-7), the best point is the highest SPL."""
@@ -189,6 +194,7 @@ def test_the_page_of_a_point_study_has_its_dimensions_and_best_point(tmp_path):
         assert (tmp_path / "page" / "figures" / f).read_bytes()[:4] == b"\x89PNG" and f"](figures/{f})" in md
 
 
+@pytest.mark.slow
 def test_an_optuna_study_on_the_debug_budgets(tmp_path):
     """`hydra/sweeper=optuna` as tune_qann sets it: two trials, each a job that returns the
     validation SPL; Optuna's optimization_results.yaml names the best, sweep-best turns it into a
@@ -223,6 +229,7 @@ def test_an_optuna_study_on_the_debug_budgets(tmp_path):
     assert page["jobs"] == 2 and page["objective"] == "q_ann_retrained.spl"
 
 
+@pytest.mark.slow
 def test_a_bad_job_fails_alone_with_one_line(tmp_path):
     """`qann sweep -m experiment=debug ann.a=20,4`: job 0 stops at the config check with one line
     naming the key (no traceback), job 1 completes, the sweep exits 1 and names the failure, and
@@ -309,6 +316,7 @@ def test_every_study_the_report_lists_has_its_committed_page_and_file():
     assert "## Studies" in md and all(f"(studies/{name}/)" in md for name, _ in STUDIES + PAGES)
 
 
+@pytest.mark.slow
 def test_a_point_study_runs_with_its_file_and_makes_its_page(tmp_path):
     """The quantization study's own file on the debug budgets, two of its points: the glob of
     points becomes jobs, the page draws the changed dimension with the defaults ringed."""

@@ -148,6 +148,7 @@ def test_sweep_report_of_a_study_intervals_order_and_figures(tmp_path):
     assert list(pd.read_csv(out / "sweep_summary.csv")["variant"]) == ["wide_hidden", "modern_trainer", "base"]
 
 
+@pytest.mark.slow
 def test_sweep_report_over_swept_seeds_and_a_second_categorical_key(tmp_path):
     sweep = tmp_path / "multirun"
     k = 0

@@ -60,7 +60,7 @@ def verdicts(ep: pd.DataFrame) -> dict:
 
 
 def test_claims_hold_do_not_hold_and_are_not_shown_by_the_rule():
-    """DESIGN.md section 5: every interval on the claimed side, one wholly on the other, or neither."""
+    """docs/design.md section 5: every interval on the claimed side, one wholly on the other, or neither."""
     assert verdicts(seeded_episodes(+0.4, 0.8)) == {"C1": "holds", "C2": "holds", "C3": "holds"}
     # (40 worlds: enough tasks both solved, >= MIN_BOTH_SOLVED, for the path ratio to be judged)
     assert verdicts(seeded_episodes(-0.4, 1.25, n_worlds=40)) == {"C1": "does not hold", "C2": "does not hold",

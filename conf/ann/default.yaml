@@ -15,7 +15,7 @@ patience: 30         # early stopping on the held-out states' accuracy
 val_share: 0.2       # only without validation samples (library use): a fifth of the states held out.
                      # The pipeline early-stops on the teacher's labels on the validation worlds
 min_visits: 1        # drop samples whose state the table never updated (their label is a tie-break)
-# The training set (DESIGN.md section 2): observations (the continuous samples of the training
+# The training set (docs/design.md section 2): observations (the continuous samples of the training
 # worlds) or states ("input the state-action pairs in the Q table": one row per visited state, its
 # mean observation, weighted by visits; stop rows added where the stop rule holds).
 samples: observations

@@ -1,4 +1,4 @@
-# The simulated Pioneer 3 (DESIGN.md section 1). Units: m, s, rad, deg where named *_deg.
+# The simulated Pioneer 3 (docs/design.md section 1). Units: m, s, rad, deg where named *_deg.
 robot:
   radius: 0.25          # [m] Pioneer 3 body radius; the sonars sit on this rim
   max_speed: 1.0        # [m/s] p3dx limit in MobileSim; every action's |v| must respect it

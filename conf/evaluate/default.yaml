@@ -1,4 +1,4 @@
-# Evaluation on the unseen worlds (DESIGN.md section 5).
+# Evaluation on the unseen worlds (docs/design.md section 5).
 methods: [q_only, q_ann, q_ann_retrained, ann_only, dqn, straight_to_goal, bug2, random]
 max_steps: 500            # per episode, as in training; then a time-out
 bootstrap_samples: 2000   # resamples of worlds for the 95 % intervals

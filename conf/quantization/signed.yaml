@@ -1,4 +1,4 @@
-# The paper's state with a signed bearing (DESIGN.md section 2): 2^8 * 3 * 5 = 3840 states.
+# The paper's state with a signed bearing (docs/design.md section 2): 2^8 * 3 * 5 = 3840 states.
 # Five levels: big right / small right / ahead / small left / big left.
 name: signed
 sonar_edges: [0.75]

@@ -1,4 +1,4 @@
-# Eq. (4)-(5) with signed weights (DESIGN.md section 2). R_t = -sum w_i d_roi + w8 d_rg + w9 |theta_rg|.
+# Eq. (4)-(5) with signed weights (docs/design.md section 2). R_t = -sum w_i d_roi + w8 d_rg + w9 |theta_rg|.
 # w0..w7 = -0.02: far from obstacles is better, but weakly: moving 0.25 m towards a wall changes the
 #   sum of the facing sonars by ~1 m, i.e. R by ~0.02, far below the goal term's 0.25.
 # w8 = -1.0: each metre towards the goal is worth 1.

@@ -1,4 +1,4 @@
-# World generation (DESIGN.md section 4). Training and unseen worlds draw from disjoint seed
+# World generation (docs/design.md section 4). Training and unseen worlds draw from disjoint seed
 # streams: world i of split k uses numpy's generator seeded with [seed, k, i] (k = 0 train, 1 test, 2 validation).
 seed: 0
 train:                 # the paper: per environment, one goal and 10 random start points

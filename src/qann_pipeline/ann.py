@@ -120,7 +120,7 @@ class ANNConfig:
     patience: int = 30  # epochs without a better validation accuracy before stopping
     val_share: float = 0.2  # without validation samples (library use): share of the states held out
     min_visits: int = 1  # samples from states with fewer table visits are dropped
-    # the training set (DESIGN.md section 2): observations (the continuous samples of the training
+    # the training set (docs/design.md section 2): observations (the continuous samples of the training
     # worlds) or states (one row per visited table state: its mean observation, weighted by visits)
     samples: Literal["observations", "states"] = "observations"
     labels: Literal["kept", "recorded"] = "kept"  # observations: the kept table's labels, or the live table's

@@ -1,4 +1,4 @@
-"""The Q-ANN's training set, in the readings of DESIGN.md section 2, and DAgger's aggregation (its
+"""The Q-ANN's training set, in the readings of docs/design.md section 2, and DAgger's aggregation (its
 rollouts and labels are export's :func:`~qann_pipeline.export.rollout_observations` and
 :func:`~qann_pipeline.export.label_observations`).
 

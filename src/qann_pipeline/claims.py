@@ -1,4 +1,4 @@
-"""The paper's claims (DESIGN.md section 5), each with a verdict computed from the evaluation.
+"""The paper's claims (docs/design.md section 5), each with a verdict computed from the evaluation.
 
 Rule (four verdicts): each paired figure a claim rests on gets an interval from the crossed
 bootstrap over training seeds and test worlds (:func:`qann_pipeline.metrics.seed_world_bootstrap`),

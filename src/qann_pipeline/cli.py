@@ -461,7 +461,10 @@ def cmd_params(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from . import __version__
+
     p = _Parser(prog="qann", description="Q-ANN path planning pipeline")
+    p.add_argument("--version", action="version", version=f"qann-pipeline {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
 
     world = sub.add_parser("world", help="make, check and draw world files").add_subparsers(dest="sub", required=True)

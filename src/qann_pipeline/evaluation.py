@@ -1,4 +1,4 @@
-"""Evaluation on the unseen (test) worlds (DESIGN.md section 5): every method runs the same tasks.
+"""Evaluation on the unseen (test) worlds (docs/design.md section 5): every method runs the same tasks.
 
 Methods (:mod:`qann_pipeline.methods`): ``q_only`` (greedy on the table; the share of its steps in
 states the table never visited is reported), ``q_ann`` (supervised), ``q_ann_retrained``,

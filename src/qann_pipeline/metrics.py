@@ -1,4 +1,4 @@
-"""Aggregate metrics of the evaluation (DESIGN.md section 5), with bootstrap intervals over worlds.
+"""Aggregate metrics of the evaluation (docs/design.md section 5), with bootstrap intervals over worlds.
 
 - success, collision and time-out rates: shares of episodes;
 - SPL (Anderson et al. 2018, "On Evaluation of Embodied Navigation Agents"):
@@ -11,7 +11,7 @@ A ratio over a subset (the path ratio over successes) is undefined on a resample
 none of the subset; such resamples are left out, so its interval is conditional on at least one
 success in the resample (with few successes it is wide, and says so).
 
-Over training seeds (DESIGN.md section 5, "Seeds"; the method of Agarwal et al. 2021, "Deep RL at
+Over training seeds (docs/design.md section 5, "Seeds"; the method of Agarwal et al. 2021, "Deep RL at
 the edge of the statistical precipice", written on numpy): a figure is the mean over seeds of each
 seed's figure, and its interval comes from a crossed bootstrap over seeds and worlds: each replicate
 draws the seeds and one resample of the worlds shared by every drawn seed, since every seed is scored

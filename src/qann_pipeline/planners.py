@@ -35,7 +35,7 @@ reachability.
 
 Numba compiles the kernels (``cache=True``: compiled once per machine). Used to prove that a
 world's goals are reachable (``worlds.world_problems``) and as the optimal-path reference of the
-evaluation (DESIGN.md section 5); ``qann bench planner`` measures its time and memory.
+evaluation (docs/design.md section 5); ``qann bench planner`` measures its time and memory.
 """
 
 from __future__ import annotations

@@ -11,7 +11,7 @@ truncated one (time-out) does.
 
 Protocol (section VI): per training world 10 random start points and 1000 episodes ("groups of
 training") of at most 5000 steps. We read it as 1000 episodes per world cycling over its starts,
-the worlds interleaved so that one table learns them all (DESIGN.md section 2).
+the worlds interleaved so that one table learns them all (docs/design.md section 2).
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 Xiao, Liao, Zhou, section IV.A: each sonar distance d_roi is near/far (2 levels), d_rg has 3
 levels (very near, near, far) and theta_rg 3 levels (very small, small, big): 2^8 * 3 * 3 = 2304
-states. The paper's bearing levels carry no sign; the ``signed`` preset adds it (DESIGN.md
+states. The paper's bearing levels carry no sign; the ``signed`` preset adds it (docs/design.md
 section 2).
 
 Each variable is cut by a sorted list of edges into ``len(edges) + 1`` levels: a value v gets

@@ -576,7 +576,11 @@ def family_lines(arm, fam_ev: dict, fam_episodes: dict, test_episodes, difficult
     for f, fe in fam_ev.items():
         lines += [f"{h} The {f} family: every method", "",
                   f"{fe.get('worlds')} worlds never trained or selected on ({FAMILY_ABOUT.get(f, f)}), the same "
-                  "methods, seeds and statistics as the test split; no sensor perturbations.", "", summary_table(fe), ""]
+                  "methods, seeds and statistics as the test split.", "", summary_table(fe), ""]
+        rob = robustness_table(fe)
+        if rob:
+            lines += [f"Robustness on the {f} family: the test split's sensor perturbations on these tasks (cells: "
+                      "success / collisions, 95 % intervals over seeds x worlds).", "", rob, ""]
         ep = fam_episodes.get(f)
         if ep is not None:
             if "arm" in ep:

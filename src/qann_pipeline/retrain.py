@@ -323,7 +323,7 @@ def ann_only_config(cfg: RetrainConfig) -> RetrainConfig:
 def ann_only(worlds, env_cfg, reward_cfg, cfg: RetrainConfig, n_hidden: int, input_low, input_high,
              score_scale: float, step_budget: int, seed: int = 0, validation=None, progress: bool = False,
              input_scaling: str = "minmax"):
-    """DESIGN.md section 2, "ANN only": the same 10-n-5 network from random weights
+    """docs/design.md section 2, "ANN only": the same 10-n-5 network from random weights
     (:func:`random_qann`, ``cfg.ann_only_start``), trained by reward alone for ``step_budget``
     env steps (that seed's Q-learning plus retraining steps), both layers adapting
     (:func:`ann_only_config` of ``cfg``). Returns the model (the weights of its best validation

@@ -5,7 +5,7 @@
                           - time_cost * the action's duration)      eq. (5)
 
 Xiao, Liao, Zhou, "Mobile Robot Path Planning Based on Q-ANN", section IV.B. The formula is kept
-literally with *signed* weights (DESIGN.md section 2): w_0..w_7 < 0 make far from obstacles
+literally with *signed* weights (docs/design.md section 2): w_0..w_7 < 0 make far from obstacles
 better, w_8 < 0 makes near the goal better, w_9 < 0 (on |theta_rg|) makes facing the goal
 better. Sonar distances are clipped to the sonar range. The paper names no terminal events;
 ``collision`` and ``goal`` are optional terminal terms, both 0 in the ``paper`` preset.

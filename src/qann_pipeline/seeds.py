@@ -1,4 +1,4 @@
-"""Training seeds: every learner is trained once per seed (DESIGN.md section 5), the seeds of a
+"""Training seeds: every learner is trained once per seed (docs/design.md section 5), the seeds of a
 stage in parallel on joblib's worker processes.
 
 ``seeds`` (a list of ints >= 0, no repeats) and ``jobs`` (worker processes, 1 = in-process) are

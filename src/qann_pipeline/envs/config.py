@@ -1,6 +1,6 @@
 """The environment's configuration (``env`` in conf/env/): robot, sonar, actions, episode.
 
-Defaults follow DESIGN.md section 1: a Pioneer 3 (radius 0.25 m) with its 8 front sonars in
+Defaults follow docs/design.md section 1: a Pioneer 3 (radius 0.25 m) with its 8 front sonars in
 ARIA order, 0.1-5.0 m range, 30 degree cones; each action a (v, omega, duration) within the
 p3dx limits of MobileSim (1.0 m/s, 1.74 rad/s).
 """
@@ -15,7 +15,7 @@ from ..config import require
 
 ACTION_NAMES = ("forward", "left", "right", "rotate", "stop")  # the paper's m_f, m_l, m_r, m_o, m_s
 STOP = ACTION_NAMES.index("stop")
-N_MOTION_ACTIONS = 4  # the learnable ones; stop fires by rule (DESIGN.md section 2)
+N_MOTION_ACTIONS = 4  # the learnable ones; stop fires by rule (docs/design.md section 2)
 
 
 @dataclass(frozen=True)

@@ -57,7 +57,7 @@ class PioneerNavEnv(gym.Env):
     | 4   | stop    | 0       | 0             | 0.5          | stays put                   |
 
     Stop is never needed to succeed: the stop rule (d_rg < ``goal_radius``) ends the episode
-    whatever the action, so learners choose among the 4 motion actions (DESIGN.md section 2).
+    whatever the action, so learners choose among the 4 motion actions (docs/design.md section 2).
 
     ## Observation Space
 

@@ -1,4 +1,4 @@
-"""DVC stage ``ann_only``: the ANN-only arm (DESIGN.md section 2), once per seed, and its status.
+"""DVC stage ``ann_only``: the ANN-only arm (docs/design.md section 2), once per seed, and its status.
 
 The Q-ANN's 10-n-5 network from random weights, trained by reward alone with both layers adapting
 (:func:`..retrain.ann_only_config`), with as many env steps as that seed's Q-learning and

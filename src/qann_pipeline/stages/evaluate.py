@@ -51,7 +51,7 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
         # the paper's arms: each arm's chain from its own folders (qann_pipeline.arms)
         arm_files = {a: {s: model_files(paths.arm(a).seed(s)) for s in seeds_of(cfg)} for a in arms} or None
         primary = primary_arm(cfg) if arms else None
-        fam = replace(evaluate, perturbations=(), trajectory_worlds=0)
+        fam = replace(evaluate, trajectory_worlds=0)  # the same sensor perturbations as the test split
         fam_results = {f: evaluate_all(ws, files, env, reward, fam, progress=progress, jobs=jobs_of(cfg),
                                        arm_files=arm_files, primary_arm=primary) for f, ws in families.items()}
         difficulty = difficulty_table({evaluate.split: worlds, **families}, env.robot.radius, env.sonar.max_range,
@@ -86,14 +86,16 @@ def difficulty_table(families: dict[str, list], radius: float, max_range: float,
 
 
 def write_families(paths: Paths, results: dict, difficulty) -> None:
-    """The families' episodes (``<family>/episodes.csv``) and the difficulty table, in one folder
-    written whole or not at all."""
+    """The families' episodes (``<family>/episodes.csv``), their perturbed episodes
+    (``<family>/robustness.csv``, as ``paths.robustness`` for the test split) and the difficulty
+    table, in one folder written whole or not at all."""
     from ..io import atomic_write_dir
 
     def fill(tmp):
-        for f, (_summary, episodes, _traj, _pert) in results.items():
+        for f, (_summary, episodes, _traj, perturbed) in results.items():
             (tmp / f).mkdir()
             episodes.to_csv(tmp / f / "episodes.csv", index=False)
+            perturbed.to_csv(tmp / f / "robustness.csv", index=False)
         difficulty.to_csv(tmp / "difficulty.csv", index=False)
 
     atomic_write_dir(paths.families, fill)

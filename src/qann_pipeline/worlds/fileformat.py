@@ -1,4 +1,4 @@
-"""The ``qann-world/1`` file format (DESIGN.md section 4) and its validation.
+"""The ``qann-world/1`` file format (docs/design.md section 4) and its validation.
 
 Users write their own maps in this format, so every problem is reported with the file and the
 field (``tasks[2].goal: ...``). A world is valid when every start and goal lies inside the world

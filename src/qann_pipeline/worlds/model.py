@@ -1,6 +1,6 @@
 """The world model: a rectangle with walls on its border, convex obstacles and navigation tasks.
 
-Metres and radians, origin at the lower-left corner (DESIGN.md section 4). The file format is
+Metres and radians, origin at the lower-left corner (docs/design.md section 4). The file format is
 :mod:`.fileformat`, the generator :mod:`.generator`.
 """
 
