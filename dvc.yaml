@@ -1,4 +1,4 @@
-# Stages of the Q-ANN pipeline (docs/design.md section 3), in the order of qann_pipeline.paths.STAGES.
+# Stages of the Q-ANN pipeline (docs/design.md section 3), in the order of qann_pipeline.core.paths.STAGES.
 # Every path comes from params.yaml (`paths`, composed from conf/paths/default.yaml): no file name
 # is typed here. Each stage lists the project modules its entry imports, transitively (a test,
 # tests/test_dvc_deps.py, derives them from the code and fails on a missing one), and only the
@@ -35,22 +35,11 @@ stages:
       - ${paths.metrics}/check_config.json
       - src/qann_pipeline/stages/generate_worlds.py
       - src/qann_pipeline/__init__.py
-      - src/qann_pipeline/arms.py
-      - src/qann_pipeline/config.py
       - src/qann_pipeline/core
       - src/qann_pipeline/envs
-      - src/qann_pipeline/learners
-      - src/qann_pipeline/errors.py
-      - src/qann_pipeline/geometry.py
-      - src/qann_pipeline/io.py
-      - src/qann_pipeline/paths.py
-      - src/qann_pipeline/planners.py
-      - src/qann_pipeline/render.py
-      - src/qann_pipeline/reward.py
-      - src/qann_pipeline/seeds.py
+      - src/qann_pipeline/worlds
       - src/qann_pipeline/stages/__init__.py
       - src/qann_pipeline/stages/common.py
-      - src/qann_pipeline/worlds
       - examples/maps  # the ROS maps of worlds.structured.maps
     params:
       - worlds
@@ -73,28 +62,18 @@ stages:
       deps:
         - src/qann_pipeline/stages/qlearn.py
         - src/qann_pipeline/__init__.py
-        - src/qann_pipeline/arms.py
-        - src/qann_pipeline/config.py
         - src/qann_pipeline/core
-        - src/qann_pipeline/controllers.py
         - src/qann_pipeline/envs
-        - src/qann_pipeline/learners
-        - src/qann_pipeline/errors.py
-        - src/qann_pipeline/geometry.py
-        - src/qann_pipeline/io.py
-        - src/qann_pipeline/observation.py
-        - src/qann_pipeline/paths.py
-        - src/qann_pipeline/planners.py
-        - src/qann_pipeline/progress.py
-        - src/qann_pipeline/qlearning.py
-        - src/qann_pipeline/qtable.py
-        - src/qann_pipeline/quantize.py
-        - src/qann_pipeline/render.py
-        - src/qann_pipeline/reward.py
-        - src/qann_pipeline/seeds.py
+        - src/qann_pipeline/learners/__init__.py
+        - src/qann_pipeline/learners/ann_forward.py
+        - src/qann_pipeline/learners/controllers.py
+        - src/qann_pipeline/learners/qlearning.py
+        - src/qann_pipeline/learners/qlearning_loop.py
+        - src/qann_pipeline/learners/qtable.py
+        - src/qann_pipeline/learners/quantize.py
+        - src/qann_pipeline/worlds
         - src/qann_pipeline/stages/__init__.py
         - src/qann_pipeline/stages/common.py
-        - src/qann_pipeline/worlds
         - ${paths.train_worlds}
         - ${paths.validation_worlds}
       params:
@@ -140,29 +119,19 @@ stages:
       deps:
         - src/qann_pipeline/stages/export_qtable.py
         - src/qann_pipeline/__init__.py
-        - src/qann_pipeline/arms.py
-        - src/qann_pipeline/config.py
         - src/qann_pipeline/core
-        - src/qann_pipeline/controllers.py
         - src/qann_pipeline/envs
-        - src/qann_pipeline/learners
-        - src/qann_pipeline/errors.py
-        - src/qann_pipeline/export.py
-        - src/qann_pipeline/geometry.py
-        - src/qann_pipeline/io.py
-        - src/qann_pipeline/observation.py
-        - src/qann_pipeline/paths.py
-        - src/qann_pipeline/planners.py
-        - src/qann_pipeline/progress.py
-        - src/qann_pipeline/qlearning.py
-        - src/qann_pipeline/qtable.py
-        - src/qann_pipeline/quantize.py
-        - src/qann_pipeline/render.py
-        - src/qann_pipeline/reward.py
-        - src/qann_pipeline/seeds.py
+        - src/qann_pipeline/learners/__init__.py
+        - src/qann_pipeline/learners/ann_forward.py
+        - src/qann_pipeline/learners/controllers.py
+        - src/qann_pipeline/learners/export.py
+        - src/qann_pipeline/learners/qlearning.py
+        - src/qann_pipeline/learners/qlearning_loop.py
+        - src/qann_pipeline/learners/qtable.py
+        - src/qann_pipeline/learners/quantize.py
+        - src/qann_pipeline/worlds
         - src/qann_pipeline/stages/__init__.py
         - src/qann_pipeline/stages/common.py
-        - src/qann_pipeline/worlds
         - ${paths.arms}/${key}/qtable
         - ${paths.train_worlds}
         - ${paths.validation_worlds}
@@ -186,32 +155,22 @@ stages:
       deps:
         - src/qann_pipeline/stages/train_ann.py
         - src/qann_pipeline/__init__.py
-        - src/qann_pipeline/arms.py
-        - src/qann_pipeline/ann.py
-        - src/qann_pipeline/ann_data.py
-        - src/qann_pipeline/config.py
         - src/qann_pipeline/core
-        - src/qann_pipeline/controllers.py
         - src/qann_pipeline/envs
-        - src/qann_pipeline/learners
-        - src/qann_pipeline/errors.py
-        - src/qann_pipeline/export.py
-        - src/qann_pipeline/geometry.py
-        - src/qann_pipeline/io.py
-        - src/qann_pipeline/observation.py
-        - src/qann_pipeline/paths.py
-        - src/qann_pipeline/planners.py
-        - src/qann_pipeline/progress.py
-        - src/qann_pipeline/qlearning.py
-        - src/qann_pipeline/qtable.py
-        - src/qann_pipeline/quantize.py
-        - src/qann_pipeline/render.py
-        - src/qann_pipeline/reproducible.py
-        - src/qann_pipeline/reward.py
-        - src/qann_pipeline/seeds.py
+        - src/qann_pipeline/learners/__init__.py
+        - src/qann_pipeline/learners/ann.py
+        - src/qann_pipeline/learners/ann_data.py
+        - src/qann_pipeline/learners/ann_forward.py
+        - src/qann_pipeline/learners/ann_rules.py
+        - src/qann_pipeline/learners/controllers.py
+        - src/qann_pipeline/learners/export.py
+        - src/qann_pipeline/learners/qlearning.py
+        - src/qann_pipeline/learners/qlearning_loop.py
+        - src/qann_pipeline/learners/qtable.py
+        - src/qann_pipeline/learners/quantize.py
+        - src/qann_pipeline/worlds
         - src/qann_pipeline/stages/__init__.py
         - src/qann_pipeline/stages/common.py
-        - src/qann_pipeline/worlds
         - ${paths.arms}/${key}/export
         - ${paths.arms}/${key}/qtable
         - ${paths.train_worlds}
@@ -241,29 +200,20 @@ stages:
       deps:
         - src/qann_pipeline/stages/retrain_ann.py
         - src/qann_pipeline/__init__.py
-        - src/qann_pipeline/arms.py
-        - src/qann_pipeline/ann.py
-        - src/qann_pipeline/config.py
         - src/qann_pipeline/core
-        - src/qann_pipeline/controllers.py
         - src/qann_pipeline/envs
-        - src/qann_pipeline/learners
-        - src/qann_pipeline/errors.py
-        - src/qann_pipeline/export.py
-        - src/qann_pipeline/geometry.py
-        - src/qann_pipeline/io.py
-        - src/qann_pipeline/observation.py
-        - src/qann_pipeline/paths.py
-        - src/qann_pipeline/planners.py
-        - src/qann_pipeline/progress.py
-        - src/qann_pipeline/qlearning.py
-        - src/qann_pipeline/qtable.py
-        - src/qann_pipeline/quantize.py
-        - src/qann_pipeline/render.py
-        - src/qann_pipeline/reproducible.py
-        - src/qann_pipeline/retrain.py
-        - src/qann_pipeline/reward.py
-        - src/qann_pipeline/seeds.py
+        - src/qann_pipeline/learners/__init__.py
+        - src/qann_pipeline/learners/ann.py
+        - src/qann_pipeline/learners/ann_forward.py
+        - src/qann_pipeline/learners/ann_rules.py
+        - src/qann_pipeline/learners/controllers.py
+        - src/qann_pipeline/learners/export.py
+        - src/qann_pipeline/learners/qlearning.py
+        - src/qann_pipeline/learners/qlearning_loop.py
+        - src/qann_pipeline/learners/qtable.py
+        - src/qann_pipeline/learners/quantize.py
+        - src/qann_pipeline/learners/retrain.py
+        - src/qann_pipeline/learners/retrain_loop.py
         - src/qann_pipeline/worlds
         - src/qann_pipeline/stages/__init__.py
         - src/qann_pipeline/stages/common.py
@@ -302,29 +252,20 @@ stages:
       deps:
         - src/qann_pipeline/stages/ann_only.py
         - src/qann_pipeline/__init__.py
-        - src/qann_pipeline/arms.py
-        - src/qann_pipeline/ann.py
-        - src/qann_pipeline/config.py
         - src/qann_pipeline/core
-        - src/qann_pipeline/controllers.py
         - src/qann_pipeline/envs
-        - src/qann_pipeline/learners
-        - src/qann_pipeline/quantize.py
-        - src/qann_pipeline/errors.py
-        - src/qann_pipeline/geometry.py
-        - src/qann_pipeline/io.py
-        - src/qann_pipeline/observation.py
-        - src/qann_pipeline/paths.py
-        - src/qann_pipeline/planners.py
-        - src/qann_pipeline/progress.py
-        - src/qann_pipeline/render.py
-        - src/qann_pipeline/reproducible.py
-        - src/qann_pipeline/retrain.py
-        - src/qann_pipeline/reward.py
-        - src/qann_pipeline/seeds.py
+        - src/qann_pipeline/learners/__init__.py
+        - src/qann_pipeline/learners/ann.py
+        - src/qann_pipeline/learners/ann_forward.py
+        - src/qann_pipeline/learners/ann_rules.py
+        - src/qann_pipeline/learners/controllers.py
+        - src/qann_pipeline/learners/qlearning_loop.py
+        - src/qann_pipeline/learners/quantize.py
+        - src/qann_pipeline/learners/retrain.py
+        - src/qann_pipeline/learners/retrain_loop.py
+        - src/qann_pipeline/worlds
         - src/qann_pipeline/stages/__init__.py
         - src/qann_pipeline/stages/common.py
-        - src/qann_pipeline/worlds
         - ${paths.train_worlds}
         - ${paths.validation_worlds}
         - ${paths.arm_reports}/${key}/metrics/qlearn.json
@@ -354,26 +295,16 @@ stages:
     deps:
       - src/qann_pipeline/stages/train_dqn.py
       - src/qann_pipeline/__init__.py
-      - src/qann_pipeline/arms.py
-      - src/qann_pipeline/config.py
       - src/qann_pipeline/core
-      - src/qann_pipeline/controllers.py
-      - src/qann_pipeline/dqn.py
       - src/qann_pipeline/envs
-      - src/qann_pipeline/learners
-      - src/qann_pipeline/errors.py
-      - src/qann_pipeline/geometry.py
-      - src/qann_pipeline/io.py
-      - src/qann_pipeline/observation.py
-      - src/qann_pipeline/paths.py
-      - src/qann_pipeline/planners.py
-      - src/qann_pipeline/render.py
-      - src/qann_pipeline/reproducible.py
-      - src/qann_pipeline/reward.py
-      - src/qann_pipeline/seeds.py
+      - src/qann_pipeline/learners/__init__.py
+      - src/qann_pipeline/learners/ann_forward.py
+      - src/qann_pipeline/learners/controllers.py
+      - src/qann_pipeline/learners/dqn.py
+      - src/qann_pipeline/learners/sb3_env.py
+      - src/qann_pipeline/worlds
       - src/qann_pipeline/stages/__init__.py
       - src/qann_pipeline/stages/common.py
-      - src/qann_pipeline/worlds
       - ${paths.train_worlds}
       - ${paths.validation_worlds}
     params:
@@ -399,32 +330,24 @@ stages:
     deps:
       - src/qann_pipeline/stages/evaluate.py
       - src/qann_pipeline/__init__.py
-      - src/qann_pipeline/arms.py
-      - src/qann_pipeline/ann.py
-      - src/qann_pipeline/config.py
       - src/qann_pipeline/core
-      - src/qann_pipeline/controllers.py
-      - src/qann_pipeline/dqn.py
       - src/qann_pipeline/envs
-      - src/qann_pipeline/learners
-      - src/qann_pipeline/errors.py
-      - src/qann_pipeline/evaluation.py
-      - src/qann_pipeline/geometry.py
-      - src/qann_pipeline/io.py
-      - src/qann_pipeline/methods.py
-      - src/qann_pipeline/metrics.py
-      - src/qann_pipeline/observation.py
-      - src/qann_pipeline/paths.py
-      - src/qann_pipeline/planners.py
-      - src/qann_pipeline/qtable.py
-      - src/qann_pipeline/quantize.py
-      - src/qann_pipeline/render.py
-      - src/qann_pipeline/reproducible.py
-      - src/qann_pipeline/reward.py
-      - src/qann_pipeline/seeds.py
+      - src/qann_pipeline/evaluation/__init__.py
+      - src/qann_pipeline/evaluation/evaluation.py
+      - src/qann_pipeline/evaluation/methods.py
+      - src/qann_pipeline/evaluation/metrics.py
+      - src/qann_pipeline/learners/__init__.py
+      - src/qann_pipeline/learners/ann.py
+      - src/qann_pipeline/learners/ann_forward.py
+      - src/qann_pipeline/learners/ann_rules.py
+      - src/qann_pipeline/learners/controllers.py
+      - src/qann_pipeline/learners/dqn.py
+      - src/qann_pipeline/learners/qtable.py
+      - src/qann_pipeline/learners/quantize.py
+      - src/qann_pipeline/learners/sb3_env.py
+      - src/qann_pipeline/worlds
       - src/qann_pipeline/stages/__init__.py
       - src/qann_pipeline/stages/common.py
-      - src/qann_pipeline/worlds
       - ${paths.test_worlds}
       - ${paths.structured_worlds}
       - ${paths.arms}
@@ -456,39 +379,33 @@ stages:
     deps:
       - src/qann_pipeline/stages/report.py
       - src/qann_pipeline/__init__.py
-      - src/qann_pipeline/arms.py
-      - src/qann_pipeline/ann.py
-      - src/qann_pipeline/claims.py
-      - src/qann_pipeline/config.py
       - src/qann_pipeline/core
-      - src/qann_pipeline/controllers.py
-      - src/qann_pipeline/dqn.py
       - src/qann_pipeline/envs
-      - src/qann_pipeline/learners
-      - src/qann_pipeline/errors.py
-      - src/qann_pipeline/evaluation.py
-      - src/qann_pipeline/geometry.py
-      - src/qann_pipeline/io.py
-      - src/qann_pipeline/methods.py
-      - src/qann_pipeline/metrics.py
-      - src/qann_pipeline/observation.py
-      - src/qann_pipeline/paths.py
-      - src/qann_pipeline/planners.py
-      - src/qann_pipeline/progress.py
-      - src/qann_pipeline/qlearning.py
-      - src/qann_pipeline/qtable.py
-      - src/qann_pipeline/quantize.py
-      - src/qann_pipeline/render.py
-      - src/qann_pipeline/report.py
-      - src/qann_pipeline/reproducible.py
-      - src/qann_pipeline/retrain.py
-      - src/qann_pipeline/reward.py
-      - src/qann_pipeline/seeds.py
-      - src/qann_pipeline/settings.py
-      - src/qann_pipeline/stagecache.py
+      - src/qann_pipeline/evaluation/__init__.py
+      - src/qann_pipeline/evaluation/claims.py
+      - src/qann_pipeline/evaluation/evaluation.py
+      - src/qann_pipeline/evaluation/methods.py
+      - src/qann_pipeline/evaluation/metrics.py
+      - src/qann_pipeline/learners/__init__.py
+      - src/qann_pipeline/learners/ann.py
+      - src/qann_pipeline/learners/ann_forward.py
+      - src/qann_pipeline/learners/ann_rules.py
+      - src/qann_pipeline/learners/controllers.py
+      - src/qann_pipeline/learners/dqn.py
+      - src/qann_pipeline/learners/qlearning.py
+      - src/qann_pipeline/learners/qlearning_loop.py
+      - src/qann_pipeline/learners/qtable.py
+      - src/qann_pipeline/learners/quantize.py
+      - src/qann_pipeline/learners/retrain.py
+      - src/qann_pipeline/learners/retrain_loop.py
+      - src/qann_pipeline/learners/sb3_env.py
+      - src/qann_pipeline/pipeline/__init__.py
+      - src/qann_pipeline/pipeline/settings.py
+      - src/qann_pipeline/reporting/__init__.py
+      - src/qann_pipeline/reporting/report.py
+      - src/qann_pipeline/worlds
       - src/qann_pipeline/stages/__init__.py
       - src/qann_pipeline/stages/common.py
-      - src/qann_pipeline/worlds
       - ${paths.metrics}/generate_worlds.json
       - ${paths.metrics}/train_dqn.json
       - ${paths.metrics}/evaluate.json

@@ -29,7 +29,7 @@ def debug_pipeline(tmp_path_factory):
     import yaml
 
     from qann_pipeline.cli import compose_params
-    from qann_pipeline.paths import STAGES, Paths
+    from qann_pipeline.core.paths import STAGES, Paths
 
     root = tmp_path_factory.mktemp("debug_pipeline")
     cfg = yaml.safe_load(compose_params(Path(__file__).resolve().parents[1] / "conf", ["experiment=debug"]))

@@ -1,4 +1,4 @@
-"""The dense visibility-graph planner that `qann_pipeline.planners` replaced (every vertex pair
+"""The dense visibility-graph planner that `qann_pipeline.worlds.planners` replaced (every vertex pair
 tested against every polygon, O(V^2 P) time and memory): kept as the reference the scalable
 planner is tested against (tests/test_planner.py). Not used by the package.
 
@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from qann_pipeline import geometry
+from qann_pipeline.worlds import geometry
 
 MAX_STEP = math.pi / 8  # [rad] largest turn of one tangent piece around a corner
 MAX_SLACK = 0.01  # [m] largest bulge of the polygon beyond the exact rounded corner

@@ -7,7 +7,12 @@ import pytest
 import torch
 import yaml
 
-from qann_pipeline.ann import (
+from qann_pipeline.cli import compose_params
+from qann_pipeline.core.config import ConfigError, parse
+from qann_pipeline.core.errors import MissingInputError
+from qann_pipeline.core.paths import Paths
+from qann_pipeline.envs.observation import input_bounds
+from qann_pipeline.learners.ann import (
     FORMAT,
     QANN,
     ANNConfig,
@@ -20,13 +25,8 @@ from qann_pipeline.ann import (
     save_model,
     train_ann,
 )
-from qann_pipeline.cli import compose_params
-from qann_pipeline.config import ConfigError, parse
-from qann_pipeline.controllers import ANNController
-from qann_pipeline.errors import MissingInputError
-from qann_pipeline.observation import input_bounds
-from qann_pipeline.paths import Paths
-from qann_pipeline.retrain import RetrainConfig, RetrainingController
+from qann_pipeline.learners.controllers import ANNController
+from qann_pipeline.learners.retrain import RetrainConfig, RetrainingController
 from qann_pipeline.stages import export_qtable, generate_worlds, qlearn, retrain_ann
 from qann_pipeline.stages import train_ann as train_ann_stage
 
@@ -130,7 +130,7 @@ def test_training_is_seeded():
 
 
 def test_validation_holds_out_whole_states():
-    from qann_pipeline.ann import split_by_state
+    from qann_pipeline.learners.ann import split_by_state
 
     ids = np.repeat(np.arange(50), 7)
     val = split_by_state(ids, 0.2, 0)

@@ -13,17 +13,24 @@ import pytest
 import torch
 import yaml
 
-from qann_pipeline.claims import UNTESTABLE, claim_lines, claims
-from qann_pipeline.config import section
-from qann_pipeline.controllers import ANNController, ConstantController, run_episode, run_episodes
+from qann_pipeline.core.config import section
 from qann_pipeline.envs import PioneerNavEnv
 from qann_pipeline.envs.config import STOP, EnvConfig
 from qann_pipeline.envs.engine import RolloutEngine
-from qann_pipeline.methods import BASELINE, MAIN
-from qann_pipeline.observation import obs_bounds
-from qann_pipeline.retrain import (REFERENCES, RetrainConfig, StatusTasks, ann_only, ann_only_config, random_qann,
-                                   status_test)
-from qann_pipeline.reward import RewardConfig
+from qann_pipeline.envs.observation import obs_bounds
+from qann_pipeline.envs.reward import RewardConfig
+from qann_pipeline.evaluation.claims import UNTESTABLE, claim_lines, claims
+from qann_pipeline.evaluation.methods import BASELINE, MAIN
+from qann_pipeline.learners.controllers import ANNController, ConstantController, run_episode, run_episodes
+from qann_pipeline.learners.retrain import (
+    REFERENCES,
+    RetrainConfig,
+    StatusTasks,
+    ann_only,
+    ann_only_config,
+    random_qann,
+    status_test,
+)
 from qann_pipeline.worlds import Task, World, load_split
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -34,8 +41,8 @@ def debug(tmp_path_factory):
     """The debug experiment's config and worlds in a temporary folder, with the step counts the
     ANN-only budget reads (as qlearn and retrain_ann would write them)."""
     from qann_pipeline.cli import compose_params
-    from qann_pipeline.io import atomic_write_json
-    from qann_pipeline.paths import Paths
+    from qann_pipeline.core.io import atomic_write_json
+    from qann_pipeline.core.paths import Paths
     from qann_pipeline.stages import generate_worlds
 
     root = tmp_path_factory.mktemp("ann_only")
@@ -129,7 +136,7 @@ def test_a_constant_network_is_degenerate_and_c1s_ann_only_half_untestable(debug
     assert st["status"] == "degenerate" and st["margin"]["ci95"][1] <= 0 <= st["margin"]["value"] + 1e-12
 
     # what the stage writes: per seed and pooled, with the evidence
-    from qann_pipeline.ann import save_model
+    from qann_pipeline.learners.ann import save_model
     from qann_pipeline.stages.ann_only import with_status
 
     seeds = cfg["seeds"]
@@ -165,7 +172,7 @@ def test_a_constant_network_is_degenerate_and_c1s_ann_only_half_untestable(debug
 
 
 def _pair(lo: float, hi: float) -> dict:
-    from qann_pipeline.metrics import holm_levels, level_key
+    from qann_pipeline.evaluation.metrics import holm_levels, level_key
 
     def fig(lo, hi):  # the same interval at every Holm level (the secondary figures are judged there)
         return {"value": (lo + hi) / 2, "ci95": [lo, hi], "ci_levels": {level_key(lv): [lo, hi] for lv in holm_levels()}}
@@ -221,11 +228,11 @@ def test_a_diverging_signed_rule_never_keeps_non_finite_weights(debug_pipeline):
 
     import torch
 
-    from qann_pipeline.ann import load_model
-    from qann_pipeline.config import section
+    from qann_pipeline.core.config import section
     from qann_pipeline.envs.config import EnvConfig
-    from qann_pipeline.retrain import RetrainConfig, retrain
-    from qann_pipeline.reward import RewardConfig
+    from qann_pipeline.envs.reward import RewardConfig
+    from qann_pipeline.learners.ann import load_model
+    from qann_pipeline.learners.retrain import RetrainConfig, retrain
     from qann_pipeline.worlds import load_split
 
     cfg, paths, _ = debug_pipeline

@@ -6,10 +6,10 @@ import pandas as pd
 import pytest
 import torch
 
-from qann_pipeline.ann import OUTPUT_RULES, ANNConfig, paper_step, train_ann
-from qann_pipeline.config import ConfigError, parse
+from qann_pipeline.core.config import ConfigError, parse
+from qann_pipeline.envs.observation import input_bounds
+from qann_pipeline.learners.ann import OUTPUT_RULES, ANNConfig, paper_step, train_ann
 from qann_pipeline.learners.ann_rules import RULE_CODES, paper_epoch
-from qann_pipeline.observation import input_bounds
 
 LOW, HIGH = input_bounds((0.1, 5.0), 14.0)
 BETA = 5.0
@@ -205,8 +205,8 @@ def test_paper_step_refuses_the_old_name_when_built_directly():
 
 
 def test_bounds_lookup_and_majority():
-    from qann_pipeline.ann_data import TrainingSet
-    from qann_pipeline.readings import SeedData, bounds
+    from qann_pipeline.evaluation.readings import SeedData, bounds
+    from qann_pipeline.learners.ann_data import TrainingSet
 
     data = TrainingSet(np.zeros((6, 10), np.float32), np.array([0, 0, 1, 2, 2, 0]), np.array([5, 5, 5, 7, 7, 9]),
                        None, None, "toy")
@@ -220,7 +220,7 @@ def test_bounds_lookup_and_majority():
 
 
 def test_readings_cover_every_rule_steps_and_scaling():
-    from qann_pipeline.readings import all_readings, parse_seeds
+    from qann_pipeline.evaluation.readings import all_readings, parse_seeds
 
     names = [r.name for r in all_readings({("eq6", "minmax"): 0.1, ("winner", "standard"): 0.01})]
     assert len(names) == 4 * 2 * 2 + 1 + 2 and len(set(names)) == len(names)
@@ -236,7 +236,7 @@ def test_readings_main_writes_its_tables(tmp_path, monkeypatch):
     """The study end to end on a tiny export folder (two seeds, three readings, two epochs)."""
     import yaml
 
-    from qann_pipeline import readings
+    from qann_pipeline.evaluation import readings
 
     rng = np.random.default_rng(0)
     obs = ["sonar0", "sonar1", "sonar2", "sonar3", "sonar4", "sonar5", "sonar6", "sonar7", "goal_distance",

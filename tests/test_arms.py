@@ -1,4 +1,4 @@
-"""The paper's arms (qann_pipeline.arms): each arm's overlay, its own folders, its own chain, and
+"""The paper's arms (qann_pipeline.core.arms): each arm's overlay, its own folders, its own chain, and
 the evaluation and report that judge each arm apart."""
 
 from __future__ import annotations
@@ -11,11 +11,11 @@ import pandas as pd
 import pytest
 import yaml
 
-from qann_pipeline.arms import SHARED, apply_arm, departures
 from qann_pipeline.cli import compose_params
-from qann_pipeline.config import ConfigError
-from qann_pipeline.paths import ARM_STAGES, STAGES, Paths
-from qann_pipeline.settings import load_config
+from qann_pipeline.core.arms import SHARED, apply_arm, departures
+from qann_pipeline.core.config import ConfigError
+from qann_pipeline.core.paths import ARM_STAGES, STAGES, Paths
+from qann_pipeline.pipeline.settings import load_config
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -84,7 +84,7 @@ def test_dvc_yaml_arm_outs_are_where_the_stages_write(params):
     """Every foreach stage's outs, for each arm, are paths of Paths.arm (dvc.yaml cannot drift)."""
     from dataclasses import fields
 
-    from qann_pipeline.paths import PathsConfig
+    from qann_pipeline.core.paths import PathsConfig
 
     stages = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
     assert {n for n, s in stages.items() if "foreach" in s} == set(ARM_STAGES)
@@ -125,7 +125,7 @@ def test_arms_end_to_end_each_chain_and_the_report(tmp_path):
         assert (tmp_path / f"data/arms/{arm}/qtable/seed_0/qtable.npz").is_file()
         assert (tmp_path / f"reports/arms/{arm}/metrics/retrain_ann.json").is_file()
     # each arm trained under its own overlay: faithful's eq. (7) is the winner rule, beyond's LVQ1
-    from qann_pipeline.ann import load_model
+    from qann_pipeline.learners.ann import load_model
 
     rules = {arm: load_model(tmp_path / f"data/arms/{arm}/models/qann/seed_0/qann.pt")[1]["ann"]["output_rule"]
              for arm in cfg["arms"]}

@@ -5,12 +5,12 @@ import math
 import numpy as np
 import pytest
 
-from qann_pipeline.config import ConfigError, parse
-from qann_pipeline.controllers import run_episode
+from qann_pipeline.core.config import ConfigError, parse
 from qann_pipeline.envs import PioneerNavEnv
 from qann_pipeline.envs.config import EnvConfig
-from qann_pipeline.evaluation import Bug2Config, EvaluateConfig
-from qann_pipeline.methods import BY_NAME
+from qann_pipeline.evaluation.evaluation import Bug2Config, EvaluateConfig
+from qann_pipeline.evaluation.methods import BY_NAME
+from qann_pipeline.learners.controllers import run_episode
 from qann_pipeline.worlds import Rect, Task, World, WorldError, world_from_json
 
 ENV = EnvConfig()

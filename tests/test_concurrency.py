@@ -57,8 +57,8 @@ def test_workers_of_a_killed_parent_die_and_publish_nothing(tmp_path):
     script = textwrap.dedent(f"""
         import os, time
         from pathlib import Path
-        from qann_pipeline.io import atomic_write_text
-        from qann_pipeline.seeds import per_seed
+        from qann_pipeline.core.io import atomic_write_text
+        from qann_pipeline.core.seeds import per_seed
 
         def one(seed):
             d = Path({str(tmp_path)!r})
@@ -85,7 +85,7 @@ def test_workers_of_a_killed_parent_die_and_publish_nothing(tmp_path):
 def test_a_worker_run_in_its_parent_watches_nothing(tmp_path):
     """joblib's sequential fallback (no process pool: JOBLIB_MULTIPROCESSING=0) runs the seeds in the
     caller itself: the watch must not take it for an orphan and end it."""
-    script = "from qann_pipeline.seeds import per_seed; print(per_seed(abs, [1, 2], 2))"
+    script = "from qann_pipeline.core.seeds import per_seed; print(per_seed(abs, [1, 2], 2))"
     res = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120,
                          env={**os.environ, "JOBLIB_MULTIPROCESSING": "0"})
     assert res.returncode == 0 and res.stdout.strip() == "[1, 2]", res.stderr[-2000:]

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from qann_pipeline.config import ConfigError
+from qann_pipeline.core.config import ConfigError
 from qann_pipeline.envs import ENV_ID, PioneerNavEnv
 from qann_pipeline.envs.cone import ConeWorld
 from qann_pipeline.envs.config import SonarConfig

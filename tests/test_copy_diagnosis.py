@@ -1,11 +1,11 @@
-"""The weak-copy diagnosis's measurements on tiny hand-made cases (qann_pipeline.copy_diagnosis)."""
+"""The weak-copy diagnosis's measurements on tiny hand-made cases (qann_pipeline.evaluation.copy_diagnosis)."""
 
 import math
 
 import numpy as np
 import pytest
 
-from qann_pipeline import copy_diagnosis as cd
+from qann_pipeline.evaluation import copy_diagnosis as cd
 
 
 def test_confusion_matrix_and_recalls():
@@ -110,7 +110,7 @@ def test_parse_seeds_and_arms():
 
 
 def test_default_arms_change_one_thing_each():
-    from qann_pipeline.ann import ANNConfig
+    from qann_pipeline.learners.ann import ANNConfig
 
     base = ANNConfig()
     arms = cd.default_arms(base)
@@ -127,7 +127,7 @@ def test_default_arms_change_one_thing_each():
 def test_measure_copy_on_a_hand_made_network():
     import torch
 
-    from qann_pipeline.ann import QANN
+    from qann_pipeline.learners.ann import QANN
 
     model = QANN(2, np.zeros(10), np.ones(10))
     with torch.no_grad():
@@ -152,12 +152,12 @@ def test_measure_copy_on_a_hand_made_network():
 
 def test_recording_controller_keeps_each_episode_apart(open_world):
     """The recorder's k-th reset is episode k: its steps add up to each episode's steps."""
-    from qann_pipeline.ann import QANN
-    from qann_pipeline.controllers import run_episodes
     from qann_pipeline.envs.config import EnvConfig
     from qann_pipeline.envs.engine import RolloutEngine
-    from qann_pipeline.observation import obs_bounds
-    from qann_pipeline.reward import RewardConfig
+    from qann_pipeline.envs.observation import obs_bounds
+    from qann_pipeline.envs.reward import RewardConfig
+    from qann_pipeline.learners.ann import QANN
+    from qann_pipeline.learners.controllers import run_episodes
     from qann_pipeline.worlds import Task, World
 
     world = World((10.0, 10.0), (), (Task((2.0, 2.0), 0.0, (8.0, 8.0)), Task((2.0, 8.0), 0.0, (8.0, 2.0)),

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 import torch
 
-from qann_pipeline import dqn
 from qann_pipeline.envs.config import EnvConfig
-from qann_pipeline.reward import RewardConfig
+from qann_pipeline.envs.reward import RewardConfig
+from qann_pipeline.learners import dqn
 
 HP = {"learning_rate": 0.001, "buffer_size": 700, "learning_starts": 100, "batch_size": 32, "gamma": 0.99,
       "train_freq": 4, "gradient_steps": 1, "target_update_interval": 50, "exploration_fraction": 0.3,

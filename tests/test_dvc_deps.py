@@ -88,17 +88,17 @@ def test_stage_deps_cover_its_import_closure(name):
 def test_closure_sees_lazy_imports():
     # evaluation imports the controllers' loaders inside functions (methods.py): still deps
     c = closure("qann_pipeline.stages.evaluate")
-    assert {"qann_pipeline.dqn", "qann_pipeline.ann", "qann_pipeline.qtable", "qann_pipeline.planners"} <= c
+    assert {"qann_pipeline.learners.dqn", "qann_pipeline.learners.ann", "qann_pipeline.learners.qtable", "qann_pipeline.worlds.planners"} <= c
 
 
 def test_a_removed_dep_line_is_caught():
     stage = dict(stages()["qlearn"])
-    stage["deps"] = [d for d in stage["deps"] if d != "src/qann_pipeline/controllers.py"]
-    assert "src/qann_pipeline/controllers.py" in missing_deps(stage)
+    stage["deps"] = [d for d in stage["deps"] if d != "src/qann_pipeline/learners/controllers.py"]
+    assert "src/qann_pipeline/learners/controllers.py" in missing_deps(stage)
 
 
 def test_stages_run_in_one_order():
-    from qann_pipeline.paths import STAGES
+    from qann_pipeline.core.paths import STAGES
 
     assert tuple(stages()) == STAGES
 

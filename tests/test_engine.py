@@ -14,17 +14,17 @@ import random
 import numpy as np
 import pytest
 
-from qann_pipeline.controllers import EpisodeResult, run_episode, run_episodes
 from qann_pipeline.envs import PioneerNavEnv
-from qann_pipeline.envs.config import N_MOTION_ACTIONS, EnvConfig
 from qann_pipeline.envs.cone import ConeWorld
-from qann_pipeline.envs.engine import RUNNING, SUCCESS, COLLISION, RolloutEngine
+from qann_pipeline.envs.config import N_MOTION_ACTIONS, EnvConfig
+from qann_pipeline.envs.engine import COLLISION, RUNNING, SUCCESS, RolloutEngine
 from qann_pipeline.envs.physics import NO_HIT, WorldBank, py_hypot
+from qann_pipeline.envs.reward import RewardConfig
 from qann_pipeline.envs.sonar import SonarArray
 from qann_pipeline.envs.space import QUERY_FILTER, build_space
-from qann_pipeline.evaluation import EvaluateConfig, PerturbationConfig
-from qann_pipeline.methods import BY_NAME
-from qann_pipeline.reward import RewardConfig
+from qann_pipeline.evaluation.evaluation import EvaluateConfig, PerturbationConfig
+from qann_pipeline.evaluation.methods import BY_NAME
+from qann_pipeline.learners.controllers import EpisodeResult, run_episode, run_episodes
 from qann_pipeline.worlds import WorldsConfig, generate_split
 
 
@@ -133,7 +133,7 @@ def test_engine_steps_as_the_env(validation_worlds, perturb):
 
 def test_engine_steps_as_the_env_towards_the_goal(validation_worlds, circle_world):
     """A goal-seeking policy (successes, grazing walls) on the validation worlds and a world of circles."""
-    from qann_pipeline.controllers import StraightToGoalController
+    from qann_pipeline.learners.controllers import StraightToGoalController
 
     ctl = StraightToGoalController(0.3)
     _, _, successes = _lockstep(list(validation_worlds) + [circle_world], EnvConfig(max_steps=300), RewardConfig(),
@@ -194,7 +194,7 @@ def test_batch_forms_give_the_same_episodes(validation_worlds, name):
 
 def test_a_controller_without_batch_form_runs_one_at_a_time(validation_worlds):
     """A user's Controller subclass with per-episode state needs no batch form."""
-    from qann_pipeline.controllers import Controller
+    from qann_pipeline.learners.controllers import Controller
 
     class Zigzag(Controller):
         def reset(self):

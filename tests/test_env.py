@@ -7,7 +7,7 @@ from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import qann_pipeline  # noqa: F401  (registers the env)
-from qann_pipeline.config import ConfigError
+from qann_pipeline.core.config import ConfigError
 from qann_pipeline.envs import ENV_ID, PioneerNavEnv
 from qann_pipeline.envs.config import ACTION_NAMES
 from qann_pipeline.worlds import Rect, Task, World, save_world

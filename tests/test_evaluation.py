@@ -6,9 +6,9 @@ import pandas as pd
 import pytest
 
 from qann_pipeline.cli import main as qann
-from qann_pipeline.dqn import DQNFileError, load_policy
-from qann_pipeline.methods import METHOD_NAMES as METHODS
-from qann_pipeline.metrics import method_metrics, paired, spl_values
+from qann_pipeline.evaluation.methods import METHOD_NAMES as METHODS
+from qann_pipeline.evaluation.metrics import method_metrics, paired, spl_values
+from qann_pipeline.learners.dqn import DQNFileError, load_policy
 
 
 def episodes(rows):
@@ -63,8 +63,8 @@ def test_evaluate_stage_writes_every_method(debug_pipeline):
     assert ep.loc[ep["method"] != "q_only", "unvisited_share"].isna().all()
     assert (ep["optimal_length"] > 0).all()
     # The optimal reference ends at the goal disk: the planner's length minus the goal radius.
-    from qann_pipeline.planners import VisibilityGraphPlanner
     from qann_pipeline.worlds import load_world
+    from qann_pipeline.worlds.planners import VisibilityGraphPlanner
 
     w = load_world(paths.test_worlds / "world_000.json")
     plan = VisibilityGraphPlanner(w, 0.25).plan(w.tasks[0].start, w.tasks[0].goal)
@@ -86,17 +86,18 @@ def test_evaluate_stage_writes_every_method(debug_pipeline):
 
 
 def test_dqn_file_loads_without_pickle_and_matches_sb3(debug_pipeline):
-    from qann_pipeline.dqn import DQNController
+    from qann_pipeline.learners.dqn import DQNController
 
     _, paths, _ = debug_pipeline
     policy, low, high = load_policy(paths.seed(0).dqn)
     ctl = DQNController(policy, 0.3, low, high)
+    import zipfile
+
     import torch
     from gymnasium import spaces
     from stable_baselines3.dqn.policies import DQNPolicy
 
-    from qann_pipeline.dqn import _read_state, policy_bytes
-    import zipfile
+    from qann_pipeline.learners.dqn import _read_state, policy_bytes
 
     with zipfile.ZipFile(paths.seed(0).dqn) as zf:  # SB3's own policy on the same weights
         state = _read_state(paths.seed(0).dqn, zf.read("policy.pth"), policy_bytes(10 ** 6))

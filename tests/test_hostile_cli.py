@@ -89,7 +89,7 @@ def test_a_full_or_read_only_file_system_fails_before_the_evaluation(tiny_fs):
 
 
 def test_check_writable_leaves_nothing_behind(tmp_path):
-    from qann_pipeline.io import check_writable
+    from qann_pipeline.core.io import check_writable
 
     check_writable(tmp_path / "a" / "b")
     assert not (tmp_path / "a").exists()  # the folders made for the probe are gone again

@@ -14,9 +14,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from qann_pipeline.errors import QannError
-from qann_pipeline.worlds import WorldError
-from qann_pipeline.worlds import rosmap
+from qann_pipeline.core.errors import QannError
+from qann_pipeline.worlds import WorldError, rosmap
 from qann_pipeline.worlds.rosmap import import_map, merge_rectangles, read_map_yaml, read_occupancy
 
 KEYS = ("resolution: 0.1\norigin: [0.0, 0.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n")

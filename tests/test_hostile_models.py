@@ -14,11 +14,11 @@ import numpy as np
 import pytest
 import torch
 
-from qann_pipeline.ann import QANN, ModelFileError, load_model, save_model
-from qann_pipeline.dqn import DQNFileError, load_policy
-from qann_pipeline.observation import input_bounds
-from qann_pipeline.qtable import QTable, QTableError, load_qtable
-from qann_pipeline.quantize import QuantizationConfig
+from qann_pipeline.envs.observation import input_bounds
+from qann_pipeline.learners.ann import QANN, ModelFileError, load_model, save_model
+from qann_pipeline.learners.dqn import DQNFileError, load_policy
+from qann_pipeline.learners.qtable import QTable, QTableError, load_qtable
+from qann_pipeline.learners.quantize import QuantizationConfig
 
 ROOT = Path(__file__).resolve().parents[1]
 LOW, HIGH = input_bounds((0.1, 5.0), 14.0)
@@ -99,10 +99,10 @@ def dqn_zip(tmp_path_factory) -> Path:
     """A real (untrained) DQN zip in the pipeline's format, net_arch [8], built with save_dqn."""
     from stable_baselines3 import DQN
 
-    from qann_pipeline.dqn import save_dqn
     from qann_pipeline.envs.config import EnvConfig
+    from qann_pipeline.envs.reward import RewardConfig
+    from qann_pipeline.learners.dqn import save_dqn
     from qann_pipeline.learners.sb3_env import training_env
-    from qann_pipeline.reward import RewardConfig
     from qann_pipeline.worlds import Task, World
 
     world = World((10.0, 10.0), (), (Task((2.0, 2.0), 0.0, (8.0, 8.0)),))

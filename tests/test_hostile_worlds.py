@@ -12,10 +12,9 @@ import threading
 
 import pytest
 
-from qann_pipeline.config import ConfigError
-from qann_pipeline.errors import QannError
-from qann_pipeline.planners import VisibilityGraphPlanner, shortest_path
-from qann_pipeline.render import render_world_png
+from qann_pipeline.core.config import ConfigError
+from qann_pipeline.core.errors import QannError
+from qann_pipeline.envs.render import render_world_png
 from qann_pipeline.worlds import (
     Circle,
     Rect,
@@ -27,6 +26,7 @@ from qann_pipeline.worlds import (
     world_from_json,
     world_problems,
 )
+from qann_pipeline.worlds.planners import VisibilityGraphPlanner, shortest_path
 
 VALID = {
     "schema": "qann-world/1",
@@ -170,7 +170,7 @@ def test_obstacles_outside_the_world_cost_the_planner_nothing():
 def test_only_vertices_in_the_box_are_tested_against_the_obstacles(monkeypatch):
     """A big circle that only grazes the world has 600 vertices outside it; testing each against
     the obstacles crowded into the border cells took 30 s for 800 such circles."""
-    from qann_pipeline import planners
+    from qann_pipeline.worlds import planners
 
     tested = []
     kernel = planners._inside_any

@@ -12,12 +12,16 @@ import pytest
 import yaml
 
 from qann_pipeline.cli import compose_params
-from qann_pipeline.config import ConfigError
-from qann_pipeline.settings import SECTIONS, PipelineConfig, load_config
+from qann_pipeline.core.config import ConfigError
+from qann_pipeline.pipeline.settings import SECTIONS, PipelineConfig, load_config
 
 ROOT = Path(__file__).resolve().parents[1]
 PKG = ROOT / "src" / "qann_pipeline"
-UPPER = ("qann_pipeline.stages", "qann_pipeline.cli", "qann_pipeline.sweep", "qann_pipeline.sweep_report")  # entry points, above the library
+# The packages by pipeline phase, bottom to top (docs/design.md section 3): a module may import its own
+# package and the packages below it, never one above. The top package's own modules (cli.py, bench.py,
+# __main__.py: the commands) sit above them all.
+LAYERS = ("core", "worlds", "envs", "learners", "evaluation", "pipeline", "reporting", "stages", "sweeps")
+TOP = ("__init__.py", "__main__.py", "cli.py", "bench.py")
 
 
 def _imports(path: Path, source: str | None = None) -> set[str]:
@@ -39,31 +43,53 @@ def _imports(path: Path, source: str | None = None) -> set[str]:
     return out
 
 
-def library_modules():
-    for path in sorted(PKG.rglob("*.py")):
-        rel = path.relative_to(PKG).as_posix()
-        if rel.startswith("stages/") or rel in ("cli.py", "sweep.py", "__main__.py"):
-            continue
-        yield path
+def _layer(module: str) -> str | None:
+    """The phase package of a ``qann_pipeline`` module name; "top" for the top package's own
+    modules (and its names); None outside the project."""
+    parts = module.split(".")
+    if parts[0] != "qann_pipeline":
+        return None
+    return parts[1] if len(parts) > 1 and parts[1] in LAYERS else "top"
 
 
-@pytest.mark.parametrize("path", list(library_modules()), ids=lambda p: p.relative_to(PKG).as_posix())
-def test_the_library_never_imports_the_entry_points(path):
-    bad = _upper(_imports(path))
-    assert not bad, f"{path.relative_to(ROOT)} imports {bad}"
+def _upward(path: Path, source: str | None = None) -> list[str]:
+    """What ``path`` imports from a package above its own (or from the top package's modules)."""
+    me = _layer(".".join(path.relative_to(PKG.parent).with_suffix("").parts))
+    return sorted(m for m in _imports(path, source)
+                  if (p := _layer(m)) is not None and p != me and m != "qann_pipeline"
+                  and (p == "top" or LAYERS.index(p) > LAYERS.index(me)))
 
 
-def _upper(imports: set[str]) -> list[str]:
-    return sorted(m for m in imports if any(m == u or m.startswith(u + ".") for u in UPPER))
+def package_modules():
+    return [p for p in sorted(PKG.rglob("*.py")) if p.relative_to(PKG).as_posix() not in TOP]
 
 
-def test_the_layer_check_sees_a_lazy_import():
-    """The check itself: report.py as it is passes; the same file with an import of the stage
-    layer inside a function is caught."""
-    f = PKG / "report.py"
-    assert not _upper(_imports(f))
-    altered = f.read_text() + "\n\ndef _bad():\n    from .stages.common import stage_main\n"
-    assert _upper(_imports(f, altered)) == ["qann_pipeline.stages.common", "qann_pipeline.stages.common.stage_main"]
+def test_every_module_lives_in_a_phase_package():
+    """No module of the top package outside the phase packages but the commands."""
+    loose = sorted(p.name for p in PKG.glob("*.py") if p.name not in TOP)
+    assert not loose, f"modules outside the phase packages: {loose}"
+    assert {p.name for p in PKG.iterdir() if p.is_dir() and (p / "__init__.py").is_file()} == set(LAYERS)
+
+
+@pytest.mark.parametrize("path", package_modules(), ids=lambda p: p.relative_to(PKG).as_posix())
+def test_a_package_imports_only_the_packages_below_it(path):
+    bad = _upward(path)
+    assert not bad, f"{path.relative_to(ROOT)} imports from above its layer: {bad}"
+
+
+def test_the_layer_check_sees_a_lazy_import_and_a_lower_one_passes():
+    """The check itself: reporting/report.py as it is passes; the same file with an import of the
+    stage layer inside a function is caught, and so is a learner importing the evaluation; an
+    import from a lower package is not."""
+    f = PKG / "reporting" / "report.py"
+    assert not _upward(f)
+    altered = f.read_text() + "\n\ndef _bad():\n    from ..stages.common import stage_main\n"
+    assert _upward(f, altered) == ["qann_pipeline.stages.common", "qann_pipeline.stages.common.stage_main"]
+    g = PKG / "learners" / "qlearning.py"
+    assert _upward(g, g.read_text() + "\nfrom ..evaluation import metrics\n") == [
+        "qann_pipeline.evaluation", "qann_pipeline.evaluation.metrics"]
+    assert not _upward(g, g.read_text() + "\nfrom ..worlds import planners\n")
+    assert _upward(PKG / "core" / "io.py", "from .. import cli\n") == ["qann_pipeline.cli"]
 
 
 @pytest.fixture(scope="module")
@@ -85,6 +111,15 @@ def test_every_section_default_equals_conf(params):
     assert "C1_success_vs_q_only" in cfg.power["figures"] and defaults.power == {}
 
 
+def test_the_worlds_default_radius_is_the_robots():
+    """worlds/ sits below envs/, so it keeps its own default radius for its clearance checks: the
+    robot's (env.robot.radius's default)."""
+    from qann_pipeline.envs.config import RobotConfig
+    from qann_pipeline.worlds.model import DEFAULT_ROBOT_RADIUS
+
+    assert DEFAULT_ROBOT_RADIUS == RobotConfig().radius
+
+
 def test_the_defaults_check_can_fail(params):
     changed = yaml.safe_load(yaml.safe_dump(params))
     changed["dqn"]["hyperparams"]["learning_rate"] = 0.1
@@ -93,7 +128,7 @@ def test_the_defaults_check_can_fail(params):
 
 
 def test_paths_have_no_defaults_in_code():
-    from qann_pipeline.paths import PathsConfig
+    from qann_pipeline.core.paths import PathsConfig
 
     assert all(f.default is dataclasses.MISSING for f in dataclasses.fields(PathsConfig))
 
@@ -105,7 +140,7 @@ def test_paths_have_no_defaults_in_code():
     ("qlearning.nope", 1, r"qlearning\.nope: unknown key"),
 ])
 def test_a_bad_value_fails_before_any_work(tmp_path, params, key, value, pattern):
-    from qann_pipeline.sweep import run_pipeline
+    from qann_pipeline.sweeps.sweep import run_pipeline
 
     cfg = yaml.safe_load(yaml.safe_dump(params))
     node = cfg
@@ -129,14 +164,14 @@ def test_the_debug_pipeline_reruns_byte_for_byte(tmp_path):
     import subprocess
     import sys
 
-    from qann_pipeline.sweep import run_pipeline
+    from qann_pipeline.sweeps.sweep import run_pipeline
 
     cfg = yaml.safe_load(compose_params(ROOT / "conf", ["experiment=debug"]))
     run_pipeline(cfg, tmp_path / "0")
     # the second run in another process with another hash seed: set and dict orders of strings
     # differ there, so an output that depends on them shows up
     (tmp_path / "cfg.yaml").write_text(yaml.safe_dump(cfg))
-    code = ("import sys, yaml; from pathlib import Path; from qann_pipeline.sweep import run_pipeline; "
+    code = ("import sys, yaml; from pathlib import Path; from qann_pipeline.sweeps.sweep import run_pipeline; "
             "run_pipeline(yaml.safe_load(Path(sys.argv[1]).read_text()), Path(sys.argv[2]))")
     env = dict(os.environ, PYTHONHASHSEED="12345")
     r = subprocess.run([sys.executable, "-c", code, str(tmp_path / "cfg.yaml"), str(tmp_path / "1")], env=env,
@@ -156,7 +191,7 @@ def test_the_debug_pipeline_reruns_byte_for_byte(tmp_path):
 
 
 def test_atomic_writes_keep_the_usual_permissions(tmp_path):
-    from qann_pipeline.io import (
+    from qann_pipeline.core.io import (
         atomic_path,
         atomic_save_npz,
         atomic_write_dir,
@@ -179,7 +214,7 @@ def test_atomic_writes_keep_the_usual_permissions(tmp_path):
 
 
 def test_atomic_write_fsyncs_before_the_rename(tmp_path, monkeypatch):
-    from qann_pipeline import io
+    from qann_pipeline.core import io
 
     calls = []
     real_fsync, real_replace = os.fsync, os.replace

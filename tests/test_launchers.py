@@ -23,7 +23,7 @@ def _sweep(args, sweep, cache):
 
 def _two_jobs_and_their_page(sweep: Path, page: Path) -> None:
     """Both points ran (gamma 0.9 and 0.8), each with its summary, and sweep-report gathers them."""
-    from qann_pipeline.sweep_report import sweep_report
+    from qann_pipeline.sweeps.sweep_report import sweep_report
 
     gammas = sorted(yaml.safe_load((sweep / j / ".hydra/config.yaml").read_text())["qlearning"]["gamma"]
                     for j in ("0", "1"))

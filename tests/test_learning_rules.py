@@ -8,21 +8,21 @@ import numpy as np
 import pytest
 import torch
 
-from qann_pipeline.ann import QANN
-from qann_pipeline.controllers import StraightToGoalController, run_episode
 from qann_pipeline.envs import PioneerNavEnv
 from qann_pipeline.envs.config import EnvConfig
-from qann_pipeline.observation import input_bounds
-from qann_pipeline.qlearning import (
+from qann_pipeline.envs.observation import input_bounds
+from qann_pipeline.envs.reward import RewardConfig, potential
+from qann_pipeline.learners.ann import QANN
+from qann_pipeline.learners.controllers import StraightToGoalController, run_episode
+from qann_pipeline.learners.qlearning import (
     AlphaConfig,
     EpsilonConfig,
     QLearningConfig,
     bellman_update,
     train,
 )
-from qann_pipeline.quantize import QuantizationConfig, Quantizer
-from qann_pipeline.retrain import RetrainConfig, RetrainingController
-from qann_pipeline.reward import RewardConfig, potential
+from qann_pipeline.learners.quantize import QuantizationConfig, Quantizer
+from qann_pipeline.learners.retrain import RetrainConfig, RetrainingController
 from qann_pipeline.worlds import Task, World
 
 STOP = 4

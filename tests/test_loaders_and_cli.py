@@ -12,14 +12,14 @@ import pandas as pd
 import pytest
 import torch
 
-from qann_pipeline.ann import ModelFileError, load_model
 from qann_pipeline.cli import compose_params
 from qann_pipeline.cli import main as qann
-from qann_pipeline.dqn import DQNFileError, load_policy
-from qann_pipeline.evaluation import load_worlds_for_eval
-from qann_pipeline.planners import VisibilityGraphPlanner
-from qann_pipeline.qtable import QTableError, load_qtable
+from qann_pipeline.evaluation.evaluation import load_worlds_for_eval
+from qann_pipeline.learners.ann import ModelFileError, load_model
+from qann_pipeline.learners.dqn import DQNFileError, load_policy
+from qann_pipeline.learners.qtable import QTableError, load_qtable
 from qann_pipeline.worlds import World, WorldError, load_world, world_from_json
+from qann_pipeline.worlds.planners import VisibilityGraphPlanner
 
 R = 0.25  # the Pioneer's radius
 ROOT = Path(__file__).resolve().parents[1]
@@ -114,11 +114,11 @@ def dqn_zip(tmp_path_factory):
     """A real (untrained) DQN zip in the pipeline's format, built with save_dqn."""
     from stable_baselines3 import DQN
 
-    from qann_pipeline.dqn import save_dqn
     from qann_pipeline.envs.config import EnvConfig
+    from qann_pipeline.envs.observation import input_bounds
+    from qann_pipeline.envs.reward import RewardConfig
+    from qann_pipeline.learners.dqn import save_dqn
     from qann_pipeline.learners.sb3_env import training_env
-    from qann_pipeline.observation import input_bounds
-    from qann_pipeline.reward import RewardConfig
     from qann_pipeline.worlds import Task
 
     world = World((10.0, 10.0), (), (Task((2.0, 2.0), 0.0, (8.0, 8.0)),))

@@ -7,12 +7,12 @@ import yaml
 
 from qann_pipeline.cli import compose_params
 from qann_pipeline.cli import main as qann
-from qann_pipeline.config import ConfigError, load_params, parse
+from qann_pipeline.core.config import ConfigError, load_params, parse
+from qann_pipeline.core.paths import Paths
 from qann_pipeline.envs.config import EnvConfig
-from qann_pipeline.paths import Paths
-from qann_pipeline.qlearning import QLearningConfig
-from qann_pipeline.quantize import QuantizationConfig
-from qann_pipeline.reward import RewardConfig
+from qann_pipeline.envs.reward import RewardConfig
+from qann_pipeline.learners.qlearning import QLearningConfig
+from qann_pipeline.learners.quantize import QuantizationConfig
 from qann_pipeline.stages import generate_worlds
 from qann_pipeline.worlds import WorldsConfig, load_world
 

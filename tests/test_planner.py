@@ -4,8 +4,8 @@ import math
 
 import pytest
 
-from qann_pipeline.planners import MAX_STEP, VisibilityGraphPlanner, shortest_path
 from qann_pipeline.worlds import Circle, Polygon, Rect, World
+from qann_pipeline.worlds.planners import MAX_STEP, VisibilityGraphPlanner, shortest_path
 
 R = 0.25
 TOL = 0.02  # the planner's contract: within 2 % of the true geodesic
@@ -181,7 +181,7 @@ def test_a_goal_walled_off_is_unreachable_by_the_components():
     planner = VisibilityGraphPlanner(w, R)
     assert not planner.connected((5.0, 30.0), (55.0, 30.0))
     assert planner.connected((5.0, 30.0), (5.0, 50.0))
-    import qann_pipeline.planners as mod
+    import qann_pipeline.worlds.planners as mod
 
     real = mod._astar
     mod._astar = None  # calling it would raise TypeError
@@ -220,8 +220,8 @@ def test_a_gap_of_exactly_the_robot_width_is_open_to_every_query():
 
 
 def test_far_coordinates_neither_overflow_the_grid_nor_pass_validation():
-    from qann_pipeline.planners import _cell
     from qann_pipeline.worlds import WorldError, world_from_json
+    from qann_pipeline.worlds.planners import _cell
 
     # the cell index is clamped as a float: no integer overflow far outside the grid
     assert (_cell(1e20, 1.0, 10), _cell(-1e20, 1.0, 10), _cell(9.5, 1.0, 10), _cell(10.0, 1.0, 10)) == (9, 0, 9, 9)

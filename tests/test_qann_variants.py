@@ -9,7 +9,10 @@ import pandas as pd
 import pytest
 import torch
 
-from qann_pipeline.ann import (
+from qann_pipeline.core.config import ConfigError, parse
+from qann_pipeline.envs.config import STOP, EnvConfig
+from qann_pipeline.envs.reward import RewardConfig, potential
+from qann_pipeline.learners.ann import (
     QANN,
     ANNConfig,
     batch_lvq_step,
@@ -18,24 +21,21 @@ from qann_pipeline.ann import (
     save_model,
     soft_targets,
 )
-from qann_pipeline.ann_data import MEAN_COLUMNS, training_set
-from qann_pipeline.config import ConfigError, parse
-from qann_pipeline.controllers import ANNController
-from qann_pipeline.envs.config import STOP, EnvConfig
-from qann_pipeline.qlearning import (
+from qann_pipeline.learners.ann_data import MEAN_COLUMNS, training_set
+from qann_pipeline.learners.controllers import ANNController
+from qann_pipeline.learners.qlearning import (
     ConvergenceConfig,
     ConvergenceMonitor,
     QLearningConfig,
     train,
 )
-from qann_pipeline.quantize import QuantizationConfig, Quantizer
-from qann_pipeline.retrain import (
+from qann_pipeline.learners.quantize import QuantizationConfig, Quantizer
+from qann_pipeline.learners.retrain import (
     RetrainConfig,
     RetrainingController,
     TableCritic,
     signal_function,
 )
-from qann_pipeline.reward import RewardConfig, potential
 from qann_pipeline.worlds import Task, World
 
 LOW = [0.1] * 8 + [0.0, -math.pi]
@@ -112,7 +112,7 @@ def test_state_means_and_recorded_labels():
 def export_frames():
     """A tiny tables/samples pair as export_qtable writes them."""
     from qann_pipeline.envs.config import ACTION_NAMES
-    from qann_pipeline.export import OBS_COLUMNS
+    from qann_pipeline.learners.export import OBS_COLUMNS
 
     rng = np.random.default_rng(0)
     q = rng.normal(size=(4, 4))
@@ -184,7 +184,7 @@ def test_weighted_kohonen_step_is_the_weighted_mean():
 
 @pytest.mark.parametrize("balanced", [False, True])
 def test_kohonen_output_rule_moves_each_target_row_to_its_class_mean(balanced):
-    from qann_pipeline.ann import _init_model, train_ann
+    from qann_pipeline.learners.ann import _init_model, train_ann
 
     rng = np.random.default_rng(2)
     x = rng.uniform(LOW, HIGH, size=(60, 10)).astype(np.float32)
@@ -257,7 +257,7 @@ def test_the_signal_signs_the_update_and_exploration_is_seeded():
 def test_states_dagger_and_td_through_the_stages(debug_pipeline, tmp_path):
     import shutil
 
-    from qann_pipeline.paths import Paths
+    from qann_pipeline.core.paths import Paths
     from qann_pipeline.stages import retrain_ann, train_ann
 
     cfg, paths, _ = debug_pipeline
@@ -288,7 +288,7 @@ def test_every_variant_and_paper_literal_compose_into_a_valid_config():
     import yaml
 
     from qann_pipeline.cli import compose_params
-    from qann_pipeline.settings import load_config
+    from qann_pipeline.pipeline.settings import load_config
 
     conf = Path(__file__).resolve().parents[1] / "conf"
     base = yaml.safe_load(compose_params(conf))

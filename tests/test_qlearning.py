@@ -6,12 +6,13 @@ import pytest
 import yaml
 
 from qann_pipeline.cli import compose_params
-from qann_pipeline.config import ConfigError, parse
-from qann_pipeline.controllers import greedy_action
+from qann_pipeline.core.config import ConfigError, parse
+from qann_pipeline.core.errors import MissingInputError
+from qann_pipeline.core.paths import Paths
 from qann_pipeline.envs.config import EnvConfig
-from qann_pipeline.errors import MissingInputError
-from qann_pipeline.paths import Paths
-from qann_pipeline.qlearning import (
+from qann_pipeline.envs.reward import RewardConfig
+from qann_pipeline.learners.controllers import greedy_action
+from qann_pipeline.learners.qlearning import (
     ConvergenceConfig,
     QLearningConfig,
     bellman_update,
@@ -19,9 +20,8 @@ from qann_pipeline.qlearning import (
     summary,
     train,
 )
-from qann_pipeline.qtable import QTableError, load_qtable
-from qann_pipeline.quantize import QuantizationConfig
-from qann_pipeline.reward import RewardConfig
+from qann_pipeline.learners.qtable import QTableError, load_qtable
+from qann_pipeline.learners.quantize import QuantizationConfig
 from qann_pipeline.stages import export_qtable, generate_worlds, qlearn
 from qann_pipeline.worlds import Task, World
 

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from qann_pipeline.envs.config import EnvConfig
+from qann_pipeline.envs.reward import RewardConfig
+from qann_pipeline.learners.qlearning import AlphaConfig, ConvergenceConfig, QLearningConfig, train
 from qann_pipeline.learners.qlearning_loop import _mt_below4, _mt_random
-from qann_pipeline.qlearning import AlphaConfig, ConvergenceConfig, QLearningConfig, train
-from qann_pipeline.quantize import QuantizationConfig
-from qann_pipeline.reward import RewardConfig
+from qann_pipeline.learners.quantize import QuantizationConfig
 from qann_pipeline.worlds import WorldsConfig, generate_split
 
 
@@ -65,7 +65,7 @@ def test_compiled_loop_is_the_env_loop(worlds, variant):
 
 
 def test_compiled_loop_refuses_a_noisy_sonar(worlds):
-    from qann_pipeline.config import parse
+    from qann_pipeline.core.config import parse
 
     noisy = parse(EnvConfig, {"sonar": {"noise_std": 0.05}}, "env")
     with pytest.raises(ValueError, match="compiled Q-learning"):

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 import yaml
 
-from qann_pipeline.config import ConfigError, parse
-from qann_pipeline.quantize import QuantizationConfig, Quantizer
+from qann_pipeline.core.config import ConfigError, parse
+from qann_pipeline.learners.quantize import QuantizationConfig, Quantizer
 
 PRESETS = {name: yaml.safe_load(open(f"conf/quantization/{name}.yaml")) for name in ("paper", "signed", "fine")}
 

@@ -12,7 +12,7 @@ import pytest
 from qann_pipeline.bench import planner_world
 from qann_pipeline.cli import compose_params
 from qann_pipeline.cli import main as qann
-from qann_pipeline.methods import METHODS
+from qann_pipeline.evaluation.methods import METHODS
 from qann_pipeline.worlds import (
     WorldError,
     WorldLimits,
@@ -219,8 +219,8 @@ def test_a_world_over_a_limit_gets_one_line_naming_the_field_and_the_limit(tmp_p
 
 
 def test_the_limits_are_config_checked_before_use():
-    from qann_pipeline.config import ConfigError
-    from qann_pipeline.settings import load_config
+    from qann_pipeline.core.config import ConfigError
+    from qann_pipeline.pipeline.settings import load_config
 
     params = compose_params(ROOT / "conf", ["worlds.limits.max_obstacles=0"])
     import yaml

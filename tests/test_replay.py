@@ -7,13 +7,21 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from qann_pipeline.controllers import (BatchPolicy, Bug2Controller, ConstantController, Controller,
-                                       QTableController, RandomController, StraightToGoalController, run_episodes)
 from qann_pipeline.envs import replay as replay_module
 from qann_pipeline.envs.config import EnvConfig, SonarConfig
 from qann_pipeline.envs.engine import RolloutEngine
-from qann_pipeline.quantize import QuantizationConfig, Quantizer
-from qann_pipeline.reward import RewardConfig
+from qann_pipeline.envs.reward import RewardConfig
+from qann_pipeline.learners.controllers import (
+    BatchPolicy,
+    Bug2Controller,
+    ConstantController,
+    Controller,
+    QTableController,
+    RandomController,
+    StraightToGoalController,
+    run_episodes,
+)
+from qann_pipeline.learners.quantize import QuantizationConfig, Quantizer
 from qann_pipeline.worlds import WorldsConfig, generate_split
 
 CFG = EnvConfig(max_steps=300)
@@ -133,7 +141,7 @@ def test_no_replay_with_sonar_noise(worlds, spy):
 def test_export_rollouts_on_the_engine_are_the_envs(worlds):
     """export's greedy rollouts: the engine path (every task at once, cycles replayed) gives the
     gymnasium env's observations and rows, in the env path's order."""
-    from qann_pipeline.export import _engine_observations, _env_observations
+    from qann_pipeline.learners.export import _engine_observations, _env_observations
 
     ctl = _table(worlds, 3)
     qz = ctl.quantizer

@@ -10,7 +10,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from qann_pipeline.report import build_report
+from qann_pipeline.reporting.report import build_report
 from qann_pipeline.stages import report as report_stage
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -50,7 +50,7 @@ def test_report_from_the_debug_pipeline(debug_pipeline):
 
 
 def _interval(value, lo, hi):
-    from qann_pipeline.metrics import holm_levels, level_key
+    from qann_pipeline.evaluation.metrics import holm_levels, level_key
 
     # the same interval at every Holm level: the secondary figures are judged at those
     return {"value": value, "ci95": [lo, hi], "ci_levels": {level_key(lv): [lo, hi] for lv in holm_levels()}}
@@ -60,7 +60,7 @@ def _interval(value, lo, hi):
 def test_report_changes_with_the_metrics(debug_pipeline, tmp_path):
     """The verdicts are computed: rewrite the paired figures, the claims follow."""
     cfg, paths, _ = debug_pipeline
-    from qann_pipeline.paths import Paths
+    from qann_pipeline.core.paths import Paths
 
     copy = tmp_path / "copy"
     shutil.copytree(paths.root, copy)

@@ -11,10 +11,10 @@ import pytest
 import torch
 
 from qann_pipeline.envs.config import EnvConfig
-from qann_pipeline.observation import obs_bounds
-from qann_pipeline.quantize import QuantizationConfig, Quantizer
-from qann_pipeline.retrain import RetrainConfig, TableCritic, random_qann, reward_learning
-from qann_pipeline.reward import RewardConfig
+from qann_pipeline.envs.observation import obs_bounds
+from qann_pipeline.envs.reward import RewardConfig
+from qann_pipeline.learners.quantize import QuantizationConfig, Quantizer
+from qann_pipeline.learners.retrain import RetrainConfig, TableCritic, random_qann, reward_learning
 from qann_pipeline.worlds import WorldsConfig, generate_split
 
 

@@ -2,9 +2,9 @@
 import pytest
 import yaml
 
-from qann_pipeline.config import ConfigError, parse
+from qann_pipeline.core.config import ConfigError, parse
 from qann_pipeline.envs import PioneerNavEnv
-from qann_pipeline.reward import RewardConfig, potential, step_reward
+from qann_pipeline.envs.reward import RewardConfig, potential, step_reward
 from qann_pipeline.worlds import Task, World
 
 

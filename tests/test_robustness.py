@@ -9,9 +9,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from qann_pipeline.config import ConfigError, parse
+from qann_pipeline.core.config import ConfigError, parse
 from qann_pipeline.envs import PioneerNavEnv
-from qann_pipeline.evaluation import EvaluateConfig, PerturbationConfig
+from qann_pipeline.evaluation.evaluation import EvaluateConfig, PerturbationConfig
 from qann_pipeline.worlds import Rect, Task, World
 
 

@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from qann_pipeline.metrics import (
+from qann_pipeline.evaluation.metrics import (
     bootstrap_mean,
     bootstrap_se,
     holm_levels,

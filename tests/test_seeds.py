@@ -11,8 +11,8 @@ import pytest
 import yaml
 
 from qann_pipeline.cli import compose_params
-from qann_pipeline.config import ConfigError
-from qann_pipeline.seeds import jobs_of, per_seed, seeds_of
+from qann_pipeline.core.config import ConfigError
+from qann_pipeline.core.seeds import jobs_of, per_seed, seeds_of
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -38,7 +38,7 @@ def test_per_seed_is_the_same_in_processes():
 def test_a_seed_trains_the_same_alone_or_beside_others_in_parallel(tmp_path):
     """A seed's run is a pure function of the config and the seed: the same bytes whether it runs
     alone in-process or with another seed on two worker processes."""
-    from qann_pipeline.paths import Paths
+    from qann_pipeline.core.paths import Paths
     from qann_pipeline.stages import generate_worlds, qlearn
 
     base = yaml.safe_load(compose_params(ROOT / "conf", ["experiment=debug"]))
@@ -77,7 +77,7 @@ def test_dqn_keeps_the_checkpoint_of_its_best_validation_evaluation(debug_pipeli
 
 
 def test_ann_only_gets_the_step_budget_of_q_learning_plus_retraining(debug_pipeline):
-    from qann_pipeline.ann import load_model
+    from qann_pipeline.learners.ann import load_model
 
     cfg, paths, metrics = debug_pipeline
     for s in cfg["seeds"]:
@@ -95,7 +95,7 @@ def test_ann_only_gets_the_step_budget_of_q_learning_plus_retraining(debug_pipel
 
 
 def test_random_qann_is_seeded():
-    from qann_pipeline.retrain import random_qann
+    from qann_pipeline.learners.retrain import random_qann
 
     a, b, c = (random_qann(8, [0.0] * 10, [1.0] * 10, 5.0, s) for s in (3, 3, 4))
     sa, sb, sc = (m.state_dict() for m in (a, b, c))
@@ -120,7 +120,7 @@ def test_forked_workers_run_closures_raise_errors_and_do_not_nest():
     (a pool's workers may not fork their own)."""
     import os
 
-    from qann_pipeline.seeds import _can_fork
+    from qann_pipeline.core.seeds import _can_fork
 
     if not _can_fork():
         pytest.skip("no fork here: loky's workers")

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from qann_pipeline.stagecache import StageCache
+from qann_pipeline.sweeps.stagecache import StageCache
 
 OUTS = ["data/qtable", "reports/plots/qlearn_curve.csv", "reports/metrics/qlearn.json"]
 K1 = "0123456789abcdef01234567"  # an entry's key: 24 hex digits, as stage_keys makes them
@@ -107,7 +107,7 @@ def test_a_job_on_a_damaged_cache_recomputes_and_matches_an_uncached_run(tmp_pat
     import yaml
 
     from qann_pipeline.cli import compose_params
-    from qann_pipeline.sweep import run_pipeline
+    from qann_pipeline.sweeps.sweep import run_pipeline
 
     conf = Path(__file__).resolve().parents[1] / "conf"
     cfg = yaml.safe_load(compose_params(conf, ["experiment=debug", "study=qann", "seeds=[0]", "jobs=1",

@@ -6,9 +6,9 @@ import math
 import numpy as np
 import pytest
 
-from qann_pipeline.config import ConfigError, from_mapping
-from qann_pipeline.planners import VisibilityGraphPlanner
+from qann_pipeline.core.config import ConfigError, from_mapping
 from qann_pipeline.worlds import CLEARANCE_MARGIN, GenerationError, Rect, world_problems
+from qann_pipeline.worlds.planners import VisibilityGraphPlanner
 from qann_pipeline.worlds.structured import (
     KINDS,
     STREAM,
@@ -199,7 +199,7 @@ def test_the_pipeline_scores_the_structured_family_beside_the_test_split(debug_p
     assert set(ep["world"]) == {f.stem for f in files} and set(ep["method"]) == set(ev["methods"])
     # the sensor perturbations on the family too: every nominal episode again under each condition,
     # summarised as the test split's are, and tabled in the report
-    from qann_pipeline.report import family_lines, robustness_table
+    from qann_pipeline.reporting.report import family_lines, robustness_table
 
     pe = pd.read_csv(paths.families / "structured" / "robustness.csv")
     n_conds = len(cfg["evaluate"]["perturbations"])

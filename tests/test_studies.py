@@ -9,8 +9,8 @@ import pytest
 import yaml
 
 from qann_pipeline.cli import compose_params
-from qann_pipeline.config import ConfigError
-from qann_pipeline.settings import load_config
+from qann_pipeline.core.config import ConfigError
+from qann_pipeline.pipeline.settings import load_config
 
 ROOT = Path(__file__).resolve().parents[1]
 POINT_STUDIES = ("quantization", "reward", "rates")
@@ -73,7 +73,7 @@ def _run(cfg, root, cache=None):
     import contextlib
     import io
 
-    from qann_pipeline.sweep import run_pipeline
+    from qann_pipeline.sweeps.sweep import run_pipeline
 
     out = io.StringIO()
     with contextlib.redirect_stdout(out):
@@ -117,7 +117,7 @@ def test_the_stage_cache_copies_shared_stages_and_a_rerun_skips_a_finished_job(t
 
 @pytest.mark.slow
 def test_stage_keys_follow_dvc_yaml_params_and_upstream():
-    from qann_pipeline.stagecache import stage_keys
+    from qann_pipeline.sweeps.stagecache import stage_keys
 
     stages = ("generate_worlds", "qlearn", "export_qtable", "train_ann", "retrain_ann", "evaluate")
     base = stage_keys(_cfg(["experiment=debug"]), stages)
@@ -133,8 +133,8 @@ def test_stage_keys_follow_dvc_yaml_params_and_upstream():
 
 def test_the_methods_stage_map_agrees_with_dvc_yaml():
     """METHOD_STAGES (what a DQN-only study skips) is closed under dvc.yaml's deps."""
-    from qann_pipeline.stagecache import resolve, stage_specs
-    from qann_pipeline.sweep import METHOD_STAGES
+    from qann_pipeline.sweeps.stagecache import resolve, stage_specs
+    from qann_pipeline.sweeps.sweep import METHOD_STAGES
 
     specs = stage_specs()
     paths = _cfg([])["paths"]
@@ -149,7 +149,7 @@ def test_the_methods_stage_map_agrees_with_dvc_yaml():
 def test_sweep_best_writes_a_config_that_composes(tmp_path):
     from hydra import compose, initialize_config_dir
 
-    from qann_pipeline.sweep_report import write_point
+    from qann_pipeline.sweeps.sweep_report import write_point
 
     conf = tmp_path / "conf"
     import shutil
@@ -170,8 +170,8 @@ def test_the_page_of_a_point_study_has_its_dimensions_and_best_point(tmp_path):
     weights' scale as one dimension reward.w.0-7), the best point is the highest SPL."""
     from test_study import _metrics
 
-    from qann_pipeline.sweep import job_summary
-    from qann_pipeline.sweep_report import sweep_report
+    from qann_pipeline.sweeps.sweep import job_summary
+    from qann_pipeline.sweeps.sweep_report import sweep_report
 
     sweep = tmp_path / "multirun"
     points = {"base": 0.5, "sonar_scale_0": 0.3, "sonar_scale_2": 0.7, "w9_0": 0.4}
@@ -223,7 +223,7 @@ def test_an_optuna_study_on_the_debug_budgets(tmp_path):
     assert r.returncode == 0, r.stderr
     text = out.read_text()
     assert text.startswith("# @package _global_") and "/point/reward:" in text and "ann:" in text
-    from qann_pipeline.sweep_report import sweep_report
+    from qann_pipeline.sweeps.sweep_report import sweep_report
 
     page = sweep_report(sweep, tmp_path / "page")
     assert page["jobs"] == 2 and page["objective"] == "q_ann_retrained.spl"
@@ -252,7 +252,7 @@ def test_a_bad_job_fails_alone_with_one_line(tmp_path):
     assert json.loads((sweep / "0" / "failed.json").read_text())["error"].startswith("ann.a: must be in [1, 10]")
     assert not (sweep / "0" / "data").exists()  # nothing ran for the bad job
     assert json.loads((sweep / "1" / "summary.json").read_text())["ann.hidden_size"] == 8
-    from qann_pipeline.sweep_report import sweep_report
+    from qann_pipeline.sweeps.sweep_report import sweep_report
 
     md = sweep_report(sweep, tmp_path / "page")["markdown"]
     assert "1 job(s) failed and are not in the table: 0 (experiment=debug ann.a=20): ann.a: must be in [1, 10]" in md
@@ -286,7 +286,7 @@ def test_the_warm_start_must_be_the_defaults():
     refused (the first trial would not be the defaults), as is a key the study does not tune."""
     from hydra import compose, initialize_config_dir
 
-    from qann_pipeline.tuning import warm_start_params
+    from qann_pipeline.sweeps.tuning import warm_start_params
 
     with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
         for study in ("tune_qann", "tune_dqn"):
@@ -302,13 +302,13 @@ def test_the_warm_start_must_be_the_defaults():
 
 
 def test_every_study_the_report_lists_has_its_committed_page_and_file():
-    from qann_pipeline.report import STUDIES
+    from qann_pipeline.reporting.report import STUDIES
 
     for name, _ in STUDIES:
         assert (ROOT / "reports" / "studies" / name / "sweep.md").is_file(), name
         assert (ROOT / "reports" / "studies" / name / "README.md").is_file(), name
         assert (ROOT / "conf" / "study" / f"{name}.yaml").is_file(), name
-    from qann_pipeline.report import PAGES
+    from qann_pipeline.reporting.report import PAGES
 
     for name, _ in PAGES:
         assert (ROOT / "reports" / "studies" / name / "README.md").is_file(), name
@@ -323,7 +323,7 @@ def test_a_point_study_runs_with_its_file_and_makes_its_page(tmp_path):
     import subprocess
     import sys
 
-    from qann_pipeline.sweep_report import sweep_report
+    from qann_pipeline.sweeps.sweep_report import sweep_report
 
     sweep = tmp_path / "quantization"
     r = subprocess.run([sys.executable, "-m", "qann_pipeline.cli", "sweep", "-m", "study=quantization", "experiment=debug",
@@ -347,7 +347,7 @@ def test_a_failed_trial_does_not_end_a_tuning_study():
 
     import optuna
 
-    from qann_pipeline.tuning import tolerate_failed_trials
+    from qann_pipeline.sweeps.tuning import tolerate_failed_trials
 
     study = optuna.create_study(direction="maximize", sampler=optuna.samplers.RandomSampler(seed=0))
     raw = optuna.create_study(direction="maximize")

@@ -14,10 +14,10 @@ from scipy import stats
 
 from qann_pipeline.cli import compose_params
 from qann_pipeline.cli import main as qann
-from qann_pipeline.config import ConfigError
-from qann_pipeline.settings import load_config
-from qann_pipeline.sweep import job_summary, run_pipeline
-from qann_pipeline.sweep_report import SweepReportError, sweep_report
+from qann_pipeline.core.config import ConfigError
+from qann_pipeline.pipeline.settings import load_config
+from qann_pipeline.sweeps.sweep import job_summary, run_pipeline
+from qann_pipeline.sweeps.sweep_report import SweepReportError, sweep_report
 
 ROOT = Path(__file__).resolve().parents[1]
 STUDY = ["experiment=debug", "study=qann", "variant=base"]

@@ -6,7 +6,7 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from qann_pipeline.metrics import bootstrap_mean, paired
+from qann_pipeline.evaluation.metrics import bootstrap_mean, paired
 
 COLUMNS = ["world", "task", "method", "success", "collision", "timeout", "path_length", "optimal_length"]
 
@@ -51,8 +51,8 @@ def seeded_episodes(success_gap: float, path_factor: float, seeds=(0, 1, 2), n_w
 
 
 def verdicts(ep: pd.DataFrame) -> dict:
-    from qann_pipeline.claims import claims
-    from qann_pipeline.evaluation import EvaluateConfig, summarize
+    from qann_pipeline.evaluation.claims import claims
+    from qann_pipeline.evaluation.evaluation import EvaluateConfig, summarize
 
     ev = summarize(ep, EvaluateConfig(bootstrap_samples=1000))
     ev["seeds"] = sorted(set(ep["seed"]))
@@ -72,8 +72,8 @@ def test_claims_hold_do_not_hold_and_are_not_shown_by_the_rule():
 def test_a_null_effect_on_many_seeds_reads_no_effect_and_a_small_one_is_not_shown():
     """The four verdicts: an interval inside +-delta is "no effect"; with few seeds the same null
     effect is "not shown" and names the seeds a decision would need."""
-    from qann_pipeline.claims import claims
-    from qann_pipeline.evaluation import EvaluateConfig, summarize
+    from qann_pipeline.evaluation.claims import claims
+    from qann_pipeline.evaluation.evaluation import EvaluateConfig, summarize
 
     def run(seeds, n_worlds, same=True):
         ep = seeded_episodes(0.0, 1.0, seeds=seeds, n_worlds=n_worlds, n_tasks=5, seed=3)
@@ -95,7 +95,7 @@ def test_a_null_effect_on_many_seeds_reads_no_effect_and_a_small_one_is_not_show
     assert c1["verdict"] == "no effect" and c1["seeds_needed"] is None  # the Q-only half decides C1
     # independent coin flips (sd of a task's difference ~0.7) on 3 seeds x 20 worlds: not shown; a
     # pilot that found no between-world variance leaves the seeds to decide it
-    from qann_pipeline.claims import PILOT_FIGURES
+    from qann_pipeline.evaluation.claims import PILOT_FIGURES
 
     pilot = {"figures": {key: {"var_world": 0.0} for key, *_ in PILOT_FIGURES}}
     ev = run((0, 1, 2), 20, same=False)
@@ -113,7 +113,7 @@ def test_a_null_effect_on_many_seeds_reads_no_effect_and_a_small_one_is_not_show
 
 
 def test_one_figure_verdicts_and_how_a_claim_combines_them():
-    from qann_pipeline.claims import combine, judge_one
+    from qann_pipeline.evaluation.claims import combine, judge_one
 
     assert judge_one(-0.02, 0.025, +1, 0.0, 0.03) == "no effect"
     assert judge_one(0.005, 0.02, +1, 0.0, 0.03) == "no effect"  # clear of 0 but smaller than delta
@@ -129,8 +129,8 @@ def test_one_figure_verdicts_and_how_a_claim_combines_them():
 
 
 def test_holm_step_down_judges_each_figure_at_its_adjusted_level():
-    from qann_pipeline.claims import holm
-    from qann_pipeline.metrics import holm_levels, level_key
+    from qann_pipeline.evaluation.claims import holm
+    from qann_pipeline.evaluation.metrics import holm_levels, level_key
 
     def fig(**by_k):  # k -> interval at level 1 - 0.05 / k
         return {"side": +1, "line": 0.0, "delta": 0.03,
@@ -151,7 +151,7 @@ def test_holm_step_down_judges_each_figure_at_its_adjusted_level():
 
 
 def test_the_power_of_a_decision_matches_a_simulation():
-    from qann_pipeline.metrics import decision_power
+    from qann_pipeline.evaluation.metrics import decision_power
 
     delta, se = 0.03, 0.009
     rng = np.random.default_rng(0)
@@ -166,7 +166,7 @@ def test_the_power_of_a_decision_matches_a_simulation():
 
 
 def test_variance_components_recover_a_simulated_design_and_predict_the_crossed_bootstrap():
-    from qann_pipeline.metrics import bootstrap_se, seed_world_bootstrap, variance_components
+    from qann_pipeline.evaluation.metrics import bootstrap_se, seed_world_bootstrap, variance_components
 
     rng = np.random.default_rng(1)
     S, W, T = 40, 50, 4
@@ -186,7 +186,7 @@ def test_variance_components_recover_a_simulated_design_and_predict_the_crossed_
 
 
 def test_judge_rule_on_intervals():
-    from qann_pipeline.claims import judge
+    from qann_pipeline.evaluation.claims import judge
 
     assert judge([(0.1, 0.3, +1, 0.0), (0.05, 0.2, +1, 0.0)]) == "holds"
     assert judge([(0.1, 0.3, +1, 0.0), (-0.3, -0.1, +1, 0.0)]) == "does not hold"  # one wholly on the other side
@@ -298,9 +298,9 @@ def _pilot_job(tmp_path, seeds=range(100, 106), n_worlds=12):
 def test_qann_power_sizes_the_primary_figure_and_writes_the_conf_the_report_reads(tmp_path):
     import yaml
 
-    from qann_pipeline.claims import PILOT_FIGURES, plan
     from qann_pipeline.cli import main
-    from qann_pipeline.report import pilot_lines
+    from qann_pipeline.evaluation.claims import PILOT_FIGURES, plan
+    from qann_pipeline.reporting.report import pilot_lines
 
     job = _pilot_job(tmp_path / "job")
     conf = tmp_path / "conf" / "power.yaml"
@@ -334,7 +334,7 @@ def test_qann_replication_finds_a_contradiction_between_seed_sets(tmp_path, caps
     import json
 
     from qann_pipeline.cli import main
-    from qann_pipeline.evaluation import EvaluateConfig, summarize
+    from qann_pipeline.evaluation.evaluation import EvaluateConfig, summarize
 
     def run(root, gap, seeds):
         ep = seeded_episodes(gap, 0.8 if gap > 0 else 1.25, seeds=seeds, n_worlds=20, seed=7)
@@ -357,9 +357,9 @@ def test_qann_replication_finds_a_contradiction_between_seed_sets(tmp_path, caps
 
 
 def test_a_path_ratio_on_one_task_is_not_judged_and_leaves_holms_family():
-    from qann_pipeline.claims import claims
-    from qann_pipeline.methods import BASELINE, MAIN
-    from qann_pipeline.metrics import holm_levels, level_key
+    from qann_pipeline.evaluation.claims import claims
+    from qann_pipeline.evaluation.methods import BASELINE, MAIN
+    from qann_pipeline.evaluation.metrics import holm_levels, level_key
 
     def fig(lo, hi, per=None):
         return {"value": (lo + hi) / 2, "ci95": [lo, hi], "ci_levels": {level_key(lv): [lo, hi] for lv in holm_levels()},
@@ -379,8 +379,8 @@ def test_a_path_ratio_on_one_task_is_not_judged_and_leaves_holms_family():
 
 
 def test_the_plan_counts_the_worlds_share_that_no_seed_count_removes():
-    from qann_pipeline.claims import max_se, plan
-    from qann_pipeline.metrics import decision_power
+    from qann_pipeline.evaluation.claims import max_se, plan
+    from qann_pipeline.evaluation.metrics import decision_power
 
     delta = 0.03
     m = max_se(delta)
@@ -394,9 +394,9 @@ def test_the_plan_counts_the_worlds_share_that_no_seed_count_removes():
 
 def test_a_success_difference_at_the_floor_is_not_judged():
     """Both methods at 0-2 % success: "no effect" would only say that both fail."""
-    from qann_pipeline.claims import claims
-    from qann_pipeline.methods import BASELINE, MAIN
-    from qann_pipeline.metrics import holm_levels, level_key
+    from qann_pipeline.evaluation.claims import claims
+    from qann_pipeline.evaluation.methods import BASELINE, MAIN
+    from qann_pipeline.evaluation.metrics import holm_levels, level_key
 
     def fig(lo, hi):
         return {"value": (lo + hi) / 2, "ci95": [lo, hi], "ci_levels": {level_key(lv): [lo, hi] for lv in holm_levels()},
@@ -419,8 +419,8 @@ def test_the_run_shares_recover_the_per_seed_variance_and_the_world_floor():
     """5 seeds on the same 100 worlds, the residual share var_resid / (S W) as large as the
     worlds' var_world / W: over 20 simulated runs, claims.shares gives var_seed + var_resid / W per
     seed and var_world / W as the floor, where W / (W - 1) boot_se_worlds^2 alone would double it."""
-    from qann_pipeline.claims import shares
-    from qann_pipeline.metrics import seed_world_bootstrap
+    from qann_pipeline.evaluation.claims import shares
+    from qann_pipeline.evaluation.metrics import seed_world_bootstrap
 
     S, W, T = 5, 100, 4
     vs, vw, ve = 0.03, 0.01, 0.05  # ve: of a cell mean
@@ -447,7 +447,7 @@ def test_seeds_needed_take_the_world_floor_from_the_pilot_or_else_from_the_run()
     target: no number of seeds, and the worlds it would take."""
     import math
 
-    from qann_pipeline.claims import PILOT_FIGURES, _need, max_se, plan, shares
+    from qann_pipeline.evaluation.claims import PILOT_FIGURES, _need, max_se, plan, shares
 
     S, W = 5, 100
     f = {"claim": "C2", "figure": "path_length_ratio", "half": "", "delta": 0.05, "level": 0.975, "n_seeds": S,

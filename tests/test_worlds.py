@@ -171,7 +171,7 @@ def test_generator_gives_up_with_clear_error():
 
 
 def test_generator_config_errors_name_the_key():
-    from qann_pipeline.config import ConfigError, parse
+    from qann_pipeline.core.config import ConfigError, parse
     from qann_pipeline.worlds import WorldsConfig
 
     with pytest.raises(ConfigError, match=r"worlds\.generator\.n_obstacles: min 5 exceeds max 2"):

@@ -1,6 +1,6 @@
 # The faithful arm, the primary one: the paper's rules as printed (eq. 7 winner-only, no
 # exploration in retraining, no terminal reward terms), the values the paper leaves open chosen
-# on the validation worlds (qann_pipeline.arms; docs/arms.md has the table). Every value marked
+# on the validation worlds (qann_pipeline.core.arms; docs/arms.md has the table). Every value marked
 # "tune_faithful" is trial 9 of that study (reports/studies/tune_faithful/: Optuna over this
 # column, 10 trials on seeds 0-2, the retrained Q-ANN's validation success 0.397 [0.21, 0.60]
 # against 0.023 for the arm before the study); the rest is fixed by the paper.

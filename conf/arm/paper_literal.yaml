@@ -1,4 +1,4 @@
-# The paper_literal arm: every choice as printed, the paper's own numbers (qann_pipeline.arms;
+# The paper_literal arm: every choice as printed, the paper's own numbers (qann_pipeline.core.arms;
 # docs/arms.md has the table). Composed into arms.paper_literal; `+arm@_global_=paper_literal`
 # applies it to the base config (a sweep of one chain).
 reward:                   # eq. (4)-(5) only: no terminal terms, no time cost

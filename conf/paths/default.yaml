@@ -1,6 +1,6 @@
 # Where each stage reads and writes, relative to the repository root (or a sweep job's folder).
 # This is the only place that names a file: dvc.yaml takes its deps and outs from these keys
-# (${paths.*}) and the code reads them through qann_pipeline.paths.Paths.
+# (${paths.*}) and the code reads them through qann_pipeline.core.paths.Paths.
 # Folders
 train_worlds: data/worlds/train
 test_worlds: data/worlds/test

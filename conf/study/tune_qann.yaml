@@ -32,7 +32,7 @@ hydra:
     dir: multirun/studies/tune_qann
     subdir: ${hydra.job.num}
   sweeper:
-    _target_: hydra_plugins.qann_tuning.WarmStartOptunaSweeper   # optuna's, its trial 0 the defaults (qann_pipeline.tuning)
+    _target_: hydra_plugins.qann_tuning.WarmStartOptunaSweeper   # optuna's, its trial 0 the defaults (qann_pipeline.sweeps.tuning)
     direction: maximize
     study_name: tune_qann
     n_trials: 12

@@ -114,9 +114,9 @@ def bench_qlearn(episodes: int = 2000, repeats: int = 3, seed: int = 0, preset: 
     measured in the same run."""
     from .envs import PioneerNavEnv
     from .envs.config import EnvConfig
-    from .qlearning import QLearningConfig, train
-    from .quantize import QuantizationConfig
-    from .reward import RewardConfig
+    from .envs.reward import RewardConfig
+    from .learners.qlearning import QLearningConfig, train
+    from .learners.quantize import QuantizationConfig
     from .worlds import GeneratorConfig, generate_world
 
     world = generate_world(np.random.default_rng(seed), GeneratorConfig(), 0.25, 1, 10)
@@ -176,10 +176,10 @@ def bench_ann(steps: int = 20_000, repeats: int = 3, seed: int = 0) -> dict:
     observation, against one env step, on observations from a default world."""
     import torch
 
-    from .ann import QANN
-    from .controllers import ANNController
     from .envs import PioneerNavEnv
-    from .observation import input_bounds
+    from .envs.observation import input_bounds
+    from .learners.ann import QANN
+    from .learners.controllers import ANNController
     from .worlds import GeneratorConfig, generate_world
 
     torch.set_num_threads(1)
@@ -264,8 +264,8 @@ def _planner_case(n_obstacles: int, repeats: int, seed: int) -> dict:
     """One size, in its own process: build + every task's plan, then the whole validation."""
     import resource
 
-    from .planners import VisibilityGraphPlanner
     from .worlds.fileformat import world_problems
+    from .worlds.planners import VisibilityGraphPlanner
 
     warm = planner_world(15, 20.0, seed, 2)  # load numba's compiled kernels before timing
     VisibilityGraphPlanner(warm, 0.25).plan(warm.tasks[0].start, warm.tasks[0].goal)
@@ -346,19 +346,19 @@ ROLLOUT_CONTROLLERS = ("q_only", "q_ann", "dqn", "straight_to_goal", "bug2", "ra
 def bench_controllers(env_cfg, seed: int = 0) -> dict:
     """One controller of each method, from seeded random parameters (a random Q-table and
     visits, the Q-ANN's and the DQN's random initialisations): the costs of their arithmetic."""
-    from . import methods
-    from .controllers import QTableController
-    from .evaluation import EvaluateConfig
-    from .quantize import QuantizationConfig, Quantizer
-    from .retrain import random_qann
+    from .evaluation import methods
+    from .evaluation.evaluation import EvaluateConfig
+    from .learners.controllers import QTableController
+    from .learners.quantize import QuantizationConfig, Quantizer
+    from .learners.retrain import random_qann
 
     rng = np.random.default_rng(seed)
     quant = Quantizer(QuantizationConfig(), (env_cfg.sonar.min_range, env_cfg.sonar.max_range))
     out = {"q_only": QTableController(rng.normal(size=(quant.n_states, 4)).tolist(),
                                       rng.integers(0, 3, (quant.n_states, 4)), quant, env_cfg.goal_radius)}
-    from .controllers import ANNController
-    from .dqn import DQNController
-    from .observation import input_bounds
+    from .envs.observation import input_bounds
+    from .learners.controllers import ANNController
+    from .learners.dqn import DQNController
 
     low, high = input_bounds((env_cfg.sonar.min_range, env_cfg.sonar.max_range), 150.0)
     out["q_ann"] = ANNController(random_qann(8, low, high, 5.0, seed), env_cfg.goal_radius)
@@ -379,8 +379,8 @@ def bench_controllers(env_cfg, seed: int = 0) -> dict:
 def _rollout_rate(world, env_cfg, controller, n_slots: int, episodes: int) -> float:
     """Robot-steps/s of the engine: ``episodes`` episodes (tasks cycled) on ``n_slots`` slots,
     every step computed (the cycle replay off: ``qann bench replay`` measures it)."""
-    from .controllers import run_episodes
     from .envs.engine import RolloutEngine
+    from .learners.controllers import run_episodes
 
     engine = RolloutEngine([world], env_cfg, n_slots=n_slots)
     jobs = [(0, k % len(world.tasks), None) for k in range(episodes)]
@@ -391,8 +391,8 @@ def _rollout_rate(world, env_cfg, controller, n_slots: int, episodes: int) -> fl
 
 def _env_rate(world, env_cfg, controller, episodes: int) -> float:
     """Robot-steps/s of the single-env path: PioneerNavEnv and ``run_episode``, one at a time."""
-    from .controllers import run_episode
     from .envs import PioneerNavEnv
+    from .learners.controllers import run_episode
 
     env = PioneerNavEnv(world=world, config=env_cfg)
     t0 = time.perf_counter()
@@ -551,12 +551,12 @@ def bench_replay(tables: int = 3, repeats: int = 3, max_steps: int = 500, seed: 
     greedy tables (which oscillate, as trained ones do) and straight-to-goal (which rarely
     repeats a pose): medians of ``repeats``, the share of steps replayed, and whether the episodes
     were the same."""
-    from .controllers import QTableController, StraightToGoalController, run_episodes
     from .envs import replay as replay_module
     from .envs.config import EnvConfig
     from .envs.engine import RolloutEngine
-    from .quantize import QuantizationConfig, Quantizer
-    from .reward import RewardConfig
+    from .envs.reward import RewardConfig
+    from .learners.controllers import QTableController, StraightToGoalController, run_episodes
+    from .learners.quantize import QuantizationConfig, Quantizer
     from .worlds import WorldsConfig, generate_split
 
     cfg = EnvConfig(max_steps=max_steps)

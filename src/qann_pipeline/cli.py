@@ -29,8 +29,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from .config import ConfigError, load_params
-from .errors import QannError
+from .core.config import ConfigError, load_params
+from .core.errors import QannError
 
 REPO_CONF = Path(__file__).resolve().parents[2] / "conf"  # an editable install's repository
 
@@ -97,7 +97,7 @@ def _params(path: str | None) -> dict[str, Any]:
 
 
 def _config(path: str | None):
-    from .settings import load_config
+    from .pipeline.settings import load_config
 
     return load_config(_params(path))
 
@@ -107,7 +107,7 @@ def _world_sections(params: dict):
     import the learners' modules, torch among them, to check a map)."""
     from types import SimpleNamespace
 
-    from .config import section
+    from .core.config import section
     from .envs.config import EnvConfig
     from .worlds import WorldsConfig
 
@@ -115,7 +115,7 @@ def _world_sections(params: dict):
 
 
 def _config_of(params: dict):
-    from .settings import load_config
+    from .pipeline.settings import load_config
 
     return load_config(params)
 
@@ -185,7 +185,7 @@ def cmd_world_import(args) -> int:
 
 
 def cmd_world_render(args) -> int:
-    from .render import render_world_png
+    from .envs.render import render_world_png
     from .worlds import WorldError, load_world
 
     cfg = _world_sections(_params(args.params))
@@ -257,8 +257,10 @@ def cmd_bench_planner(args) -> int:
 def cmd_evaluate(args) -> int:
     from dataclasses import replace
 
-    from .config import parse
-    from .evaluation import (
+    from .core.config import parse
+    from .core.io import check_writable
+    from .core.paths import Paths
+    from .evaluation.evaluation import (
         EvalOutputs,
         EvaluateConfig,
         EvaluationError,
@@ -268,9 +270,6 @@ def cmd_evaluate(args) -> int:
         model_files,
         run_evaluation,
     )
-    from .paths import Paths
-
-    from .io import check_writable
 
     params = _params(args.params)
     cfg = _config_of(params)
@@ -284,7 +283,7 @@ def cmd_evaluate(args) -> int:
     # on a user's maps the perturbations run only when asked for
     e_cfg = replace(e_cfg, perturbations=tuple(PerturbationConfig.from_text(t) for t in args.perturb or ()))
     paths = Paths(params)
-    from .seeds import seeds_of
+    from .core.seeds import seeds_of
 
     if args.models:  # a user's folder: one set of files
         files = {0: model_files(paths, args.models)}
@@ -314,7 +313,7 @@ def cmd_evaluate(args) -> int:
 
 
 def cmd_sweep_report(args) -> int:
-    from .sweep_report import SweepReportError, sweep_report
+    from .sweeps.sweep_report import SweepReportError, sweep_report
 
     try:
         res = sweep_report(args.dir, args.out, sort=args.sort, best=args.best)
@@ -329,8 +328,8 @@ def cmd_sweep_report(args) -> int:
 
 
 def cmd_power(args) -> int:
-    from .io import atomic_write_json, atomic_write_text
-    from .sweep_report import SweepReportError, power_analysis, power_conf, power_page
+    from .core.io import atomic_write_json, atomic_write_text
+    from .sweeps.sweep_report import SweepReportError, power_analysis, power_conf, power_page
 
     try:
         res = power_analysis(args.job, args.test_worlds)
@@ -350,8 +349,8 @@ def cmd_power(args) -> int:
 
 
 def cmd_replication(args) -> int:
-    from .io import atomic_write_json, atomic_write_text
-    from .sweep_report import SweepReportError, replication_page, run_verdicts
+    from .core.io import atomic_write_json, atomic_write_text
+    from .sweeps.sweep_report import SweepReportError, replication_page, run_verdicts
 
     try:
         a, b = run_verdicts(args.a), run_verdicts(args.b)
@@ -373,7 +372,7 @@ def cmd_replication(args) -> int:
 
 
 def cmd_sweep_best(args) -> int:
-    from .sweep_report import SweepReportError, best_overrides, write_point
+    from .sweeps.sweep_report import SweepReportError, best_overrides, write_point
 
     try:
         overrides, objective, value = best_overrides(args.dir, args.objective)
@@ -387,8 +386,8 @@ def cmd_sweep_best(args) -> int:
 
 
 def _cache(folder: str):
-    from .errors import MissingInputError, QannError
-    from .stagecache import MARKER, StageCache
+    from .core.errors import MissingInputError, QannError
+    from .sweeps.stagecache import MARKER, StageCache
 
     if not Path(folder).is_dir():
         raise MissingInputError(folder, "no such folder (a stage cache: sweep.cache)")
@@ -426,9 +425,8 @@ def cmd_cache_prune(args) -> int:
 def compose_params(config_dir: str | Path = "conf", overrides: list[str] | None = None) -> str:
     """The YAML that DVC's Hydra composition writes to params.yaml (compose, resolve, dump)."""
     from hydra import compose, initialize_config_dir
-    from omegaconf import OmegaConf
-
     from hydra.errors import HydraException
+    from omegaconf import OmegaConf
     from omegaconf.errors import OmegaConfBaseException
 
     try:
@@ -437,7 +435,7 @@ def compose_params(config_dir: str | Path = "conf", overrides: list[str] | None 
         OmegaConf.to_container(cfg, resolve=True)  # its errors name the key; resolve's do not
         OmegaConf.resolve(cfg)
     except (HydraException, OmegaConfBaseException) as exc:
-        from .config import omegaconf_message
+        from .core.config import omegaconf_message
 
         raise ConfigError(omegaconf_message(exc)) from None
     return OmegaConf.to_yaml(cfg)
@@ -445,7 +443,7 @@ def compose_params(config_dir: str | Path = "conf", overrides: list[str] | None 
 
 
 def cmd_params(args) -> int:
-    from .io import atomic_write_text
+    from .core.io import atomic_write_text
 
     text = compose_params(args.config_dir, args.overrides)
     if args.check:
@@ -619,7 +617,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv[:1] == ["sweep"]:  # everything after `sweep` belongs to Hydra
-        from .sweep import hydra_sweep
+        from .sweeps.sweep import hydra_sweep
 
         rest = argv[1:]
         config_dir = "conf"

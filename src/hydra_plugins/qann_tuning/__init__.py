@@ -1,6 +1,6 @@
 """The tuning studies' sweeper (conf/study/tune_*.yaml, ``hydra.sweeper._target_``): Hydra
 instantiates sweepers only from classes defined under the ``hydra_plugins`` namespace. The
-warm-start rule lives in :mod:`qann_pipeline.tuning`."""
+warm-start rule lives in :mod:`qann_pipeline.sweeps.tuning`."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import logging
 
 from hydra_plugins.hydra_optuna_sweeper.optuna_sweeper import OptunaSweeper
 
-from qann_pipeline.tuning import tolerate_failed_trials, warm_start_params
+from qann_pipeline.sweeps.tuning import tolerate_failed_trials, warm_start_params
 
 log = logging.getLogger(__name__)
 

@@ -9,7 +9,7 @@ process started: submitit_local's): a daemon thread then checks every :data:`POL
 the process is still there (a dead parent's children are re-parented; an ancestor is identified by
 its pid and its start time, so a reused pid does not count) and ends this process at once if not.
 :func:`check_parent` makes the same check at the last moment before an output is renamed into place
-(:mod:`qann_pipeline.io`), so an orphan never publishes a file, even between two polls.
+(:mod:`qann_pipeline.core.io`), so an orphan never publishes a file, even between two polls.
 
 A kernel feature (Linux's ``PR_SET_PDEATHSIG``) would fire when the *thread* that forked the
 worker exits, not the process, which loky's helper threads would trigger; the poll has no such

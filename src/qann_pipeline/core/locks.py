@@ -17,7 +17,7 @@ import sys
 from collections.abc import Iterator
 from pathlib import Path
 
-from ..errors import QannError
+from .errors import QannError
 
 
 class FolderInUse(QannError):

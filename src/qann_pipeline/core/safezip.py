@@ -16,7 +16,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..errors import QannError
+from .errors import QannError
 
 MAX_ZIP_DIRECTORY = 1 << 20  # [bytes] a model zip's central directory (the project's: under 2 KB)
 # Errors that reading a damaged zip raises: zipfile's, the decompressor's (a flipped bit in a

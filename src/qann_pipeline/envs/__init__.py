@@ -1,5 +1,6 @@
-"""Gymnasium environments of qann-pipeline. Importing this module (or the package) registers
-them; registering twice is a no-op."""
+"""The simulated robot: the gymnasium environments of qann-pipeline on pymunk (robot, sonar cone,
+observation, reward eq. (4)-(5), rendering), the compiled physics and the batched rollout engine.
+Importing this module (or the package) registers the environments; registering twice is a no-op."""
 
 from __future__ import annotations
 

@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Literal
 
-from ..config import require
+from ..core.config import require
 
 ACTION_NAMES = ("forward", "left", "right", "rotate", "stop")  # the paper's m_f, m_l, m_r, m_o, m_s
 STOP = ACTION_NAMES.index("stop")

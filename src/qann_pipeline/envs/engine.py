@@ -19,10 +19,10 @@ import math
 import numpy as np
 from gymnasium.utils import seeding
 
-from ..config import parse
-from ..reward import RewardConfig
+from ..core.config import parse
 from .config import STOP, EnvConfig
 from .physics import WorldBank, cone_ranges_grid, jit, max_chords, move, py_hypot
+from .reward import RewardConfig
 
 TWO_PI = 2.0 * math.pi
 NOISE_CHUNK = 64  # observations of noise drawn at a time per slot (the same stream as one at a time)

@@ -15,8 +15,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ..config import parse
-from ..reward import RewardConfig, potential_terms, step_reward
+from ..core.config import parse
 from ..worlds import (
     CLEARANCE_MARGIN,
     GeneratorConfig,
@@ -28,6 +27,7 @@ from ..worlds import (
     world_problems,
 )
 from .config import ACTION_NAMES, STOP, EnvConfig
+from .reward import RewardConfig, potential_terms, step_reward
 from .robot import move
 from .sonar import SonarArray
 from .space import NearbyShapes, build_space
@@ -76,7 +76,7 @@ class PioneerNavEnv(gym.Env):
 
     ## Rewards
 
-    Eq. (4)-(5) of the paper (``qann_pipeline.reward``): r_t = R_{t+1} - R_t with
+    Eq. (4)-(5) of the paper (``qann_pipeline.envs.reward``): r_t = R_{t+1} - R_t with
     R_t = -sum_i w_i d_roi + w_8 d_rg + w_9 |theta_rg| on the noise-free ranges, plus
     ``reward.collision`` on a collision and ``reward.goal`` on success. ``info`` carries the
     named parts: ``reward_obstacle``, ``reward_goal_distance``, ``reward_goal_bearing``,
@@ -160,7 +160,7 @@ class PioneerNavEnv(gym.Env):
         return self._nearby
 
     def _sample_task(self) -> Task:
-        from ..planners import VisibilityGraphPlanner
+        from ..worlds.planners import VisibilityGraphPlanner
 
         rng = self.np_random
         need = self.radius + max(self.gen_cfg.start_clearance, CLEARANCE_MARGIN)
@@ -279,7 +279,7 @@ class PioneerNavEnv(gym.Env):
     def render(self):
         if self.render_mode != "rgb_array":
             return None
-        from ..render import render_state
+        from .render import render_state
 
         return render_state(self)
 

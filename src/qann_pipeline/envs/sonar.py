@@ -17,8 +17,8 @@ import numpy as np
 import pymunk
 
 from .cone import ConeWorld
-from .physics import WorldBank
 from .config import SonarConfig
+from .physics import WorldBank
 from .space import QUERY_FILTER
 
 

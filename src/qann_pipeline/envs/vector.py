@@ -24,15 +24,15 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
-from gymnasium.vector import AutoresetMode
 from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
-from ..config import parse
-from ..reward import RewardConfig
+from ..core.config import parse
 from ..worlds import World, WorldError, load_world, world_problems
 from .config import ACTION_NAMES, EnvConfig
 from .engine import COLLISION, RUNNING, SUCCESS, RolloutEngine
+from .reward import RewardConfig
 
 INFO_KEYS = ("is_success", "collision", "path_length", "steps", "x", "y", "heading", "task", "world")
 
@@ -203,7 +203,7 @@ def _as_dict(config) -> dict:
         return {}
     if isinstance(config, dict):
         return dict(config)
-    from ..config import to_dict
+    from ..core.config import to_dict
 
     return to_dict(config)
 

@@ -14,8 +14,8 @@ import math
 
 import numpy as np
 
+from ..envs.observation import LOG_FLOOR
 from ..envs.physics import jit
-from ..observation import LOG_FLOOR
 
 N_MOTION = 4
 

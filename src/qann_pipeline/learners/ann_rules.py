@@ -1,7 +1,7 @@
 """The supervised Q-ANN's per-sample steps (``ann.steps: sample``) in compiled code (numba).
 
 One epoch of the ``paper`` trainer with a step after every sample, in the epoch's shuffled order:
-the same arithmetic as :func:`qann_pipeline.ann.paper_step` on a batch of one with
+the same arithmetic as :func:`qann_pipeline.learners.ann.paper_step` on a batch of one with
 ``w_norm = mean(w)`` (a test checks it for every output rule), written out in loops because
 tens of thousands of numpy calls an epoch would take minutes. Per sample k, with r_k = w_k / w_norm
 (1 without weights) and beta the score scale:

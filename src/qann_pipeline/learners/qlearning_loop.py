@@ -16,7 +16,8 @@ import numpy as np
 
 from ..envs.engine import _reset_obs, _step, obs_row, start_slot
 from ..envs.physics import jit
-from ..quantize import state_of
+from .quantize import state_of
+
 
 @jit
 def _mt_next(mt, pos):

@@ -15,8 +15,8 @@ import numpy as np
 from ..envs.engine import _reset_obs, _step, obs_row, start_slot
 from ..envs.physics import jit
 from .ann_forward import ann_hidden, ann_winner, hidden_gradient_step, kohonen_signed
-from ..quantize import state_of
 from .qlearning_loop import _mt_below4, _mt_random, mt_state, set_mt_state
+from .quantize import state_of
 
 SIGNAL_CODES = {"r": 0, "R": 1, "td": 2}
 

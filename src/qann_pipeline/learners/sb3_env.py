@@ -23,7 +23,7 @@ from gymnasium.vector import AutoresetMode, VectorActionWrapper, VectorWrapper
 from stable_baselines3.common.vec_env import VecEnv
 
 from ..envs.config import N_MOTION_ACTIONS
-from ..observation import N_OBS, scale
+from ..envs.observation import N_OBS, scale
 
 
 class MotionActions(VectorActionWrapper):

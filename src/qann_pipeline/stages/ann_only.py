@@ -28,17 +28,17 @@ from typing import Any
 
 import numpy as np
 
-from ..ann import ANNConfig, hidden_size, load_model, save_model
-from ..config import section, to_dict
-from ..controllers import ANNController
+from ..core.config import section, to_dict
+from ..core.errors import MissingInputError
+from ..core.io import atomic_write_json
+from ..core.paths import Paths
+from ..core.seeds import seeds_of
 from ..envs.config import EnvConfig
-from ..errors import MissingInputError
-from ..io import atomic_write_json
-from ..observation import obs_bounds
-from ..paths import Paths
-from ..retrain import RetrainConfig, StatusTasks, action_share, ann_only, ann_only_config, status_test
-from ..reward import RewardConfig
-from ..seeds import seeds_of
+from ..envs.observation import obs_bounds
+from ..envs.reward import RewardConfig
+from ..learners.ann import ANNConfig, hidden_size, load_model, save_model
+from ..learners.controllers import ANNController
+from ..learners.retrain import RetrainConfig, StatusTasks, action_share, ann_only, ann_only_config, status_test
 from ..worlds import load_split
 from .common import inline_progress, run_seeds, stage_main, with_seed, write_timings
 

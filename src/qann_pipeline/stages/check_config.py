@@ -4,7 +4,7 @@
 its own sections: without this stage a value out of range in a late stage's section (``ann.a=20``)
 would fail only after the worlds were generated and the Q-tables trained. This stage reads every
 section (dvc.yaml lists them all) and checks them all with the same rules as every entry
-(:func:`qann_pipeline.settings.load_config`); a bad value stops the pipeline here with one line
+(:func:`qann_pipeline.pipeline.settings.load_config`); a bad value stops the pipeline here with one line
 naming the key and its allowed range (``HYDRA_FULL_ERROR=1`` shows the traceback).
 
 It writes ``paths.metrics``/check_config.json, the same bytes for every valid config, and
@@ -16,9 +16,9 @@ from __future__ import annotations
 
 from typing import Any
 
-from ..io import atomic_write_json
-from ..paths import Paths
-from ..settings import load_config
+from ..core.io import atomic_write_json
+from ..core.paths import Paths
+from ..pipeline.settings import load_config
 from .common import stage_main
 
 

@@ -9,10 +9,10 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-from ..errors import MissingInputError, QannError
-from ..io import atomic_write_csv, atomic_write_json
-from ..paths import Paths
-from ..seeds import jobs_of, per_seed, seeds_of
+from ..core.errors import MissingInputError, QannError
+from ..core.io import atomic_write_csv, atomic_write_json
+from ..core.paths import Paths
+from ..core.seeds import jobs_of, per_seed, seeds_of
 
 
 def stage_main(run: Callable[..., dict], describe: Callable[[dict], str]) -> Callable[[], int]:
@@ -21,14 +21,14 @@ def stage_main(run: Callable[..., dict], describe: Callable[[dict], str]) -> Cal
     with ``HYDRA_FULL_ERROR=1``, as in ``qann`` and Hydra)."""
 
     def main(argv: list[str] | None = None) -> int:
-        from ..config import ConfigError, load_params
+        from ..core.config import ConfigError, load_params
 
         try:
             cfg = load_params()
             arm = arm_argument(sys.argv[1:] if argv is None else argv)
             paths = Paths(cfg)
-            if arm is not None:  # one arm's chain (qann_pipeline.arms): its overlay applied, its folders
-                from ..arms import apply_arm
+            if arm is not None:  # one arm's chain (qann_pipeline.core.arms): its overlay applied, its folders
+                from ..core.arms import apply_arm
 
                 cfg, paths = apply_arm(cfg, arm), paths.arm(arm)
             metrics = run(cfg, paths)
@@ -48,7 +48,7 @@ def stage_main(run: Callable[..., dict], describe: Callable[[dict], str]) -> Cal
 
 def arm_argument(argv: list[str]) -> str | None:
     """``--arm NAME`` (dvc.yaml's foreach stages), or None."""
-    from ..config import ConfigError
+    from ..core.config import ConfigError
 
     if not argv:
         return None

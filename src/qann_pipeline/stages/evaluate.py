@@ -18,10 +18,13 @@ import sys
 from dataclasses import replace
 from typing import Any
 
-from ..arms import arm_names, primary_arm
-from ..config import section
+from ..core.arms import arm_names, primary_arm
+from ..core.config import section
+from ..core.paths import Paths
+from ..core.seeds import jobs_of, seeds_of
 from ..envs.config import EnvConfig
-from ..evaluation import (
+from ..envs.reward import RewardConfig
+from ..evaluation.evaluation import (
     EvalOutputs,
     EvaluateConfig,
     evaluate_all,
@@ -29,9 +32,6 @@ from ..evaluation import (
     model_files,
     run_evaluation,
 )
-from ..paths import Paths
-from ..reward import RewardConfig
-from ..seeds import jobs_of, seeds_of
 from .common import Timer, stage_main, write_timings
 
 
@@ -48,7 +48,7 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
     arms = arm_names(cfg)
     with Timer() as t:
         files = {s: model_files(paths.seed(s)) for s in seeds_of(cfg)}
-        # the paper's arms: each arm's chain from its own folders (qann_pipeline.arms)
+        # the paper's arms: each arm's chain from its own folders (qann_pipeline.core.arms)
         arm_files = {a: {s: model_files(paths.arm(a).seed(s)) for s in seeds_of(cfg)} for a in arms} or None
         primary = primary_arm(cfg) if arms else None
         fam = replace(evaluate, trajectory_worlds=0)  # the same sensor perturbations as the test split
@@ -89,7 +89,7 @@ def write_families(paths: Paths, results: dict, difficulty) -> None:
     """The families' episodes (``<family>/episodes.csv``), their perturbed episodes
     (``<family>/robustness.csv``, as ``paths.robustness`` for the test split) and the difficulty
     table, in one folder written whole or not at all."""
-    from ..io import atomic_write_dir
+    from ..core.io import atomic_write_dir
 
     def fill(tmp):
         for f, (_summary, episodes, _traj, perturbed) in results.items():

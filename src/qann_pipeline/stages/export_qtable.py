@@ -11,19 +11,19 @@ from __future__ import annotations
 import sys
 from typing import Any
 
-from ..config import section
+from ..core.config import section
+from ..core.io import atomic_path
+from ..core.paths import Paths
 from ..envs.config import EnvConfig
-from ..export import (
+from ..learners.export import (
     gather_samples,
     quantizer_for,
     samples_summary,
     tables_frame,
     validation_samples,
 )
-from ..io import atomic_path
-from ..paths import Paths
-from ..qlearning import QLearningConfig
-from ..qtable import load_qtable
+from ..learners.qlearning import QLearningConfig
+from ..learners.qtable import load_qtable
 from ..worlds import load_split
 from .common import run_seeds, stage_main
 

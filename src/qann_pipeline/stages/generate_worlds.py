@@ -14,10 +14,10 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from ..config import ConfigError, section
+from ..core.config import ConfigError, section
+from ..core.io import atomic_write_dir, atomic_write_json
+from ..core.paths import Paths
 from ..envs.config import EnvConfig
-from ..io import atomic_write_dir, atomic_write_json
-from ..paths import Paths
 from ..worlds import SPLITS, WorldsConfig, family_kind, generate_split, save_world, split_summary
 from .common import Timer, stage_main, write_timings
 

@@ -11,12 +11,12 @@ from __future__ import annotations
 import sys
 from typing import Any
 
-from ..config import section
+from ..core.config import section
+from ..core.paths import Paths
 from ..envs.config import EnvConfig
-from ..paths import Paths
-from ..qlearning import QLearningConfig, summary, timings, train
-from ..quantize import QuantizationConfig
-from ..reward import RewardConfig
+from ..envs.reward import RewardConfig
+from ..learners.qlearning import QLearningConfig, summary, timings, train
+from ..learners.quantize import QuantizationConfig
 from ..worlds import load_split
 from .common import inline_progress, run_seeds, stage_main, with_seed
 

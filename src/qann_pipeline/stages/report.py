@@ -7,8 +7,8 @@ from __future__ import annotations
 import sys
 from typing import Any
 
-from ..paths import Paths
-from ..report import build_report
+from ..core.paths import Paths
+from ..reporting.report import build_report
 from .common import Timer, stage_main, write_timings
 
 

@@ -12,13 +12,13 @@ from __future__ import annotations
 import sys
 from typing import Any
 
-from ..ann import load_model, save_model
-from ..config import section, to_dict
+from ..core.config import section, to_dict
+from ..core.paths import Paths
 from ..envs.config import EnvConfig
-from ..paths import Paths
-from ..qlearning import QLearningConfig
-from ..retrain import RetrainConfig, TableCritic, retrain
-from ..reward import RewardConfig
+from ..envs.reward import RewardConfig
+from ..learners.ann import load_model, save_model
+from ..learners.qlearning import QLearningConfig
+from ..learners.retrain import RetrainConfig, TableCritic, retrain
 from ..worlds import load_split
 from .common import inline_progress, run_seeds, stage_main, with_seed
 
@@ -37,8 +37,8 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
         model, meta = load_model(p.qann)
         critic = None
         if r_cfg.signal == "td":
-            from ..export import quantizer_for
-            from ..qtable import load_qtable
+            from ..learners.export import quantizer_for
+            from ..learners.qtable import load_qtable
 
             table = load_qtable(p.qtable)
             critic = TableCritic(table.q, quantizer_for(table, env, worlds), gamma)

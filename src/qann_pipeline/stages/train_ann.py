@@ -14,22 +14,22 @@ from typing import Any
 
 import numpy as np
 
-from ..ann import ANNConfig, hidden_size, save_model, train_ann
-from ..ann_data import read_samples as _read
-from ..ann_data import training_set
-from ..config import section, to_dict
-from ..controllers import ANNController
+from ..core.config import section, to_dict
+from ..core.paths import Paths
 from ..envs.config import ACTION_NAMES, EnvConfig
-from ..export import (
+from ..envs.observation import obs_bounds
+from ..learners.ann import ANNConfig, hidden_size, save_model, train_ann
+from ..learners.ann_data import read_samples as _read
+from ..learners.ann_data import training_set
+from ..learners.controllers import ANNController
+from ..learners.export import (
     OBS_COLUMNS,
     label_observations,
     quantizer_for,
     rollout_observations,
 )
-from ..observation import obs_bounds
-from ..paths import Paths
-from ..qlearning import QLearningConfig
-from ..qtable import load_qtable
+from ..learners.qlearning import QLearningConfig
+from ..learners.qtable import load_qtable
 from ..worlds import load_split
 from .common import inline_progress, run_seeds, stage_main, with_seed
 

@@ -10,12 +10,12 @@ from __future__ import annotations
 import sys
 from typing import Any
 
-from ..config import section
-from ..dqn import DQNConfig, net_arch, save_dqn, train_dqn
+from ..core.config import section
+from ..core.paths import Paths
 from ..envs.config import EnvConfig
-from ..observation import obs_bounds
-from ..paths import Paths
-from ..reward import RewardConfig
+from ..envs.observation import obs_bounds
+from ..envs.reward import RewardConfig
+from ..learners.dqn import DQNConfig, net_arch, save_dqn, train_dqn
 from ..worlds import load_split
 from .common import inline_progress, run_seeds, stage_main, with_seed
 

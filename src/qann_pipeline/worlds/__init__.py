@@ -1,6 +1,7 @@
 """Worlds: the model (:mod:`.model`), the ``qann-world/1`` file format and its validation
 (:mod:`.fileformat`), a seeded generator (:mod:`.generator`) and the pipeline's splits
-(:mod:`.splits`). Everything is importable from here."""
+(:mod:`.splits`), the structured family, ROS map import, the geometry and the shortest-path
+planner (:mod:`.planners`). The model, the format and the splits are importable from here."""
 
 from .fileformat import (
     SCHEMA,

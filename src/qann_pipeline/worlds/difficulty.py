@@ -106,7 +106,7 @@ class _Grid:
 def _raster(ob, cx: np.ndarray, cy: np.ndarray, res: float) -> np.ndarray:
     """Cells whose centre lies inside obstacle ``ob``: a (len(cx), len(cy)) mask, tested only
     within the obstacle's bounding box."""
-    from .. import geometry
+    from . import geometry
 
     out = np.zeros((len(cx), len(cy)), dtype=np.bool_)
     if ob.type == "circle":
@@ -246,7 +246,7 @@ def task_difficulty(world: World, task: Task, robot_radius: float, waypoints=Non
     _check_rays(n_rays, max_range)
     grid = _Grid(world, resolution)
     if waypoints is None:
-        from ..planners import VisibilityGraphPlanner
+        from .planners import VisibilityGraphPlanner
 
         waypoints = _optimal_path(VisibilityGraphPlanner(world, robot_radius), task, robot_radius,
                                   f"task (start {list(task.start)}, goal {list(task.goal)})")
@@ -256,7 +256,7 @@ def task_difficulty(world: World, task: Task, robot_radius: float, waypoints=Non
 def world_difficulty(world: World, robot_radius: float, **kw) -> list[dict[str, float]]:
     """:func:`task_difficulty` of each of the world's tasks (``tasks[i]`` named in errors), the grid
     and the planner built once. Keywords: ``resolution``, ``n_rays``, ``max_range``."""
-    from ..planners import VisibilityGraphPlanner
+    from .planners import VisibilityGraphPlanner
 
     unknown = sorted(set(kw) - {"resolution", "n_rays", "max_range"})
     if unknown:

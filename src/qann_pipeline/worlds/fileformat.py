@@ -4,7 +4,7 @@ Users write their own maps in this format, so every problem is reported with the
 field (``tasks[2].goal: ...``). A world is valid when every start and goal lies inside the world
 and clear of every obstacle and wall by at least the robot radius plus
 :data:`~.model.CLEARANCE_MARGIN`, and every goal is reachable from its start (proved by
-:mod:`qann_pipeline.planners`).
+:mod:`qann_pipeline.worlds.planners`).
 """
 
 from __future__ import annotations
@@ -21,10 +21,10 @@ from typing import Any, BinaryIO
 
 import numpy as np
 
-from .. import geometry
-from ..config import require
-from ..errors import QannError
-from ..io import atomic_write_text
+from ..core.config import require
+from ..core.errors import QannError
+from ..core.io import atomic_write_text
+from . import geometry
 from .model import (
     CLEARANCE_MARGIN,
     DEFAULT_ROBOT_RADIUS,
@@ -373,7 +373,7 @@ def world_problems(world: World, robot_radius: float = DEFAULT_ROBOT_RADIUS,
         if bad or not check_reachable:
             continue
         if planner is None:
-            from ..planners import VisibilityGraphPlanner
+            from .planners import VisibilityGraphPlanner
 
             planner = VisibilityGraphPlanner(world, robot_radius)
         if not planner.plan(task.start, task.goal).reachable:

@@ -7,8 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..config import check_range, require
-from ..errors import QannError
+from ..core.config import check_range, require
+from ..core.errors import QannError
 from .model import CLEARANCE_MARGIN, Circle, Obstacle, Polygon, Rect, Task, World
 
 
@@ -93,7 +93,7 @@ def generate_world(rng: np.random.Generator, cfg: GeneratorConfig, robot_radius:
     """A valid random world with ``n_goals * starts_per_goal`` tasks (``starts_per_goal``
     starts sharing each goal). Retries up to ``cfg.max_attempts`` worlds, then raises
     :class:`GenerationError`. All randomness comes from ``rng``."""
-    from ..planners import VisibilityGraphPlanner
+    from .planners import VisibilityGraphPlanner
 
     need = robot_radius + max(cfg.start_clearance, CLEARANCE_MARGIN)
     for _attempt in range(cfg.max_attempts):

@@ -12,15 +12,14 @@ from numbers import Real
 
 import numpy as np
 
-from .. import geometry
-from ..config import ConfigError
-from ..envs.config import RobotConfig
+from ..core.config import ConfigError
+from . import geometry
 
 SCHEMA = "qann-world/1"  # the file format's name, written into every world file (see .fileformat)
 # [m] beyond the robot radius. Twice the planner's largest corner bulge, so that a start or goal
 # that passes this check is never inside the planner's (slightly larger) inflated obstacles.
 CLEARANCE_MARGIN = 0.02
-DEFAULT_ROBOT_RADIUS = RobotConfig.radius  # [m] the Pioneer 3 of env.robot.radius
+DEFAULT_ROBOT_RADIUS = 0.25  # [m] the Pioneer 3: env.robot.radius's default (RobotConfig's, a test checks)
 RADIUS_KEY = "env.robot.radius (--robot-radius)"  # where a robot radius comes from, for its errors
 
 

@@ -46,7 +46,7 @@ from typing import Any, BinaryIO
 import numpy as np
 import yaml
 
-from ..errors import QannError
+from ..core.errors import QannError
 from .fileformat import DEFAULT_LIMITS, WorldError, WorldLimits, _over, world_from_json
 from .model import CLEARANCE_MARGIN, Rect, Task, World
 
@@ -514,7 +514,7 @@ def _sample_tasks(world: World, occupied: np.ndarray, res: float, n: int, seed: 
     diagonal of the box round the pixels clear enough for a task, so that a room in a large
     canvas of unknown space gets tasks of its own size), each clear by the robot radius + the
     margin + ``clearance``, the goal reachable (planner)."""
-    from ..planners import VisibilityGraphPlanner
+    from .planners import VisibilityGraphPlanner
 
     need = robot_radius + CLEARANCE_MARGIN + clearance
     h_px, w_px = occupied.shape

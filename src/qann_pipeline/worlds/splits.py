@@ -11,8 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..config import require
-from ..errors import MissingInputError
+from ..core.config import require
+from ..core.errors import MissingInputError
 from .fileformat import WorldError, WorldLimits, load_world, world_files
 from .generator import GeneratorConfig, generate_world
 from .model import World
@@ -97,7 +97,7 @@ def split_summary(worlds: list[World], robot_radius: float) -> dict:
     """Counts and the planner's optimal lengths of a split's tasks."""
     import math
 
-    from ..planners import VisibilityGraphPlanner
+    from .planners import VisibilityGraphPlanner
 
     lengths, detours = [], []
     for w in worlds:

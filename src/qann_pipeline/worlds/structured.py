@@ -40,7 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..config import check_range, require
+from ..core.config import check_range, require
 from .generator import GenerationError
 from .model import CLEARANCE_MARGIN, Rect, Task, World
 
@@ -327,8 +327,8 @@ def structured_world(rng: np.random.Generator, kind: str, cfg: StructuredConfig,
     """A valid world of ``kind`` (one of :data:`KINDS`) with ``cfg.tasks_per_world`` tasks, all
     randomness from ``rng``. Retries up to ``cfg.max_attempts`` worlds, then raises
     :class:`~.generator.GenerationError` naming the kind and the settings that would help."""
-    from ..planners import MAX_SLACK, VisibilityGraphPlanner
     from .fileformat import world_problems
+    from .planners import MAX_SLACK, VisibilityGraphPlanner
 
     if kind not in _BUILDERS:
         raise ValueError(f"unknown structured world kind {kind!r} (known: {', '.join(KINDS)})")

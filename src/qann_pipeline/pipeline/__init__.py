@@ -1,0 +1,1 @@
+"""What ties the phases into one pipeline: the whole config, one validated section per phase."""

@@ -1,0 +1,1 @@
+"""The report: verdicts, tables and figures from the stages' metrics and episodes."""
