@@ -364,3 +364,18 @@ def test_a_failed_trial_does_not_end_a_tuning_study():
     t2 = study.ask()
     study.tell(t2, [0.5])
     assert [s.state.name for s in study.trials] == ["FAIL", "COMPLETE"] and study.best_value == 0.5
+
+
+def test_sweep_best_names_the_folder_without_this_machines_path(tmp_path, monkeypatch):
+    """The point file is committed (conf/tuned/): its comment names the multirun folder relative to
+    where `qann sweep-best` ran, never as an absolute path of this machine; a folder outside the
+    working folder stays as given."""
+    from qann_pipeline.cli import _shown
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "multirun" / "studies" / "x").mkdir(parents=True)
+    assert _shown(tmp_path / "multirun" / "studies" / "x") == "multirun/studies/x"
+    assert _shown("multirun/studies/x") == "multirun/studies/x"
+    assert _shown("/elsewhere/studies/x") == "/elsewhere/studies/x"
+    for f in (ROOT / "conf" / "tuned").glob("*.yaml"):
+        assert str(ROOT) not in f.read_text() and "/work/" not in f.read_text(), f

@@ -371,6 +371,16 @@ def cmd_replication(args) -> int:
     return 0
 
 
+def _shown(folder) -> str:
+    """``folder`` as a file committed beside it may name it: relative to the working folder when
+    inside it (no machine's absolute path in the repository), else as given."""
+    p = Path(folder).resolve()
+    try:
+        return p.relative_to(Path.cwd().resolve()).as_posix()
+    except ValueError:
+        return str(folder)
+
+
 def cmd_sweep_best(args) -> int:
     from .sweeps.sweep_report import SweepReportError, best_overrides, write_point
 
@@ -379,7 +389,7 @@ def cmd_sweep_best(args) -> int:
     except (FileNotFoundError, SweepReportError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
-    write_point(overrides, args.out, f"The best point of {args.dir} by {objective} ({value:.4f}), written by "
+    write_point(overrides, args.out, f"The best point of {_shown(args.dir)} by {objective} ({value:.4f}), written by "
                                      f"`qann sweep-best`:\n" + " ".join(overrides))
     print(f"{args.dir}: best {objective} {value:.4f} with {' '.join(overrides) or 'the defaults'}; wrote {args.out}")
     return 0

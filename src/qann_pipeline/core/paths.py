@@ -140,9 +140,6 @@ class Paths:
         """The stage's wall times (``timings``/<stage>.json)."""
         return self.timings / f"{stage}.json"
 
-    def headline_file(self, method: str) -> Path:
-        return self.headline / f"{method}.json"
-
     def file_name(self, key: str) -> str:
         """The bare file name of an artefact, e.g. for a user's folder of models."""
         return Path(getattr(self.cfg, key)).name

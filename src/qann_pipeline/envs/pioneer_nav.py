@@ -141,7 +141,6 @@ class PioneerNavEnv(gym.Env):
         )
         self.action_space = spaces.Discrete(len(ACTION_NAMES))
         self._done = True
-        self._renderer = None
 
     # -- world and task ---------------------------------------------------------------------
 
@@ -283,5 +282,3 @@ class PioneerNavEnv(gym.Env):
 
         return render_state(self)
 
-    def close(self):
-        self._renderer = None

@@ -29,7 +29,7 @@ from ..core.progress import progress_bar
 from ..envs.config import N_MOTION_ACTIONS, STOP, EnvConfig
 from ..envs.observation import max_goal_distance
 from ..envs.reward import RewardConfig
-from .controllers import EpisodeResult, QTableController, greedy_action, run_episode
+from .controllers import QTableController, greedy_action
 from .qtable import QTable
 from .quantize import QuantizationConfig, Quantizer
 
@@ -144,13 +144,6 @@ def bellman_update(q: list[float], q_next: list[float] | None, action: int, rewa
     dq = alpha * (target - q[action])
     q[action] += dq
     return dq
-
-
-def greedy_rollout(env, q, visits, quantizer: Quantizer, task: int, record=None,
-                   keep_trajectory: bool = False) -> EpisodeResult:
-    """The greedy table policy (eq. 3) on ``task`` for the env's ``max_steps`` at most."""
-    controller = QTableController(q, visits, quantizer, env.cfg.goal_radius)
-    return run_episode(env, controller, task, record=record, keep_trajectory=keep_trajectory)
 
 
 def schedule(cfg: QLearningConfig, n_tasks: list[int]) -> list[tuple[int, int]]:

@@ -161,12 +161,6 @@ def _seed_values(stage: dict, *keys: str) -> list[float]:
     return vals
 
 
-def _seed_mean(stage: dict, *keys: str) -> float | None:
-    """The mean over seeds of a stage's per-seed figure (``keys`` into each seed's metrics)."""
-    vals = _seed_values(stage, *keys)
-    return sum(vals) / len(vals) if vals else None
-
-
 # the per-seed training figures of a job: summary key, stage, keys into each seed's metrics
 TRAINING = (
     ("qlearn.validation_success", "qlearn", ("greedy_success_rate",)),
@@ -387,7 +381,6 @@ def _checking_launchers():
 def hydra_sweep(argv: list[str], config_dir: str | Path = "conf") -> int:
     """``qann sweep`` : run Hydra on ``conf/`` with ``argv`` (``-m`` and overrides)."""
     import hydra
-    from omegaconf import OmegaConf
 
     config_dir = Path(config_dir).resolve()
     if not (config_dir / "config.yaml").is_file():
