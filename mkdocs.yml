@@ -46,6 +46,7 @@ nav:
       - Verdicts and test families: verdicts.md
       - Learners and evaluation: methods.md
       - Choices beyond the paper: choices.md
+      - History of the results: results.md
   - The machinery:
       - Worlds and maps: worlds.md
       - Environment and rollout engine: env.md
