@@ -21,8 +21,28 @@ def test_make_with_defaults_passes_gymnasium_check_env():
 
 
 def test_make_passes_sb3_check_env(cluttered_world):
+    """SB3's checker raises on a broken API and only warns on what SB3 would handle badly (an
+    unbounded or unnormalised space, a wrong dtype...): every warning fails the test too."""
+    import warnings
+
     env = gym.make(ENV_ID, world=cluttered_world)
-    sb3_check_env(env.unwrapped, warn=True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sb3_check_env(env.unwrapped, warn=True)
+
+
+def test_the_sb3_check_fails_on_a_space_sb3_warns_about(cluttered_world):
+    """The check above can fail: an action space SB3 cannot handle (a non-zero start) is only a
+    warning to SB3's checker, and an error here."""
+    import warnings
+
+    from gymnasium import spaces
+
+    env = gym.make(ENV_ID, world=cluttered_world).unwrapped
+    env.action_space = spaces.Discrete(5, start=1)
+    with warnings.catch_warnings(), pytest.raises(UserWarning, match="non-zero start"):
+        warnings.simplefilter("error")
+        sb3_check_env(env, warn=True)
 
 
 def test_make_with_world_file(tmp_path, cluttered_world):
@@ -225,7 +245,7 @@ def test_arc_turn_collides_with_wall_it_sweeps():
 def test_truncation_at_max_steps(open_world):
     env = PioneerNavEnv(world=open_world, config={"max_steps": 7})
     env.reset(options={"task": 0})
-    for k in range(7):
+    for _ in range(7):
         _, _, term, trunc, _ = env.step(3)
     assert trunc and not term
 

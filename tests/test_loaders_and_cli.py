@@ -264,3 +264,28 @@ def test_the_version_and_python_dash_m(capsys):
     r = subprocess.run([sys.executable, "-m", "qann_pipeline", "no-such-command"], capture_output=True, text=True,
                        timeout=120)
     assert r.returncode == 2 and "invalid choice" in r.stderr
+
+
+def test_every_command_and_argument_of_qann_has_help():
+    """`qann <command> --help` explains every argument: a new one without help fails here."""
+    import argparse
+
+    from qann_pipeline.cli import build_parser
+
+    missing, commands = [], 0
+
+    def walk(parser, prefix):
+        nonlocal commands
+        for a in parser._actions:
+            if isinstance(a, argparse._SubParsersAction):
+                helps = {c.dest: c.help for c in a._choices_actions}
+                for name, sub in a.choices.items():
+                    commands += 1
+                    if not helps.get(name):
+                        missing.append(" ".join([*prefix, name]))
+                    walk(sub, [*prefix, name])
+            elif not isinstance(a, (argparse._HelpAction, argparse._VersionAction)) and not a.help:
+                missing.append(f"{' '.join(prefix)} {'/'.join(a.option_strings) or a.dest}")
+
+    walk(build_parser(), ["qann"])
+    assert commands >= 15 and not missing, missing

@@ -109,9 +109,9 @@ def test_planner_is_reusable_and_symmetric(cluttered_world):
 # -- the scalable planner against the dense visibility graph it replaced ------------------------
 
 import numpy as np  # noqa: E402
-from reference_planner import VisibilityGraphPlanner as DensePlanner  # noqa: E402
 
 from qann_pipeline.bench import planner_world  # noqa: E402
+from reference_planner import VisibilityGraphPlanner as DensePlanner  # noqa: E402
 
 
 def _random_world(seed: int, n: int, size: float = 12.0) -> World:

@@ -168,10 +168,9 @@ def test_sweep_best_writes_a_config_that_composes(tmp_path):
 def test_the_page_of_a_point_study_has_its_dimensions_and_best_point(tmp_path):
     """Fake jobs of a reward study: the dimensions come from the resolved configs (the sonar
     weights' scale as one dimension reward.w.0-7), the best point is the highest SPL."""
-    from test_study import _metrics
-
     from qann_pipeline.sweeps.sweep import job_summary
     from qann_pipeline.sweeps.sweep_report import sweep_report
+    from test_study import _metrics
 
     sweep = tmp_path / "multirun"
     points = {"base": 0.5, "sonar_scale_0": 0.3, "sonar_scale_2": 0.7, "w9_0": 0.4}

@@ -7,7 +7,6 @@ from __future__ import annotations
 import logging
 
 from hydra_plugins.hydra_optuna_sweeper.optuna_sweeper import OptunaSweeper
-
 from qann_pipeline.sweeps.tuning import tolerate_failed_trials, warm_start_params
 
 log = logging.getLogger(__name__)

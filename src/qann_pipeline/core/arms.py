@@ -93,7 +93,7 @@ def primary_arm(cfg: Any) -> str:
     return cfg.get("primary_arm", "faithful") if isinstance(cfg, dict) else cfg.primary_arm
 
 
-def departures(cfg) -> dict[str, list[str]]:
+def departures(cfg) -> dict[str, list[str]]:  # noqa: C901  (to split: docs/design.md, Known debt)
     """What ``cfg`` (a PipelineConfig, an arm applied) does that the paper's text does not say,
     in words: ``beyond``, the rules the paper does not have (or has otherwise); ``readings``,
     the values the paper leaves open or only supposes, set otherwise than its numbers. Both empty

@@ -34,7 +34,7 @@ def _is_number(value: Any) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
-def _convert(value: Any, hint: Any, key: str) -> Any:
+def _convert(value: Any, hint: Any, key: str) -> Any:  # noqa: C901  (to split: docs/design.md, Known debt)
     if hint is Any:  # passed through as plain data (e.g. a library's keyword arguments)
         return value
     origin = typing.get_origin(hint)

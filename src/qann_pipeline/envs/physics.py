@@ -331,7 +331,7 @@ def segment_candidates(w, ax, ay, bx, by, r2, geo, cell_start, items, walls, bou
 
 
 @jit
-def cone_ranges_grid(w, x, y, heading, spec, geo, cell_start, items, walls, edges, poly_edges, bounds, circles,
+def cone_ranges_grid(w, x, y, heading, spec, geo, cell_start, items, walls, edges, poly_edges, bounds, circles,  # noqa: C901  (a numba kernel: one compiled loop)
                      stamps, tick0, out):
     """:func:`.cone.cone_ranges` of world ``w`` over its grid's candidate shapes (same floats).
     Uses the ticks tick0 .. tick0 + 7 of ``stamps``."""
@@ -450,7 +450,7 @@ class WorldBank:
     walls apart (``walls[w]``: ax, ay, bx, by, nx, ny). ``cell`` [m] is the grid's cell size
     (default: a quarter of the sonar's reach, at least the world's largest side / 256)."""
 
-    def __init__(self, spaces, reach: float, cell: float | None = None):
+    def __init__(self, spaces, reach: float, cell: float | None = None):  # noqa: C901  (to split: docs/design.md, Known debt)
         edges, poly_edges, bounds, circles = [], [], [], []
         vx, vy, nx, ny, poly_range = [], [], [], [], []
         walls, geos = [], []

@@ -81,7 +81,7 @@ class PioneerNavVectorEnv(gym.vector.VectorEnv):
 
     # -- resets -----------------------------------------------------------------------------
 
-    def reset(self, *, seed=None, options=None):
+    def reset(self, *, seed=None, options=None):  # noqa: C901  (to split: docs/design.md, Known debt)
         if seed is None:
             seeds = [None] * self.num_envs
         elif isinstance(seed, (int, np.integer)):
@@ -125,7 +125,7 @@ class PioneerNavVectorEnv(gym.vector.VectorEnv):
 
     def _reset_slots(self, slots) -> None:
         worlds, tasks = [], []
-        for k, i in enumerate(np.asarray(slots).tolist()):
+        for i in np.asarray(slots).tolist():
             if self._schedule is not None:
                 w, t = self._schedule[self._next % len(self._schedule)]
                 self._next += 1

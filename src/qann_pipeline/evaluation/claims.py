@@ -353,7 +353,7 @@ def _why(block: Mapping) -> str | None:
     return text
 
 
-def claims(ev: dict, ann_only_status=None, role: str = "primary", pilot: dict | None = None) -> dict[str, dict]:
+def claims(ev: dict, ann_only_status=None, role: str = "primary", pilot: dict | None = None) -> dict[str, dict]:  # noqa: C901  (to split: docs/design.md, Known debt)
     """Per claim: its verdict, its statement, and each figure with its interval and counts.
 
     ``role`` (:data:`ROLES`): ``primary`` for the primary arm (or a config without arms): the
@@ -404,7 +404,7 @@ def claims(ev: dict, ann_only_status=None, role: str = "primary", pilot: dict | 
             f["verdict"] = judge_one(*f["ci"], f["side"], f["line"], f["delta"])
     holm([f for f in flat if f["role"] == "secondary" and not f["thin"]])
     out = {}
-    for name, (statement, tests) in _tests().items():
+    for name, (statement, _tests_of) in _tests().items():
         parts, halves = [], {}
         for f in figs[name]:
             p = f["pair"]

@@ -622,7 +622,7 @@ def arm_summary(rows: list[dict]) -> list[dict]:
         if not rs:
             continue
 
-        def mean(k):
+        def mean(k, rs=rs):
             v = [r[k] for r in rs if r.get(k) is not None]
             return float(np.mean(v)) if v else None
 
@@ -648,7 +648,7 @@ def _save(fig, path: Path) -> None:
         raise
 
 
-def figures(results: list[dict], curves: dict, names, out: Path) -> list[str]:
+def figures(results: list[dict], curves: dict, names, out: Path) -> list[str]:  # noqa: C901  (to split: docs/design.md, Known debt)
     import matplotlib
 
     matplotlib.use("Agg")

@@ -244,7 +244,7 @@ def evaluate_worlds(worlds: list[tuple[str, object]], controllers: dict, env_cfg
     plans = plan_tasks(worlds, env_cfg) if plans is None else plans
     j = 0
     for k, (name, world) in enumerate(worlds):
-        for t, task in enumerate(world.tasks):
+        for t in range(len(world.tasks)):
             optimal, waypoints = plans[k][t]
             if keep[j]:
                 traj.extend({"world": name, "task": t, "method": "optimal", "step": i, "x": x, "y": y}

@@ -369,7 +369,7 @@ def soft_targets(q: np.ndarray) -> np.ndarray:
     return np.column_stack([t, np.zeros(len(q))]).astype(np.float32)
 
 
-def train_ann(x: np.ndarray, y: np.ndarray, state_ids: np.ndarray, cfg: ANNConfig, input_low, input_high,
+def train_ann(x: np.ndarray, y: np.ndarray, state_ids: np.ndarray, cfg: ANNConfig, input_low, input_high,  # noqa: C901  (to split: docs/design.md, Known debt)
               action_names=None, progress: bool = False, validation=None, seed: int = 0, weights=None,
               targets=None, init_model: QANN | None = None, epochs: int | None = None) -> TrainResult:
     """Supervised training of the Q-ANN (eq. 6-7, or the `modern` ablation), early-stopped on

@@ -30,7 +30,7 @@ WINNER, TARGET_ROW, LVQ1, EQ6 = 0, 1, 2, 3
 
 
 @jit
-def paper_epoch(W, b, P, s, y, w, t, order, rule, lr_hidden, lr_kohonen, beta, w_norm):
+def paper_epoch(W, b, P, s, y, w, t, order, rule, lr_hidden, lr_kohonen, beta, w_norm):  # noqa: C901  (a numba kernel: one compiled loop)
     """One epoch of per-sample steps, in place on ``W`` (n_h, n_i), ``b`` (n_h,), ``P`` (n_o, n_h):
     the samples ``order[0], order[1], ...`` of the scaled inputs ``s`` (n, n_i), labels ``y``,
     weights ``w`` and targets ``t`` (n, n_o), output rule ``rule`` (:data:`RULE_CODES`). Returns

@@ -298,7 +298,7 @@ def run_episode(env, controller: Controller, task: int, record=None, keep_trajec
                          unvisited, total, traj)
 
 
-def run_episodes(engine, controller: Controller, episodes, keep_trajectory=None,
+def run_episodes(engine, controller: Controller, episodes, keep_trajectory=None,  # noqa: C901  (to split: docs/design.md, Known debt)
                  replay: bool = True, record=None) -> list[EpisodeResult]:
     """Every episode of ``episodes`` ((world, task, seed or None) of ``engine``'s worlds) with
     ``controller``, on the batched engine: the slots run in lockstep and a finished episode's

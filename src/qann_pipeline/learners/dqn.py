@@ -299,7 +299,7 @@ def _lean_adam(optimizer):
     return step
 
 
-def _lean_training(model):
+def _lean_training(model):  # noqa: C901  (to split: docs/design.md, Known debt)
     """SB3's ``DQN.train`` and ``OffPolicyAlgorithm.collect_rollouts`` (SB3 2.x), as instance
     methods of ``model`` that do the same operations in the same order with less Python around
     them: the same global-RNG draws (``np.random.rand`` for epsilon, ``randint`` for the replay
@@ -390,7 +390,7 @@ def _lean_training(model):
             adam_step()
         model._n_updates += gradient_steps
 
-    def collect_rollouts(env, callback, train_freq, replay_buffer, action_noise=None, learning_starts=0,
+    def collect_rollouts(env, callback, train_freq, replay_buffer, action_noise=None, learning_starts=0,  # noqa: C901  (to split: docs/design.md, Known debt)
                          log_interval=None):
         rb = replay_buffer
         if (logging() or action_noise is not None or train_freq.unit != TrainFrequencyUnit.STEP

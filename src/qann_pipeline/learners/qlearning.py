@@ -343,7 +343,7 @@ class QLearningRun:
         return self.table.visits
 
 
-def train(worlds: list, env_cfg: EnvConfig, reward_cfg: RewardConfig, q_cfg: QLearningConfig,
+def train(worlds: list, env_cfg: EnvConfig, reward_cfg: RewardConfig, q_cfg: QLearningConfig,  # noqa: C901  (to split: docs/design.md, Known debt)
           quant_cfg: QuantizationConfig, progress: bool = False, validation: list | None = None,
           seed: int = 0, compiled: bool | None = None) -> QLearningRun:
     """Q-learning on the training worlds' tasks; deterministic for ``seed`` (exploration and the

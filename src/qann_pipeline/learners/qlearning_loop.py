@@ -63,7 +63,7 @@ def _greedy(q, s):
 
 
 @jit
-def _learn_chunk(e0, e1, sched, eps_arr, q, visits, obs_sum, obs_count, hp, conv, trailing, mt, pos, table, counts,
+def _learn_chunk(e0, e1, sched, eps_arr, q, visits, obs_sum, obs_count, hp, conv, trailing, mt, pos, table, counts,  # noqa: C901  (a numba kernel: one compiled loop)
                  radix, signed, tasks, wid, X, Y, H, GX, GY, STEPS, PATH, TERMS, RANGES, GD, GB, REWARD, OUTCOME, act,
                  params, spec, w, rew, geo, cell_start, items, walls, edges, poly_edges, bounds, circles, vx, vy, nx,
                  ny, poly_range, stamps, tick, ticks_per_step, out_ret, out_maxdq, out_steps, out_outcome, out_flips,

@@ -188,7 +188,7 @@ def _envs(worlds, env_cfg, reward_cfg, seed: int) -> list:
     return envs
 
 
-def reward_learning(model, worlds, env_cfg, reward_cfg, cfg: RetrainConfig, validation=None, episodes: int | None = None,
+def reward_learning(model, worlds, env_cfg, reward_cfg, cfg: RetrainConfig, validation=None, episodes: int | None = None,  # noqa: C901  (to split: docs/design.md, Known debt)
                     step_budget: int | None = None, n_evals: int = 10, seed: int = 0, progress: bool = False,
                     desc: str = "retrain_ann", critic=None, compiled: bool | None = None) -> dict:
     """The reward-driven rule on ``model`` (in place), episodes cycling over the training tasks:

@@ -22,7 +22,7 @@ SIGNAL_CODES = {"r": 0, "R": 1, "td": 2}
 
 
 @jit
-def _retrain_chunk(state, sched, budget, cycle, tasks, net, lowspan, rows, w_h, b_h, hp, mt, pos, critic_q, table,
+def _retrain_chunk(state, sched, budget, cycle, tasks, net, lowspan, rows, w_h, b_h, hp, mt, pos, critic_q, table,  # noqa: C901  (a numba kernel: one compiled loop)
                    counts, radix, signed, wid, X, Y, H, GX, GY, STEPS, PATH, TERMS, RANGES, GD, GB, REWARD, OUTCOME,
                    act, params, spec, w, rew, geo, cell_start, items, walls, edges, poly_edges, bounds, circles, vx, vy,
                    nx, ny, poly_range, stamps, tick, ticks_per_step, out_ret, out_steps, out_outcome, out_path,

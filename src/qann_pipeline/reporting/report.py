@@ -141,7 +141,7 @@ def curves_figure(paths, path: Path) -> None:
          "DQN: greedy validation evaluations", "env step"),
     ]
     for ax, f, x, y, col, title, xlabel in panels:
-        for k, (s, c) in enumerate(_by_seed(f)):
+        for k, (_seed, c) in enumerate(_by_seed(f)):
             if y in c and c[y].notna().any():
                 ax.plot(c[x], c[y], "o-", ms=3, lw=1, color=col, alpha=0.7, label="one line per seed" if k == 0 else None)
         ax.set(title=title, xlabel=xlabel, ylim=(0, 1))
@@ -360,7 +360,7 @@ def _ann_only_status(m: dict) -> str | None:
     return ann_only_state(m)[0] if m and ("status" in m or "overall" in m) else None
 
 
-def build_report(cfg, paths, n_trajectory_figures: int = 3) -> dict:
+def build_report(cfg, paths, n_trajectory_figures: int = 3) -> dict:  # noqa: C901  (to split: docs/design.md, Known debt)
     """Write the report, its figures, the learning-speed curves and the headline metrics;
     returns the claims' verdicts (of the primary arm, with every arm's under ``arms``).
     ``cfg``: a composed config mapping or a PipelineConfig. With the paper's arms
@@ -697,7 +697,7 @@ def _arms_table(arms, primary, ev_all, verdicts, statuses) -> str:
         m = ev["methods"]
         st = statuses[a] or "n/a"
         v = verdicts[a]
-        cell = lambda k: _fmt(m[k]["success_rate"], True) if k in m else "n/a"  # noqa: E731
+        cell = lambda k, m=m: _fmt(m[k]["success_rate"], True) if k in m else "n/a"  # noqa: E731
         lines.append(f"| `{a}`{' (primary)' if a == primary else ''} | {v['C1']['verdict']} | {v['C2']['verdict']} | "
                      f"{v['C3']['verdict']} | {st} | {cell('q_only')} | {cell('q_ann')} | {cell('q_ann_retrained')} | "
                      f"{cell('ann_only')} |")

@@ -378,7 +378,7 @@ def _checking_launchers():
     return patched()
 
 
-def hydra_sweep(argv: list[str], config_dir: str | Path = "conf") -> int:
+def hydra_sweep(argv: list[str], config_dir: str | Path = "conf") -> int:  # noqa: C901  (to split: docs/design.md, Known debt)
     """``qann sweep`` : run Hydra on ``conf/`` with ``argv`` (``-m`` and overrides)."""
     import hydra
 

@@ -491,7 +491,7 @@ def _seeds_text(df: pd.DataFrame) -> str:
     return f"{k} training seed{'' if n == [1] else 's'} per job"
 
 
-def sweep_report(sweep_dir: str | Path, out_dir: str | Path | None = None, sort: str | None = None,
+def sweep_report(sweep_dir: str | Path, out_dir: str | Path | None = None, sort: str | None = None,  # noqa: C901  (to split: docs/design.md, Known debt)
                  best: str | None = None) -> dict:
     """sweep.csv, sweep_summary.csv, sweep.md and figures/ in ``out_dir`` (default: the sweep
     folder); the rows in descending order of the column ``sort`` when given (NaN last). The best

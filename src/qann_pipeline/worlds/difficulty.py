@@ -132,7 +132,7 @@ def _raster(ob, cx: np.ndarray, cy: np.ndarray, res: float) -> np.ndarray:
 
 
 @numba.njit(cache=True)
-def _cast(occ, res, px, py, cos_a, sin_a, max_range):
+def _cast(occ, res, px, py, cos_a, sin_a, max_range):  # noqa: C901  (a numba kernel: one compiled loop)
     """(points, rays) lengths [m] of the rays from each point to the entry of the first occupied
     cell (Amanatides-Woo traversal), capped at ``max_range``; 0 from a point in an occupied cell."""
     nx, ny = occ.shape

@@ -189,7 +189,7 @@ def _keys(obj: dict, fld: str, required: set[str], optional: set[str], probs: _P
     return ok
 
 
-def _obstacle(obj: Any, fld: str, probs: _Problems, limits: WorldLimits = DEFAULT_LIMITS) -> Obstacle | None:
+def _obstacle(obj: Any, fld: str, probs: _Problems, limits: WorldLimits = DEFAULT_LIMITS) -> Obstacle | None:  # noqa: C901  (to split: docs/design.md, Known debt)
     if not isinstance(obj, dict):
         probs.add(fld, f"expected an object, got {type(obj).__name__}")
         return None

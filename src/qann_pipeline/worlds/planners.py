@@ -109,7 +109,7 @@ def _cell(x, h, n):
 
 
 @numba.njit(cache=True)
-def _blocked(ax, ay, bx, by, h, nx, ny, cstart, citems, bbox, pstart, pn, pc, stamp, tick):
+def _blocked(ax, ay, bx, by, h, nx, ny, cstart, citems, bbox, pstart, pn, pc, stamp, tick):  # noqa: C901  (a numba kernel: one compiled loop)
     """Whether the segment a -> b crosses some polygon's interior. ``stamp``/``tick``: each
     polygon is tested once per segment (``tick`` must be new for each call)."""
     dx = bx - ax
@@ -229,7 +229,7 @@ def _tangent(v, ox, oy, X, Y, PX, PY, QX, QY):
 
 
 @numba.njit(cache=True)
-def _astar(X, Y, PX, PY, QX, QY, h, nx, ny, cstart, citems, bbox,
+def _astar(X, Y, PX, PY, QX, QY, h, nx, ny, cstart, citems, bbox,  # noqa: C901  (a numba kernel: one compiled loop)
            pstart, pn, pc, stamp, tick):
     """A* from node n (the start) to node n + 1 (the goal) over the visibility graph of the
     vertices 0..n-1, generated lazily. Returns (length, parent); length inf when unreachable."""

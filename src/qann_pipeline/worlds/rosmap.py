@@ -198,7 +198,7 @@ def _unknown_keys(data: dict) -> list[tuple[str, str]]:
     return problems
 
 
-def read_map_yaml(path: str | Path) -> dict:
+def read_map_yaml(path: str | Path) -> dict:  # noqa: C901  (to split: docs/design.md, Known debt)
     """The map's YAML, checked key by key; errors name the file and the key."""
     path = Path(path)
     data = _read_yaml(path)
