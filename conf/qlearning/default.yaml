@@ -29,7 +29,7 @@ convergence:               # the stopping test (converged_at in the metrics)
   stable_evals: 3
   stable_tol: 0.05
   stop: true               # end training when met (the paper), or only record converged_at
-eval_every: 250            # greedy evaluation on all training tasks every 250 episodes (20 in all)
+eval_every: 250            # greedy evaluation every 250 episodes on every validation task (the training tasks when none)
 eval_max_steps: 500        # a greedy table that loops never ends: cut its evaluation here
 record_last: 300           # observations of the last 300 episodes go into the ANN's data set
 init_q: 0.0
