@@ -7,6 +7,7 @@ import pytest
 import torch
 import yaml
 
+from oracles import batch_lvq_step, kohonen_step
 from qann_pipeline.cli import compose_params
 from qann_pipeline.core.config import ConfigError, parse
 from qann_pipeline.core.errors import MissingInputError
@@ -17,9 +18,7 @@ from qann_pipeline.learners.ann import (
     QANN,
     ANNConfig,
     ModelFileError,
-    batch_lvq_step,
     hidden_size,
-    kohonen_step,
     load_model,
     paper_step,
     save_model,

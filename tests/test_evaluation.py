@@ -5,9 +5,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from oracles import method_metrics, paired
 from qann_pipeline.cli import main as qann
 from qann_pipeline.evaluation.methods import METHOD_NAMES as METHODS
-from qann_pipeline.evaluation.metrics import method_metrics, paired, spl_values
+from qann_pipeline.evaluation.metrics import spl_values
 from qann_pipeline.learners.dqn import DQNFileError, load_policy
 
 

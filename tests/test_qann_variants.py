@@ -9,13 +9,13 @@ import pandas as pd
 import pytest
 import torch
 
+from oracles import batch_lvq_step
 from qann_pipeline.core.config import ConfigError, parse
 from qann_pipeline.envs.config import STOP, EnvConfig
 from qann_pipeline.envs.reward import RewardConfig, potential
 from qann_pipeline.learners.ann import (
     QANN,
     ANNConfig,
-    batch_lvq_step,
     input_map,
     load_model,
     save_model,

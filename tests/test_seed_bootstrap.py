@@ -7,12 +7,12 @@ import pandas as pd
 import pytest
 from scipy import stats
 
+from oracles import method_metrics
 from qann_pipeline.evaluation.metrics import (
     bootstrap_mean,
     bootstrap_se,
     holm_levels,
     level_key,
-    method_metrics,
     method_metrics_over_seeds,
     paired_over_seeds,
     seed_world_bootstrap,

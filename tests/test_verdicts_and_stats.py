@@ -6,7 +6,8 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from qann_pipeline.evaluation.metrics import bootstrap_mean, paired
+from oracles import paired
+from qann_pipeline.evaluation.metrics import bootstrap_mean
 
 COLUMNS = ["world", "task", "method", "success", "collision", "timeout", "path_length", "optimal_length"]
 

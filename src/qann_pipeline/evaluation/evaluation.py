@@ -3,7 +3,7 @@
 Methods (:mod:`qann_pipeline.evaluation.methods`): ``q_only`` (greedy on the table; the share of its steps in
 states the table never visited is reported), ``q_ann`` (supervised), ``q_ann_retrained``,
 ``ann_only``, ``dqn`` (SB3), each once per training seed, and the references ``straight_to_goal``
-(reactive) and ``random``; every task also gets its optimal length from the planner (robot radius
+(reactive), ``bug2`` (the classic wall follower) and ``random``; every task also gets its optimal length from the planner (robot radius
 inflated). Every method runs again under each configured sensor perturbation (the robustness table).
 """
 

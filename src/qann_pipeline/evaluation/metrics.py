@@ -67,48 +67,6 @@ def bootstrap_mean(df: pd.DataFrame, values, weights=None, n_boot: int = 2000, s
     return _ratio_with_ci(num, den, n_boot, np.random.default_rng(seed))
 
 
-def method_metrics(df: pd.DataFrame, n_boot: int = 2000, seed: int = 0) -> dict:
-    """success_rate, collision_rate, timeout_rate, spl, path_ratio (each value + ci95), n_episodes."""
-    worlds = np.unique(df["world"])
-    out = {}
-    for k, col in enumerate(("success", "collision", "timeout")):
-        out[f"{col}_rate"] = bootstrap_mean(df, df[col].astype(float), n_boot=n_boot, seed=seed + k, worlds=worlds)
-    out["spl"] = bootstrap_mean(df, spl_values(df["success"], df["path_length"], df["optimal_length"]),
-                                n_boot=n_boot, seed=seed + 3, worlds=worlds)
-    ratio = df["path_length"].to_numpy(float) / df["optimal_length"].to_numpy(float)
-    out["path_ratio"] = bootstrap_mean(df, ratio, weights=df["success"].astype(float), n_boot=n_boot, seed=seed + 4,
-                                       worlds=worlds)
-    out["path_ratio"]["n"] = int(df["success"].sum())
-    out["n_episodes"] = int(len(df))
-    out["n_worlds"] = int(len(worlds))
-    return out
-
-
-def paired(df: pd.DataFrame, a: str, b: str, n_boot: int = 2000, seed: int = 0) -> dict | None:
-    """Method ``a`` against ``b`` on the same tasks: path length difference (a - b) [m] and its
-    ratio on the tasks both solved, and the success-rate difference on all tasks."""
-    da = df[df["method"] == a].set_index(["world", "task"])
-    db = df[df["method"] == b].set_index(["world", "task"])
-    if da.empty or db.empty:
-        return None
-    j = da.merge(db, left_index=True, right_index=True, suffixes=("_a", "_b"), how="inner").reset_index()
-    worlds = np.unique(j["world"])
-    both = (j["success_a"].astype(bool) & j["success_b"].astype(bool)).astype(float)
-    diff = (j["path_length_a"] - j["path_length_b"]).to_numpy(float)
-    rel = (j["path_length_a"] / j["path_length_b"]).to_numpy(float)
-    out = {
-        "both_solved": int(both.sum()),
-        "tasks": int(len(j)),
-        "path_length_diff_m": bootstrap_mean(j, diff, weights=both, n_boot=n_boot, seed=seed, worlds=worlds),
-        "path_length_ratio": bootstrap_mean(j, rel, weights=both, n_boot=n_boot, seed=seed + 1, worlds=worlds),
-        "a_shorter_share": bootstrap_mean(j, (diff < 0).astype(float), weights=both, n_boot=n_boot, seed=seed + 2,
-                                          worlds=worlds),
-        "success_rate_diff": bootstrap_mean(j, (j["success_a"].astype(float) - j["success_b"].astype(float)).to_numpy(),
-                                            n_boot=n_boot, seed=seed + 3, worlds=worlds),
-    }
-    return out
-
-
 # --- Statistics over training seeds -------------------------------------------------------------
 
 

@@ -239,25 +239,6 @@ class QANN(nn.Module):
             return self.distances(self.hidden_activations(x)).argmin(dim=1).numpy()
 
 
-def kohonen_step(prototypes: torch.Tensor, h: torch.Tensor, winner: int, lr: float, sign: float = 1.0) -> None:
-    """Eq. (7) for one sample, in place: W_c <- W_c + sign * lr * (h - W_c), winner row only."""
-    with torch.no_grad():
-        prototypes[winner] += sign * lr * (h - prototypes[winner])
-
-
-def batch_lvq_step(prototypes: torch.Tensor, h: torch.Tensor, winners: torch.Tensor, signs: torch.Tensor,
-                   lr: float, weights: torch.Tensor | None = None) -> None:
-    """Eq. (7) on a batch: each row moves by the (``weights``-weighted) mean of the per-sample
-    steps of the samples it won (equal to :func:`kohonen_step` for a batch of one). ``signs``
-    carry the LVQ sign (and the weight, when weighted)."""
-    with torch.no_grad():
-        wts = torch.ones_like(signs) if weights is None else weights
-        steps = signs[:, None] * (h - prototypes[winners])
-        total = torch.zeros_like(prototypes).index_add_(0, winners, steps)
-        count = torch.zeros(prototypes.shape[0], dtype=h.dtype).index_add_(0, winners, wts)
-        prototypes += lr * total / count.clamp(min=1e-12)[:, None] * (count > 0)[:, None]
-
-
 def _unknown_rule(rule: str) -> ValueError:
     """An ``output_rule`` outside :data:`OUTPUT_RULES` (a config built without ``check``)."""
     return ValueError(f"ann.output_rule: unknown rule {rule!r}"
@@ -273,7 +254,7 @@ def paper_step(W: np.ndarray, b: np.ndarray, P: np.ndarray, s: np.ndarray, y: np
     against the targets ``t``, N = ``w_norm`` or, when None, sum_i w_i (the batch mean); then the
     output rows ``P`` move by ``cfg.output_rule`` (the module docstring), from the hidden
     activations before the step: ``winner``, ``target_row``, ``lvq1``: eq. (7) on each sample's
-    row, each row by the ``w``-weighted mean of its samples' steps (:func:`batch_lvq_step`'s rule;
+    row, each row by the ``w``-weighted mean of its samples' steps (the rule of tests/oracles.py's ``batch_lvq_step``;
     with ``w_norm``: by sum_i (w_i / w_norm) step_i); ``eq6``: P <- P - lr_hidden dE/dP. ``s`` are
     the scaled inputs, ``y`` the labels. Returns E (before the step). The same arithmetic as
     torch's autograd and SGD on E (a test checks it against them); on a batch of one with

@@ -120,7 +120,7 @@ class QLearningConfig:
     alpha: AlphaConfig = AlphaConfig()
     epsilon: EpsilonConfig = EpsilonConfig()
     convergence: ConvergenceConfig = ConvergenceConfig()
-    eval_every: int = 250  # episodes between greedy evaluations on all training tasks
+    eval_every: int = 250  # episodes between greedy evaluations on every validation task (training's when none)
     eval_max_steps: int = 500  # step limit of a greedy evaluation episode (a loop never ends)
     record_last: int = 300  # the last episodes whose observations are kept for the ANN's data
     init_q: float = 0.0  # initial Q value of every (s, m)
