@@ -35,7 +35,7 @@ STUDIES = (
     ("tuned", "both tuned configs on the test worlds beside the defaults"),
     ("tune_faithful", "Optuna over the faithful arm's open values (its column of docs/arms.md), validation success"),
 )
-# the study pages that are not sweeps (a module of their own: `python -m qann_pipeline.<module>`)
+# the study pages that are not sweeps (a module of their own: `python -m qann_pipeline.evaluation.<module>`)
 PAGES = (
     ("readings", "eq. (6)-(7)'s readings (output rule x per-sample or batch steps x input scaling) by copy accuracy "
                  "(`python -m qann_pipeline.evaluation.readings`)"),
