@@ -76,8 +76,8 @@ def test_the_ann_only_rule_moves_both_layers_whatever_the_q_ann_retraining_does(
     low, high = obs_bounds(env.sonar, worlds)
     start = random_qann(8, low, high, 5.0, 3, start=r_cfg.ann_only_start)
     model, res = ann_only(worlds, env, RewardConfig(), r_cfg, 8, low, high, 5.0, 800, seed=3, validation=validation)
-    assert res["updates"] > 0 and res["steps"] >= 800
-    assert res["kept_episode"] > 0  # the kept weights are trained ones (ties go to the later evaluation)
+    assert res.updates > 0 and res.steps >= 800
+    assert res.kept_episode > 0  # the kept weights are trained ones (ties go to the later evaluation)
     w0, w1 = start.hidden.weight.detach().numpy(), model.hidden.weight.detach().numpy()
     assert not np.allclose(w0, w1), "the hidden layer did not move"
     assert not np.allclose(start.prototypes.detach().numpy(), model.prototypes.detach().numpy())
@@ -244,4 +244,4 @@ def test_a_diverging_signed_rule_never_keeps_non_finite_weights(debug_pipeline):
     r_cfg = replace(section(cfg, "retrain", RetrainConfig), lr=1.0, signal="R", epsilon=0.0, episodes=4, eval_every=2)
     res = retrain(model, worlds, env, reward, r_cfg, validation=worlds, seed=0)
     assert all(bool(v.isfinite().all()) for v in model.state_dict().values())
-    assert res["non_finite_evaluations"] >= 1 and not math.isnan(res["after"]["success_rate"])  # it did diverge
+    assert res.non_finite_evaluations >= 1 and not math.isnan(res.after["success_rate"])  # it did diverge

@@ -171,6 +171,50 @@ def test_keep_best_takes_the_later_best_evaluation_and_keep_last_the_last():
     assert not np.array_equal(best.q, last.q)
 
 
+def test_best_keeper_ties_rules_and_lazy_snapshots():
+    """BestKeeper, the one selection rule: ``later`` keeps an equal score's newer snapshot,
+    ``earlier`` the first; ``last`` keeps every offer; a snapshot is taken only when kept; the
+    starting point stays when nothing beats it."""
+    from qann_pipeline.core.selection import BestKeeper
+
+    taken = []
+
+    def snap(tag):
+        return lambda: taken.append(tag) or tag
+
+    later, earlier, last = BestKeeper("later"), BestKeeper("earlier"), BestKeeper(rule="last")
+    for step, score in enumerate([0.2, 0.5, 0.5, 0.1]):
+        for k in (later, earlier, last):
+            k.offer(step, score, snap((id(k), step)))
+    assert (later.step, later.score) == (2, 0.5)
+    assert (earlier.step, earlier.score) == (1, 0.5)
+    assert (last.step, last.score) == (3, 0.1)
+    assert taken.count((id(earlier), 2)) == 0 and taken.count((id(later), 2)) == 1  # lazy: only kept ones copied
+    start = BestKeeper("later", score=0.6, step=0, value="untrained")
+    assert not start.offer(5, 0.5, snap("x")) and start.value == "untrained" and start.step == 0
+    with pytest.raises(ValueError, match="ties"):
+        BestKeeper("sometimes")
+
+
+def test_numpy_prediction_mirror_agrees_with_the_torch_model():
+    """The paper trainer's accuracies use the numpy forward pass (ann._np_predict); it must pick
+    the actions QANN.predict picks, on inputs across and beyond the input box."""
+    from qann_pipeline.learners.ann import _np_predict
+
+    torch.manual_seed(1)
+    model = QANN(8, LOW, HIGH)
+    with torch.no_grad():
+        model.prototypes.copy_(torch.rand(5, 8))
+        model.hidden.weight.mul_(6.0)  # spread the activations: every action wins somewhere
+    obs = np.random.default_rng(0).uniform(np.asarray(LOW) - 1, np.asarray(HIGH) + 1, (2000, 10)).astype(np.float32)
+    with torch.no_grad():
+        s = model.scale(torch.as_tensor(obs)).numpy()
+    W, b, P = (t.detach().numpy() for t in (model.hidden.weight, model.hidden.bias, model.prototypes))
+    ours, theirs = _np_predict(W, b, P, s), model.predict(obs)
+    assert len(set(theirs.tolist())) >= 3
+    assert np.array_equal(ours, theirs)
+
+
 # -- retraining's hidden step (retrain.hidden = reward_gradient) ----------------------------------
 
 

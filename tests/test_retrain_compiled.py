@@ -43,7 +43,7 @@ def test_compiled_retraining_is_the_env_loop(worlds, signal, hidden, epsilon, bu
                               compiled=compiled, **kw)
         runs.append((res, copy.deepcopy(model.state_dict())))
     (a, sa), (b, sb) = runs
-    assert a["curve"] == b["curve"] and a["evals"] == b["evals"]
-    assert (a["updates"], a["kept_episode"], a["steps"]) == (b["updates"], b["kept_episode"], b["steps"])
+    assert a.curve == b.curve and a.evals == b.evals
+    assert (a.updates, a.kept_episode, a.steps) == (b.updates, b.kept_episode, b.steps)
     assert all(torch.equal(sa[k], sb[k]) for k in sa)
-    assert a["updates"] > 100
+    assert a.updates > 100

@@ -81,6 +81,7 @@ from ..core.errors import MissingInputError, QannError
 from ..core.io import atomic_torch_save
 from ..core.reproducible import deterministic_torch
 from ..core.safezip import UNPICKLE_ERRORS, ZIP_ERRORS, ZipLimits, open_model_zip, reason, short
+from ..core.selection import BestKeeper
 from ..envs.observation import N_OBS, transform
 
 N_INPUTS = N_OBS
@@ -263,7 +264,7 @@ def paper_step(W: np.ndarray, b: np.ndarray, P: np.ndarray, s: np.ndarray, y: np
     rule = cfg.output_rule
     if rule not in OUTPUT_RULES:
         raise _unknown_rule(rule)
-    h = 1.0 / (1.0 + np.exp(-(s @ W.T + b)))
+    h = _np_hidden(W, b, s)
     diff = h[:, None, :] - P[None, :, :]  # (batch, 5, n)
     dist = (diff * diff).sum(axis=2)
     scores = np.exp(-cfg.score_scale * dist)
@@ -295,9 +296,16 @@ def paper_step(W: np.ndarray, b: np.ndarray, P: np.ndarray, s: np.ndarray, y: np
     return loss
 
 
+def _np_hidden(W: np.ndarray, b: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """The sigmoid hidden layer on scaled inputs ``s``, in numpy (as :meth:`QANN.hidden_activations`
+    after the input map): the paper trainer's and its accuracy's forward pass."""
+    return 1.0 / (1.0 + np.exp(-(s @ W.T + b)))
+
+
 def _np_predict(W: np.ndarray, b: np.ndarray, P: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """The competitive output's winner on scaled inputs ``s`` (as :meth:`QANN.predict`)."""
-    h = 1.0 / (1.0 + np.exp(-(s @ W.T + b)))
+    """The competitive output's winner on scaled inputs ``s``: :meth:`QANN.predict` in numpy, for
+    the paper trainer's per-epoch accuracies (a test checks that both pick the same actions)."""
+    h = _np_hidden(W, b, s)
     return ((h[:, None, :] - P[None, :, :]) ** 2).sum(axis=2).argmin(axis=1)
 
 
@@ -350,7 +358,153 @@ def soft_targets(q: np.ndarray) -> np.ndarray:
     return np.column_stack([t, np.zeros(len(q))]).astype(np.float32)
 
 
-def train_ann(x: np.ndarray, y: np.ndarray, state_ids: np.ndarray, cfg: ANNConfig, input_low, input_high,  # noqa: C901  (to split: docs/design.md, Known debt)
+@dataclass(frozen=True)
+class _Samples:
+    """The training rows (inputs, labels, weights, soft targets or None) and the validation rows
+    that early stopping reads."""
+
+    xt: np.ndarray
+    yt: np.ndarray
+    wt: np.ndarray
+    tt: np.ndarray | None
+    xv: np.ndarray
+    yv: np.ndarray
+
+
+def _balanced(w: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """``class_weights: balanced``: each action's rows reweighted to n / (n_actions present x its weight)."""
+    counts = np.bincount(y, weights=w, minlength=N_OUTPUTS)
+    present = counts > 0
+    return w * (counts[present].sum() / (present.sum() * np.where(present, counts, 1.0)))[y].astype(np.float32)
+
+
+def _samples(x, y, state_ids, cfg: ANNConfig, validation, seed: int, weights, targets) -> _Samples:
+    """The training and validation rows: ``validation`` = (x, y) when given, else the held-out
+    ``cfg.val_share`` of the states (:func:`split_by_state`)."""
+    x = np.array(x, dtype=np.float32)  # copies: torch needs writable arrays (parquet's are read-only)
+    y = np.array(y, dtype=np.int64)
+    w = np.ones(len(y), np.float32) if weights is None else np.array(weights, dtype=np.float32)
+    if cfg.class_weights == "balanced" and len(y):
+        w = _balanced(w, y)
+    t = None if targets is None else np.array(targets, dtype=np.float32)
+    if len(w) != len(y) or (t is not None and t.shape != (len(y), N_OUTPUTS)):
+        raise ValueError("weights and targets need one row per sample")
+    if validation is not None:
+        keep = np.ones(len(y), bool)
+        xv, yv = np.array(validation[0], dtype=np.float32), np.array(validation[1], dtype=np.int64)
+    else:
+        val = split_by_state(state_ids, cfg.val_share, seed) if cfg.val_share > 0 else np.zeros(len(y), bool)
+        keep = ~val
+        xv, yv = x[val], y[val]
+    if not keep.any():
+        raise ValueError("no training samples left after the validation split")
+    return _Samples(x[keep], y[keep], w[keep], None if t is None else t[keep], xv, yv)
+
+
+class _PaperTrainer:
+    """eq. (6)-(7) in numpy (:func:`paper_step`; torch's per-op overhead on batches of 32 was ~1 ms
+    a step): on mini-batches of the epoch's permutation, or after every sample in it (``steps:
+    sample``, compiled: learners/ann_rules.py; the weights enter relative to their mean)."""
+
+    def __init__(self, model: QANN, cfg: ANNConfig, d: _Samples, tt_t: torch.Tensor):
+        self.model, self.cfg, self.d = model, cfg, d
+        with torch.no_grad():
+            self.st, self.sv = model.scale(torch.as_tensor(d.xt)).numpy(), model.scale(torch.as_tensor(d.xv)).numpy()
+        self.W = model.hidden.weight.detach().numpy().copy()
+        self.b = model.hidden.bias.detach().numpy().copy()
+        self.P = model.prototypes.detach().numpy().copy()
+        self.tt = tt_t.numpy()
+        if cfg.steps == "sample":
+            from .ann_rules import RULE_CODES
+
+            if cfg.output_rule not in RULE_CODES:
+                raise _unknown_rule(cfg.output_rule)
+            self.st, self.yt_c = np.ascontiguousarray(self.st), np.ascontiguousarray(d.yt)
+            self.wt_c, self.tt_c = np.ascontiguousarray(d.wt), np.ascontiguousarray(self.tt)
+            self.sample_args = (RULE_CODES[cfg.output_rule], float(cfg.lr_hidden), float(cfg.lr_kohonen),
+                                float(cfg.score_scale), float(d.wt.mean()))
+
+    def epoch(self, perm: torch.Tensor) -> float:
+        """One epoch in ``perm``'s order; its summed loss."""
+        cfg, d, W, b, P = self.cfg, self.d, self.W, self.b, self.P
+        perm_np = perm.numpy()
+        if cfg.steps == "sample":
+            from .ann_rules import paper_epoch
+
+            return paper_epoch(W, b, P, self.st, self.yt_c, self.wt_c, self.tt_c, perm_np, *self.sample_args)
+        total_loss = 0.0
+        for lo in range(0, len(d.yt), cfg.batch_size):
+            idx = perm_np[lo: lo + cfg.batch_size]
+            loss = paper_step(W, b, P, self.st[idx], d.yt[idx], d.wt[idx], self.tt[idx], cfg)
+            total_loss += loss * len(idx)
+        return total_loss
+
+    def accuracies(self) -> tuple[float, float]:
+        """(training, validation) accuracy now; the validation one is the training one without validation rows."""
+        d = self.d
+        tr_acc = float(np.mean(_np_predict(self.W, self.b, self.P, self.st) == d.yt))
+        va_acc = float(np.mean(_np_predict(self.W, self.b, self.P, self.sv) == d.yv)) if len(d.yv) else tr_acc
+        return tr_acc, va_acc
+
+    def snapshot(self):
+        return self.W.copy(), self.b.copy(), self.P.copy()
+
+    def restore(self, state) -> None:
+        """The model takes the kept (W, b, P)."""
+        model = self.model
+        with torch.no_grad():
+            for param, value in zip((model.hidden.weight, model.hidden.bias, model.prototypes), state):
+                param.copy_(torch.as_tensor(value))
+        model.load_state_dict({k: v.clone() for k, v in model.state_dict().items()})
+
+
+class _ModernTrainer:
+    """The ``modern`` ablation: cross-entropy on the competitive layer's -d_m (soft targets
+    normalised), Adam at ``lr_hidden``, on mini-batches."""
+
+    def __init__(self, model: QANN, cfg: ANNConfig, d: _Samples, tt_t: torch.Tensor):
+        self.model, self.cfg, self.d = model, cfg, d
+        self.xt_t, self.wt_t, self.tt_t = torch.as_tensor(d.xt), torch.as_tensor(d.wt), tt_t
+        self.opt = torch.optim.Adam(model.parameters(), lr=cfg.lr_hidden)
+
+    def epoch(self, perm: torch.Tensor) -> float:
+        """One epoch in ``perm``'s order; its summed loss."""
+        model, total_loss = self.model, 0.0
+        for lo in range(0, len(self.d.yt), self.cfg.batch_size):
+            idx = perm[lo: lo + self.cfg.batch_size]
+            xb, wb, tb = self.xt_t[idx], self.wt_t[idx], self.tt_t[idx]
+            h = model.hidden_activations(xb)
+            logp = torch.log_softmax(-model.distances(h), dim=1)
+            soft = tb / tb.sum(dim=1, keepdim=True).clamp(min=1e-12)
+            loss = (wb * -(soft * logp).sum(dim=1)).sum() / wb.sum()
+            self.opt.zero_grad()
+            loss.backward()
+            self.opt.step()
+            total_loss += float(loss.detach()) * len(idx)
+        return total_loss
+
+    def accuracies(self) -> tuple[float, float]:
+        """(training, validation) accuracy now; the validation one is the training one without validation rows."""
+        d = self.d
+        tr_acc = accuracy(self.model, d.xt, d.yt)
+        return tr_acc, accuracy(self.model, d.xv, d.yv) if len(d.yv) else tr_acc
+
+    def snapshot(self):
+        return {k: v.clone() for k, v in self.model.state_dict().items()}
+
+    def restore(self, state) -> None:
+        self.model.load_state_dict(state)
+
+
+def _recall(model: QANN, d: _Samples, action_names) -> dict[str, float | None]:
+    """Each action's recall on the validation rows (None for an action with no such row)."""
+    pred_v = model.predict(d.xv) if len(d.yv) else np.array([], dtype=np.int64)
+    names = list(action_names) if action_names is not None else [str(m) for m in range(N_OUTPUTS)]
+    yv = d.yv
+    return {names[m]: (float(np.mean(pred_v[yv == m] == m)) if np.any(yv == m) else None) for m in range(N_OUTPUTS)}
+
+
+def train_ann(x: np.ndarray, y: np.ndarray, state_ids: np.ndarray, cfg: ANNConfig, input_low, input_high,
               action_names=None, progress: bool = False, validation=None, seed: int = 0, weights=None,
               targets=None, init_model: QANN | None = None, epochs: int | None = None) -> TrainResult:
     """Supervised training of the Q-ANN (eq. 6-7, or the `modern` ablation), early-stopped on
@@ -363,33 +517,12 @@ def train_ann(x: np.ndarray, y: np.ndarray, state_ids: np.ndarray, cfg: ANNConfi
     epoch's permutation (``batch``) or after every sample in it (``sample``: the weights enter
     relative to their mean over the training rows). Deterministic for ``seed``."""
     deterministic_torch()
-    x = np.array(x, dtype=np.float32)  # copies: torch needs writable arrays (parquet's are read-only)
-    y = np.array(y, dtype=np.int64)
-    w = np.ones(len(y), np.float32) if weights is None else np.array(weights, dtype=np.float32)
-    if cfg.class_weights == "balanced" and len(y):
-        counts = np.bincount(y, weights=w, minlength=N_OUTPUTS)
-        present = counts > 0
-        w = w * (counts[present].sum() / (present.sum() * np.where(present, counts, 1.0)))[y].astype(np.float32)
-    t = None if targets is None else np.array(targets, dtype=np.float32)
-    if len(w) != len(y) or (t is not None and t.shape != (len(y), N_OUTPUTS)):
-        raise ValueError("weights and targets need one row per sample")
-    if validation is not None:
-        keep = np.ones(len(y), bool)
-        xv, yv = np.array(validation[0], dtype=np.float32), np.array(validation[1], dtype=np.int64)
-    else:
-        val = split_by_state(state_ids, cfg.val_share, seed) if cfg.val_share > 0 else np.zeros(len(y), bool)
-        keep = ~val
-        xv, yv = x[val], y[val]
-    xt, yt, wt = x[keep], y[keep], w[keep]
-    tt = None if t is None else t[keep]
-    if len(yt) == 0:
-        raise ValueError("no training samples left after the validation split")
-    model = init_model if init_model is not None else _init_model(cfg, xt, yt, input_low, input_high, seed)
-    xt_t, yt_t, wt_t = torch.as_tensor(xt), torch.as_tensor(yt), torch.as_tensor(wt)
-    tt_t = torch.as_tensor(tt) if tt is not None else nn.functional.one_hot(yt_t, N_OUTPUTS).float()
+    d = _samples(x, y, state_ids, cfg, validation, seed, weights, targets)
+    model = init_model if init_model is not None else _init_model(cfg, d.xt, d.yt, input_low, input_high, seed)
+    tt_t = torch.as_tensor(d.tt) if d.tt is not None else nn.functional.one_hot(torch.as_tensor(d.yt), N_OUTPUTS).float()
     gen = torch.Generator().manual_seed(seed)
-    opt = None if cfg.trainer == "paper" else torch.optim.Adam(model.parameters(), lr=cfg.lr_hidden)
-    best = (-1.0, 0, None)
+    trainer = (_PaperTrainer if cfg.trainer == "paper" else _ModernTrainer)(model, cfg, d, tt_t)
+    best = BestKeeper(ties="earlier", score=-1.0, step=0)  # the first of equal validation accuracies
     curve = []
     epochs = range(cfg.epochs if epochs is None else epochs)
     bar = None
@@ -398,72 +531,19 @@ def train_ann(x: np.ndarray, y: np.ndarray, state_ids: np.ndarray, cfg: ANNConfi
 
         bar = tqdm(epochs, desc=f"train_ann [{cfg.trainer}, n={model.n_hidden}]", unit="epoch", mininterval=1.0)
         epochs = bar
-    paper = cfg.trainer == "paper"
-    if paper:  # eq. (6)-(7) in numpy (:func:`paper_step`): torch's per-op overhead on batches of 32 was ~1 ms a step
-        with torch.no_grad():
-            st, sv = model.scale(xt_t).numpy(), model.scale(torch.as_tensor(xv)).numpy()
-        W = model.hidden.weight.detach().numpy().copy()
-        b = model.hidden.bias.detach().numpy().copy()
-        P = model.prototypes.detach().numpy().copy()
-        tt_np = tt_t.numpy()
-        if cfg.steps == "sample":  # eq. (6)-(7) after every sample, compiled (learners/ann_rules.py)
-            from .ann_rules import RULE_CODES, paper_epoch
-
-            if cfg.output_rule not in RULE_CODES:
-                raise _unknown_rule(cfg.output_rule)
-            st, yt_c = np.ascontiguousarray(st), np.ascontiguousarray(yt)
-            wt_c, tt_c = np.ascontiguousarray(wt), np.ascontiguousarray(tt_np)
-            sample_args = (RULE_CODES[cfg.output_rule], float(cfg.lr_hidden), float(cfg.lr_kohonen),
-                           float(cfg.score_scale), float(wt.mean()))
     for epoch in epochs:
-        perm = torch.randperm(len(yt), generator=gen)
-        total_loss = 0.0
-        if paper:
-            perm_np = perm.numpy()
-            if cfg.steps == "sample":
-                total_loss = paper_epoch(W, b, P, st, yt_c, wt_c, tt_c, perm_np, *sample_args)
-            else:
-                for lo in range(0, len(yt), cfg.batch_size):
-                    idx = perm_np[lo: lo + cfg.batch_size]
-                    loss = paper_step(W, b, P, st[idx], yt[idx], wt[idx], tt_np[idx], cfg)
-                    total_loss += loss * len(idx)
-            tr_acc = float(np.mean(_np_predict(W, b, P, st) == yt))
-            va_acc = float(np.mean(_np_predict(W, b, P, sv) == yv)) if len(yv) else tr_acc
-            state = (W.copy(), b.copy(), P.copy())
-        else:
-            for lo in range(0, len(yt), cfg.batch_size):
-                idx = perm[lo: lo + cfg.batch_size]
-                xb, wb, tb = xt_t[idx], wt_t[idx], tt_t[idx]
-                h = model.hidden_activations(xb)
-                logp = torch.log_softmax(-model.distances(h), dim=1)
-                soft = tb / tb.sum(dim=1, keepdim=True).clamp(min=1e-12)
-                loss = (wb * -(soft * logp).sum(dim=1)).sum() / wb.sum()
-                opt.zero_grad()
-                loss.backward()
-                opt.step()
-                total_loss += float(loss.detach()) * len(idx)
-            tr_acc = accuracy(model, xt, yt)
-            va_acc = accuracy(model, xv, yv) if len(yv) else tr_acc
-            state = None
-        curve.append({"epoch": epoch + 1, "loss": total_loss / len(yt), "train_accuracy": tr_acc,
-                      "val_accuracy": va_acc if len(yv) else None})
+        total_loss = trainer.epoch(torch.randperm(len(d.yt), generator=gen))
+        tr_acc, va_acc = trainer.accuracies()
+        curve.append({"epoch": epoch + 1, "loss": total_loss / len(d.yt), "train_accuracy": tr_acc,
+                      "val_accuracy": va_acc if len(d.yv) else None})
         if bar is not None:
             bar.set_postfix(train=f"{tr_acc:.3f}", val=f"{va_acc:.3f}", refresh=False)
-        if va_acc > best[0]:
-            best = (va_acc, epoch + 1, state if paper else {k: v.clone() for k, v in model.state_dict().items()})
-        elif epoch + 1 - best[1] >= cfg.patience:
+        if not best.offer(epoch + 1, va_acc, trainer.snapshot) and epoch + 1 - best.step >= cfg.patience:
             break
-    if paper:
-        with torch.no_grad():
-            for param, value in zip((model.hidden.weight, model.hidden.bias, model.prototypes), best[2]):
-                param.copy_(torch.as_tensor(value))
-        best = (best[0], best[1], {k: v.clone() for k, v in model.state_dict().items()})
-    model.load_state_dict(best[2])
-    pred_v = model.predict(xv) if len(yv) else np.array([], dtype=np.int64)
-    names = list(action_names) if action_names is not None else [str(m) for m in range(N_OUTPUTS)]
-    recall = {names[m]: (float(np.mean(pred_v[yv == m] == m)) if np.any(yv == m) else None) for m in range(N_OUTPUTS)}
-    return TrainResult(model, curve, best[1], accuracy(model, xt, yt), accuracy(model, xv, yv) if len(yv) else None,
-                       recall, int(len(yt)), int(len(yv)))
+    trainer.restore(best.value)
+    return TrainResult(model, curve, best.step, accuracy(model, d.xt, d.yt),
+                       accuracy(model, d.xv, d.yv) if len(d.yv) else None, _recall(model, d, action_names),
+                       int(len(d.yt)), int(len(d.yv)))
 
 
 # -- the model file ------------------------------------------------------------------------------

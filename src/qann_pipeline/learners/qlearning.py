@@ -26,6 +26,7 @@ import numpy as np
 
 from ..core.config import require, to_dict
 from ..core.progress import progress_bar
+from ..core.selection import BestKeeper
 from ..envs.config import N_MOTION_ACTIONS, STOP, EnvConfig
 from ..envs.observation import max_goal_distance
 from ..envs.reward import RewardConfig
@@ -197,24 +198,6 @@ class GreedyEvaluator:
                 "timeout_rate": sum(r.timeout for r in res) / n}
 
 
-class TableKeeper:
-    """Keeps a copy of the table: after the best greedy evaluation so far (``best``; ties go to
-    the later, more trained table) or after the last one (``last``). The paper stops Q-learning
-    once the robot finds good collision-free paths (section VI)."""
-
-    def __init__(self, rule: str):
-        self.rule = rule
-        self.success = -1.0
-        self.episode: int | None = None
-        self.q: list[list[float]] | None = None
-        self.visits: list[list[int]] | None = None
-
-    def offer(self, episode: int, success: float, q, visits) -> None:
-        if self.rule == "last" or success >= self.success:
-            self.success, self.episode = success, episode
-            self.q, self.visits = np.array(q, dtype=np.float64), np.array(visits, dtype=np.int64)
-
-
 class ConvergenceMonitor:
     """The stopping test of :class:`ConvergenceConfig`: fed each episode's max |dQ| (rule
     ``max_dq``) and, at each greedy evaluation, its success rate and the table (rule ``policy``)."""
@@ -272,14 +255,29 @@ class EpisodeRecorder:
         return obs, meta, labels
 
 
+@dataclass
+class EpisodeResult:
+    """One training episode: its return, max |dQ|, steps and outcome; the observations acted on
+    plus the final one of a success, their live greedy labels (stop for that final one); and the
+    greedy flips (updates that changed the greedy action of a state already updated
+    ``flip_visits`` times)."""
+
+    ret: float
+    max_dq: float
+    steps: int
+    success: bool
+    collision: bool
+    obs: list
+    labels: list
+    flips: int
+
+
 def learning_episode(env, task: int, q: list, visits: list, state_id, rnd: random.Random, eps: float,
                      alpha: AlphaConfig, gamma: float, record: bool, obs_sum: np.ndarray | None = None,
                      obs_count: list | None = None, flip_visits: int = 1):
-    """One epsilon-greedy training episode with eq. (2) after every step. Returns (return,
-    max |dQ|, steps, the last info, the observations acted on plus the final one of a success,
-    their live greedy labels (stop for that final one), and the greedy flips: updates that
-    changed the greedy action of a state already updated ``flip_visits`` times). ``obs_sum`` and
-    ``obs_count`` accumulate every observation acted on per state."""
+    """One epsilon-greedy training episode with eq. (2) after every step (its
+    :class:`EpisodeResult`). ``obs_sum`` and ``obs_count`` accumulate every observation acted on
+    per state."""
     obs, _ = env.reset(options={"task": task})
     s = state_id(obs.tolist())
     ret, max_dq, steps, flips = 0.0, 0.0, 0, 0
@@ -316,7 +314,8 @@ def learning_episode(env, task: int, q: list, visits: list, state_id, rnd: rando
     if record and info.get("is_success"):
         ep_obs.append(obs)  # the final observation, where the stop rule holds
         ep_labels.append(STOP)
-    return ret, max_dq, steps, info, ep_obs, ep_labels, flips
+    return EpisodeResult(ret, max_dq, steps, bool(info["is_success"]), bool(info["collision"]), ep_obs, ep_labels,
+                         flips)
 
 
 @dataclass
@@ -343,7 +342,125 @@ class QLearningRun:
         return self.table.visits
 
 
-def train(worlds: list, env_cfg: EnvConfig, reward_cfg: RewardConfig, q_cfg: QLearningConfig,  # noqa: C901  (to split: docs/design.md, Known debt)
+class _Training:
+    """The state of one Q-learning run and its steps: the episodes (compiled or on the env), each
+    episode's bookkeeping, and the greedy evaluations that choose the kept table."""
+
+    def __init__(self, worlds: list, env_cfg: EnvConfig, reward_cfg: RewardConfig, q_cfg: QLearningConfig,
+                 quant_cfg: QuantizationConfig, validation: list | None, seed: int, compiled: bool | None):
+        if not worlds or any(not w.tasks for w in worlds):
+            raise ValueError("Q-learning needs training worlds with at least one task each")
+        self.worlds, self.reward_cfg, self.q_cfg, self.quant_cfg, self.seed = worlds, reward_cfg, q_cfg, quant_cfg, seed
+        self.train_env_cfg = replace(env_cfg, max_steps=q_cfg.max_steps)
+        self.eval_env_cfg = replace(env_cfg, max_steps=q_cfg.eval_max_steps)
+        self.rnd = random.Random(seed)
+        self.quantizer = Quantizer(quant_cfg, (env_cfg.sonar.min_range, env_cfg.sonar.max_range),
+                                   max_goal_distance(worlds))
+        self.q = np.full((self.quantizer.n_states, N_MOTION_ACTIONS), float(q_cfg.init_q))
+        self.visits = np.zeros((self.quantizer.n_states, N_MOTION_ACTIONS), dtype=np.int64)
+        self.episodes = schedule(q_cfg, [len(w.tasks) for w in worlds])
+        s_cfg = self.train_env_cfg.sonar
+        can_compile = s_cfg.model == "cone" and s_cfg.noise_std == 0 and s_cfg.dropout == 0
+        if compiled and not can_compile:
+            raise ValueError("the compiled Q-learning loop needs env.sonar.model: cone and no sonar noise or dropout")
+        self.compiled = can_compile if compiled is None else compiled
+        self.evaluate = GreedyEvaluator(validation or worlds, self.eval_env_cfg, reward_cfg, self.quantizer, seed)
+        self.keeper = BestKeeper(ties="later", rule=q_cfg.keep)
+        self.convergence = ConvergenceMonitor(q_cfg.convergence)
+        self.recorder = EpisodeRecorder(q_cfg.record_last)
+        self.obs_sum = np.zeros((self.quantizer.n_states, 10), dtype=np.float64)
+        self.obs_count = np.zeros(self.quantizer.n_states, dtype=np.int64)
+        self.eps_all = [q_cfg.epsilon.at(e, len(self.episodes)) for e in range(len(self.episodes))]
+        self.curve: list[dict] = []
+        self.greedy_curve: list[dict] = []
+        self.converged_at: int | None = None
+        self.total_steps = 0
+
+    def evaluate_and_keep(self, episode: int) -> bool:
+        """A greedy evaluation after ``episode`` episodes: offered to the keeper and to the
+        convergence test (True when its ``policy`` rule is met)."""
+        q, visits = self.q, self.visits
+        self.greedy_curve.append({"episode": episode, **self.evaluate(q, visits)})
+        rate = self.greedy_curve[-1]["success_rate"]
+        self.keeper.offer(episode, rate, lambda: (np.array(q, dtype=np.float64), np.array(visits, dtype=np.int64)))
+        met = self.convergence.add_eval(rate, q, visits)
+        self.greedy_curve[-1]["greedy_changed_share"] = self.convergence.changed[-1]
+        return met
+
+    def results(self):
+        """Every episode's :class:`EpisodeResult`, in the schedule's order."""
+        return self._compiled_results() if self.compiled else self._env_results()
+
+    def _env_results(self):
+        """The episodes on the gymnasium env, one step at a time (:func:`learning_episode`)."""
+        from ..envs import PioneerNavEnv
+
+        envs = [PioneerNavEnv(world=w, config=self.train_env_cfg, reward=self.reward_cfg) for w in self.worlds]
+        for env, child in zip(envs, np.random.SeedSequence([self.seed, 7]).spawn(len(envs))):
+            env.reset(seed=int(child.generate_state(1)[0]))
+        q_cfg = self.q_cfg
+        for episode, (w, task) in enumerate(self.episodes):
+            yield learning_episode(envs[w], task, self.q, self.visits, self.quantizer.state_id, self.rnd,
+                                   self.eps_all[episode], q_cfg.alpha, q_cfg.gamma, self.recorder.active, self.obs_sum,
+                                   self.obs_count, q_cfg.convergence.min_visits)
+
+    def _compiled_results(self):
+        """The episodes in compiled code (:mod:`.learners.qlearning_loop`), one chunk per
+        evaluation interval."""
+        from .qlearning_loop import CompiledLearner
+
+        q_cfg, episodes = self.q_cfg, self.episodes
+        learner = CompiledLearner(self.worlds, self.train_env_cfg, self.reward_cfg, self.quantizer, q_cfg, self.rnd)
+        sched = np.array(episodes, dtype=np.int64).reshape(-1, 2)
+        eps_arr = np.array(self.eps_all, dtype=np.float64)
+        e, trailing = 0, 0
+        while e < len(episodes):
+            end = min(len(episodes), (e // q_cfg.eval_every + 1) * q_cfg.eval_every)
+            out, recs, trailing = learner.run(e, end, sched, eps_arr, self.q, self.visits, self.obs_sum,
+                                              self.obs_count, trailing, self.recorder.active)
+            for k in range(len(out[0])):
+                yield EpisodeResult(float(out[0][k]), float(out[1][k]), int(out[2][k]), bool(out[3][k] == 1),
+                                    bool(out[3][k] == 2), recs[k][0].copy(), recs[k][1].copy(), int(out[4][k]))
+            e += len(out[0])
+
+    def record(self, episode: int, res: EpisodeResult, bar) -> bool:
+        """The episode's row of the curve, its recorded observations, the progress bar and the
+        evaluation due after it; True when the run has converged."""
+        w, task = self.episodes[episode]
+        eps = self.eps_all[episode]
+        self.recorder.add(res.obs, res.labels, w, task, res.success)
+        self.total_steps += res.steps
+        curve = self.curve
+        curve.append({"episode": episode, "world": w, "task": task, "return": res.ret, "steps": res.steps,
+                      "success": int(res.success), "collision": int(res.collision),
+                      "max_dq": res.max_dq, "greedy_flips": res.flips, "epsilon": eps})
+        if bar is not None:
+            bar.update(1)
+            if episode % 50 == 0:
+                last = curve[-200:]
+                bar.set_postfix(success=f"{sum(c['success'] for c in last) / len(last):.2f}", eps=f"{eps:.2f}",
+                                refresh=False)
+        met = self.convergence.add(res.max_dq)
+        if (episode + 1) % self.q_cfg.eval_every == 0:
+            met = self.evaluate_and_keep(episode + 1) or met
+        return met
+
+    def finish(self, wall_start: float) -> QLearningRun:
+        """The last evaluation (when the last episode had none), the kept table with the
+        recorded data, and its rates on the training tasks."""
+        if not self.greedy_curve or self.greedy_curve[-1]["episode"] != len(self.curve):
+            self.evaluate_and_keep(len(self.curve))
+        kept_q, kept_visits = self.keeper.value
+        recent_obs, recent_meta, recent_labels = self.recorder.arrays()
+        table = QTable(np.array(kept_q, dtype=np.float64), np.array(kept_visits, dtype=np.int64), self.quant_cfg,
+                       recent_obs, recent_meta, recent_labels, self.obs_sum, np.array(self.obs_count, dtype=np.int64))
+        on_training = GreedyEvaluator(self.worlds, self.eval_env_cfg, self.reward_cfg, self.quantizer,
+                                      self.seed + 1)(kept_q, kept_visits)
+        return QLearningRun(table, self.curve, self.greedy_curve, len(self.curve), self.converged_at, self.total_steps,
+                            self.keeper.step, time.perf_counter() - wall_start, self.evaluate.seconds, on_training)
+
+
+def train(worlds: list, env_cfg: EnvConfig, reward_cfg: RewardConfig, q_cfg: QLearningConfig,
           quant_cfg: QuantizationConfig, progress: bool = False, validation: list | None = None,
           seed: int = 0, compiled: bool | None = None) -> QLearningRun:
     """Q-learning on the training worlds' tasks; deterministic for ``seed`` (exploration and the
@@ -355,100 +472,18 @@ def train(worlds: list, env_cfg: EnvConfig, reward_cfg: RewardConfig, q_cfg: QLe
     where the env allows it, the exact sonar cone without sensor noise; else on the gymnasium
     env one step at a time (``compiled``: force one or the other; True where the env does not
     allow it is an error)."""
-    from ..envs import PioneerNavEnv
-
-    if not worlds or any(not w.tasks for w in worlds):
-        raise ValueError("Q-learning needs training worlds with at least one task each")
-    train_env_cfg = replace(env_cfg, max_steps=q_cfg.max_steps)
-    eval_env_cfg = replace(env_cfg, max_steps=q_cfg.eval_max_steps)
-    rnd = random.Random(seed)
-    quantizer = Quantizer(quant_cfg, (env_cfg.sonar.min_range, env_cfg.sonar.max_range), max_goal_distance(worlds))
-    q = np.full((quantizer.n_states, N_MOTION_ACTIONS), float(q_cfg.init_q))
-    visits = np.zeros((quantizer.n_states, N_MOTION_ACTIONS), dtype=np.int64)
-    episodes = schedule(q_cfg, [len(w.tasks) for w in worlds])
-    s_cfg = train_env_cfg.sonar
-    can_compile = s_cfg.model == "cone" and s_cfg.noise_std == 0 and s_cfg.dropout == 0
-    if compiled and not can_compile:
-        raise ValueError("the compiled Q-learning loop needs env.sonar.model: cone and no sonar noise or dropout")
-    compiled = can_compile if compiled is None else compiled
-    evaluate = GreedyEvaluator(validation or worlds, eval_env_cfg, reward_cfg, quantizer, seed)
-    keeper = TableKeeper(q_cfg.keep)
-    convergence = ConvergenceMonitor(q_cfg.convergence)
-    recorder = EpisodeRecorder(q_cfg.record_last)
-    obs_sum = np.zeros((quantizer.n_states, 10), dtype=np.float64)
-    obs_count = np.zeros(quantizer.n_states, dtype=np.int64)
-    eps_all = [q_cfg.epsilon.at(e, len(episodes)) for e in range(len(episodes))]
-    curve: list[dict] = []
-    greedy_curve: list[dict] = []
-    converged_at, total_steps = None, 0
-    bar = progress_bar(progress, total=len(episodes), desc=f"qlearn [{quant_cfg.name}]", unit="ep")
+    run = _Training(worlds, env_cfg, reward_cfg, q_cfg, quant_cfg, validation, seed, compiled)
+    bar = progress_bar(progress, total=len(run.episodes), desc=f"qlearn [{quant_cfg.name}]", unit="ep")
     start = time.perf_counter()
-
-    def evaluate_and_keep(episode: int) -> None:
-        greedy_curve.append({"episode": episode, **evaluate(q, visits)})
-        keeper.offer(episode, greedy_curve[-1]["success_rate"], q, visits)
-        met = convergence.add_eval(greedy_curve[-1]["success_rate"], q, visits)
-        greedy_curve[-1]["greedy_changed_share"] = convergence.changed[-1]
-        return met
-
-    def results():
-        """(return, max |dQ|, steps, success, collision, observations, labels, flips) per episode."""
-        if not compiled:
-            envs = [PioneerNavEnv(world=w, config=train_env_cfg, reward=reward_cfg) for w in worlds]
-            for env, child in zip(envs, np.random.SeedSequence([seed, 7]).spawn(len(envs))):
-                env.reset(seed=int(child.generate_state(1)[0]))
-            for episode, (w, task) in enumerate(episodes):
-                ret, max_dq, steps, info, ep_obs, ep_labels, flips = learning_episode(
-                    envs[w], task, q, visits, quantizer.state_id, rnd, eps_all[episode], q_cfg.alpha, q_cfg.gamma,
-                    recorder.active, obs_sum, obs_count, q_cfg.convergence.min_visits)
-                yield ret, max_dq, steps, bool(info["is_success"]), bool(info["collision"]), ep_obs, ep_labels, flips
-            return
-        from .qlearning_loop import CompiledLearner
-
-        learner = CompiledLearner(worlds, train_env_cfg, reward_cfg, quantizer, q_cfg, rnd)
-        sched = np.array(episodes, dtype=np.int64).reshape(-1, 2)
-        eps_arr = np.array(eps_all, dtype=np.float64)
-        e, trailing = 0, 0
-        while e < len(episodes):
-            end = min(len(episodes), (e // q_cfg.eval_every + 1) * q_cfg.eval_every)
-            out, recs, trailing = learner.run(e, end, sched, eps_arr, q, visits, obs_sum, obs_count, trailing,
-                                              recorder.active)
-            for k in range(len(out[0])):
-                yield (float(out[0][k]), float(out[1][k]), int(out[2][k]), bool(out[3][k] == 1), bool(out[3][k] == 2),
-                       recs[k][0].copy(), recs[k][1].copy(), int(out[4][k]))
-            e += len(out[0])
-
-    for episode, (ret, max_dq, steps, success, collision, ep_obs, ep_labels, flips) in enumerate(results()):
-        w, task = episodes[episode]
-        eps = eps_all[episode]
-        recorder.add(ep_obs, ep_labels, w, task, success)
-        total_steps += steps
-        curve.append({"episode": episode, "world": w, "task": task, "return": ret, "steps": steps,
-                      "success": int(success), "collision": int(collision),
-                      "max_dq": max_dq, "greedy_flips": flips, "epsilon": eps})
-        if bar is not None:
-            bar.update(1)
-            if episode % 50 == 0:
-                last = curve[-200:]
-                bar.set_postfix(success=f"{sum(c['success'] for c in last) / len(last):.2f}", eps=f"{eps:.2f}",
-                                refresh=False)
-        met = convergence.add(max_dq)
-        if (episode + 1) % q_cfg.eval_every == 0:
-            met = evaluate_and_keep(episode + 1) or met
-        if met and converged_at is None:
-            converged_at = episode + 1
+    for episode, res in enumerate(run.results()):
+        met = run.record(episode, res, bar)
+        if met and run.converged_at is None:
+            run.converged_at = episode + 1
             if q_cfg.convergence.stop:
                 break
     if bar is not None:
         bar.close()
-    if not greedy_curve or greedy_curve[-1]["episode"] != len(curve):
-        evaluate_and_keep(len(curve))
-    recent_obs, recent_meta, recent_labels = recorder.arrays()
-    table = QTable(np.array(keeper.q, dtype=np.float64), np.array(keeper.visits, dtype=np.int64), quant_cfg,
-                   recent_obs, recent_meta, recent_labels, obs_sum, np.array(obs_count, dtype=np.int64))
-    on_training = GreedyEvaluator(worlds, eval_env_cfg, reward_cfg, quantizer, seed + 1)(keeper.q, keeper.visits)
-    return QLearningRun(table, curve, greedy_curve, len(curve), converged_at, total_steps, keeper.episode,
-                        time.perf_counter() - start, evaluate.seconds, on_training)
+    return run.finish(start)
 
 
 def summary(run: QLearningRun) -> dict:

@@ -35,6 +35,7 @@ import numpy as np
 
 from ..core.config import require
 from ..core.progress import progress_bar
+from ..core.selection import BestKeeper
 from ..envs.config import N_MOTION_ACTIONS
 from ..envs.reward import potential
 from ..worlds import task_cycle
@@ -188,17 +189,72 @@ def _envs(worlds, env_cfg, reward_cfg, seed: int) -> list:
     return envs
 
 
-def reward_learning(model, worlds, env_cfg, reward_cfg, cfg: RetrainConfig, validation=None, episodes: int | None = None,  # noqa: C901  (to split: docs/design.md, Known debt)
+@dataclass
+class RetrainRun:
+    """What :func:`reward_learning` did: the validation figures before it and of the kept
+    weights, the kept evaluation's episode, the per-episode curve and the evaluations, the rule's
+    updates, episodes, env steps and wall time; ``non_finite_evaluations`` counts the evaluations
+    whose weights were no longer finite (never kept)."""
+
+    before: dict
+    after: dict
+    kept_episode: int
+    curve: list[dict]
+    evals: list[dict]
+    updates: int
+    episodes: int
+    steps: int
+    wall_time_s: float
+    non_finite_evaluations: int = 0
+
+
+class _Episodes:
+    """Where the retraining episodes run: in compiled code (:mod:`.learners.retrain_loop`, the
+    same arithmetic) where the env allows it, the exact sonar cone without sensor noise, else on
+    the gymnasium env (``compiled`` forces one)."""
+
+    def __init__(self, learner, worlds, ecfg, reward_cfg, cfg: RetrainConfig, critic, seed: int,
+                 compiled: bool | None):
+        s_cfg = ecfg.sonar
+        if compiled is None:
+            compiled = s_cfg.model == "cone" and s_cfg.noise_std == 0 and s_cfg.dropout == 0
+        elif compiled and not (s_cfg.model == "cone" and s_cfg.noise_std == 0 and s_cfg.dropout == 0):
+            raise ValueError("the compiled retraining loop needs env.sonar.model: cone and no sonar noise or dropout")
+        self.learner, self.fast, self.envs = learner, None, None
+        if not compiled:
+            self.envs = _envs(worlds, ecfg, reward_cfg, seed)
+        else:
+            from .retrain_loop import CompiledRetraining
+
+            self.fast = CompiledRetraining(learner, worlds, ecfg, reward_cfg, cfg, critic if cfg.signal == "td" else None)
+
+    def run(self, episode: int, cycle, episodes, eval_every: int, step_budget, n_evals) -> list[tuple]:
+        """The next episodes, up to the next evaluation (one on the env): (return, steps,
+        success, collision, path length, world, task) each."""
+        if self.fast is None:
+            w, t = cycle[episode % len(cycle)]
+            r = run_episode(self.envs[w], self.learner, t)
+            return [(r.reward, r.steps, r.success, r.collision, r.path_length, w, t)]
+        out, _ = self.fast.run(cycle, episodes, eval_every, step_budget, n_evals)
+        return [(float(ret), int(n), int(o) == 1, int(o) == 2, float(pl), int(wt[0]), int(wt[1]))
+                for ret, n, o, pl, wt in zip(*out)]
+
+
+def _state(model) -> dict:
+    """A copy of the model's weights."""
+    return {k: v.clone() for k, v in model.state_dict().items()}
+
+
+def reward_learning(model, worlds, env_cfg, reward_cfg, cfg: RetrainConfig, validation=None, episodes: int | None = None,
                     step_budget: int | None = None, n_evals: int = 10, seed: int = 0, progress: bool = False,
-                    desc: str = "retrain_ann", critic=None, compiled: bool | None = None) -> dict:
+                    desc: str = "retrain_ann", critic=None, compiled: bool | None = None) -> RetrainRun:
     """The reward-driven rule on ``model`` (in place), episodes cycling over the training tasks:
     ``episodes`` of them (an evaluation every ``cfg.eval_every``), or as many as fit in
     ``step_budget`` env steps (``n_evals`` evaluations evenly spaced in steps). Each evaluation
     runs the greedy network on the ``validation`` worlds' tasks (the training worlds' when None);
     the model ends with the weights of the best evaluation (ties: the later), the starting ones
-    included. ``critic``: the :class:`TableCritic` of ``signal: td``. The episodes run in compiled
-    code (:mod:`.learners.retrain_loop`, the same arithmetic) where the env allows it, the exact
-    sonar cone without sensor noise, else on the gymnasium env (``compiled`` forces one)."""
+    included. ``critic``: the :class:`TableCritic` of ``signal: td``. The episodes run where
+    :class:`_Episodes` says (``compiled`` forces compiled code or the env)."""
     ecfg = replace(env_cfg, max_steps=cfg.max_steps)
     evaluate_tasks = TaskEvaluator(validation or worlds, ecfg, reward_cfg, seed)
     cycle = task_cycle(worlds)
@@ -211,34 +267,16 @@ def reward_learning(model, worlds, env_cfg, reward_cfg, cfg: RetrainConfig, vali
         return {"episode": episode, "steps": steps, **evaluate_tasks(ANNController(model, env_cfg.goal_radius))}
 
     evals = [evaluate(0, 0)]
-    kept = (evals[0]["success_rate"], 0, {k: v.clone() for k, v in model.state_dict().items()})
+    kept = BestKeeper(ties="later", score=evals[0]["success_rate"], step=0, value=_state(model))
     curve: list[dict] = []
     bar = progress_bar(progress, total=episodes if episodes is not None else step_budget, desc=desc,
                        unit="ep" if episodes is not None else "step")
     steps, episode, next_eval, diverged = 0, 0, 1, 0
-    s_cfg = ecfg.sonar
-    if compiled is None:
-        compiled = s_cfg.model == "cone" and s_cfg.noise_std == 0 and s_cfg.dropout == 0
-    elif compiled and not (s_cfg.model == "cone" and s_cfg.noise_std == 0 and s_cfg.dropout == 0):
-        raise ValueError("the compiled retraining loop needs env.sonar.model: cone and no sonar noise or dropout")
-    fast = envs = None
-    if not compiled:
-        envs = _envs(worlds, ecfg, reward_cfg, seed)
-    else:
-        from .retrain_loop import CompiledRetraining
-
-        fast = CompiledRetraining(learner, worlds, ecfg, reward_cfg, cfg, critic if cfg.signal == "td" else None)
+    source = _Episodes(learner, worlds, ecfg, reward_cfg, cfg, critic, seed, compiled)
     while (episodes is not None and episode < episodes) or (episodes is None and steps < step_budget):
-        if fast is None:
-            w, t = cycle[episode % len(cycle)]
-            r = run_episode(envs[w], learner, t)
-            ran = [(r.reward, r.steps, r.success, r.collision, r.path_length, w, t)]
-        else:
-            out, _ = fast.run(cycle, episodes, cfg.eval_every, step_budget, n_evals)
-            ran = [(float(ret), int(n), int(o) == 1, int(o) == 2, float(pl), int(wt[0]), int(wt[1]))
-                   for ret, n, o, pl, wt in zip(*out)]
         due = False
-        for ret, n, success, collision, path_length, w, t in ran:
+        for ret, n, success, collision, path_length, w, t in source.run(episode, cycle, episodes, cfg.eval_every,
+                                                                        step_budget, n_evals):
             episode += 1
             steps += n
             curve.append({"episode": episode, "steps": steps, "world": w, "task": t, "return": ret,
@@ -258,21 +296,19 @@ def reward_learning(model, worlds, env_cfg, reward_cfg, cfg: RetrainConfig, vali
             # that are no longer finite are never kept (the evaluation records it)
             finite = all(bool(v.isfinite().all()) for v in model.state_dict().values())
             diverged += not finite
-            if finite and evals[-1]["success_rate"] >= kept[0]:
-                kept = (evals[-1]["success_rate"], episode, {k: v.clone() for k, v in model.state_dict().items()})
+            if finite:
+                kept.offer(episode, evals[-1]["success_rate"], lambda: _state(model))
     if bar is not None:
         bar.close()
-    model.load_state_dict(kept[2])
-    after = next(e for e in evals if e["episode"] == kept[1])
-    return {"before": {k: v for k, v in evals[0].items() if k not in ("episode", "steps")},
-            "after": {k: v for k, v in after.items() if k not in ("episode", "steps")},
-            "kept_episode": kept[1], "curve": curve, "evals": evals, "updates": learner.updates,
-            "episodes": episode, "steps": steps, "wall_time_s": time.perf_counter() - start,
-            **({"non_finite_evaluations": diverged} if diverged else {})}
+    model.load_state_dict(kept.value)
+    after = next(e for e in evals if e["episode"] == kept.step)
+    return RetrainRun({k: v for k, v in evals[0].items() if k not in ("episode", "steps")},
+                      {k: v for k, v in after.items() if k not in ("episode", "steps")}, kept.step, curve, evals,
+                      learner.updates, episode, steps, time.perf_counter() - start, diverged)
 
 
 def retrain(model, worlds, env_cfg, reward_cfg, cfg: RetrainConfig, progress: bool = False, validation=None,
-            seed: int = 0, critic=None) -> dict:
+            seed: int = 0, critic=None) -> RetrainRun:
     """Retrain ``model`` in place for ``cfg.episodes`` episodes; returns the figures before and
     of the kept weights (best on ``validation``), and the curves."""
     return reward_learning(model, worlds, env_cfg, reward_cfg, cfg, validation=validation, episodes=cfg.episodes,
@@ -327,7 +363,7 @@ def ann_only(worlds, env_cfg, reward_cfg, cfg: RetrainConfig, n_hidden: int, inp
     (:func:`random_qann`, ``cfg.ann_only_start``), trained by reward alone for ``step_budget``
     env steps (that seed's Q-learning plus retraining steps), both layers adapting
     (:func:`ann_only_config` of ``cfg``). Returns the model (the weights of its best validation
-    evaluation) and the figures of :func:`reward_learning`."""
+    evaluation) and the :class:`RetrainRun` of :func:`reward_learning`."""
     arm = ann_only_config(cfg)
     model = random_qann(n_hidden, input_low, input_high, score_scale, seed, input_scaling, arm.ann_only_start)
     res = reward_learning(model, worlds, env_cfg, reward_cfg, arm, validation=validation, step_budget=step_budget,

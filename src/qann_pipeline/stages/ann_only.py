@@ -81,12 +81,13 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
                               budgets[seed], seed=seed, validation=validation, progress=bars,
                               input_scaling=scaling)
         save_model(model, paths.seed(seed).ann_only, extra={"ann_only": to_dict(arm), "seed": seed})
-        m = {k: res[k] for k in ("episodes", "steps", "updates", "kept_episode", "before", "after")}
+        m = {"episodes": res.episodes, "steps": res.steps, "updates": res.updates, "kept_episode": res.kept_episode,
+             "before": res.before, "after": res.after}
         m["step_budget"] = budgets[seed]
         m["signal"], m["input_scaling"] = arm.signal, scaling
         m["rule"] = {"hidden": arm.hidden, "lr": arm.lr, "lr_hidden": arm.lr_hidden, "epsilon": arm.epsilon,
                      "start": arm.ann_only_start}
-        return m, with_seed(seed, res["evals"])
+        return m, with_seed(seed, res.evals)
 
     metrics = run_seeds("ann_only", cfg, paths, one, progress, curves=(paths.ann_only_evals,))
     learned = time.perf_counter()

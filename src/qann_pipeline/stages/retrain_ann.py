@@ -45,9 +45,11 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
         res = retrain(model, worlds, env, reward, r_cfg, progress=bars, validation=validation,
                       seed=seed, critic=critic)
         save_model(model, p.qann_retrained, extra={**meta, "retrain": to_dict(r_cfg)})
-        m = {k: res[k] for k in ("episodes", "steps", "updates", "kept_episode", "before", "after",
-                                 "non_finite_evaluations") if k in res}
-        return m, with_seed(seed, res["curve"]), with_seed(seed, res["evals"])
+        m = {"episodes": res.episodes, "steps": res.steps, "updates": res.updates, "kept_episode": res.kept_episode,
+             "before": res.before, "after": res.after}
+        if res.non_finite_evaluations:
+            m["non_finite_evaluations"] = res.non_finite_evaluations
+        return m, with_seed(seed, res.curve), with_seed(seed, res.evals)
 
     return run_seeds("retrain_ann", cfg, paths, one, progress, curves=(paths.retrain_ann_curve, paths.retrain_ann_evals))
 
