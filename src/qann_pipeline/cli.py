@@ -468,14 +468,8 @@ def cmd_params(args) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    from . import __version__
-
-    p = _Parser(prog="qann", description="Q-ANN path planning pipeline")
-    p.add_argument("--version", action="version", version=f"qann-pipeline {__version__}")
-    sub = p.add_subparsers(dest="command", required=True)
-
-    world = sub.add_parser("world", help="make, check and draw world files").add_subparsers(dest="sub", required=True)
+def _world_generate_parser(world) -> None:
+    """``qann world generate``: a valid random world from a seed."""
     g = world.add_parser("generate", help="write a valid random world")
     g.add_argument("--seed", type=nonneg_int, required=True, help="the generator's seed (same seed, same world)")
     g.add_argument("--out", required=True, help="the world file to write (JSON, qann-world/1)")
@@ -484,6 +478,9 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--params", help="params file for worlds.generator and env.robot (default ./params.yaml)")
     g.set_defaults(func=cmd_world_generate)
 
+
+def _world_validate_parser(world) -> None:
+    """``qann world validate``: check world files or folders of them."""
     v = world.add_parser("validate", help="check world files; exit 1 if any is invalid")
     v.add_argument("files", nargs="+", help="world files or folders of *.json")
     v.add_argument("--robot-radius", type=positive_float, help="[m] default env.robot.radius")
@@ -492,6 +489,9 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--params", help="params file for env.robot and worlds.limits (default ./params.yaml)")
     v.set_defaults(func=cmd_world_validate)
 
+
+def _world_import_parser(world) -> None:
+    """``qann world import``: a ROS map_server map as a world file."""
     im = world.add_parser("import", help="a ROS map_server map (YAML + PGM/PNG) as a world file")
     im.add_argument("map", help="the map's YAML (image, resolution, origin, negate, occupied_thresh, free_thresh)")
     im.add_argument("--out", required=True, help="the world file to write (JSON)")
@@ -508,6 +508,10 @@ def build_parser() -> argparse.ArgumentParser:
                     help="[m] the clearance the tasks and the check need (default env.robot.radius)")
     im.add_argument("--params", default=None, help="params file for env.robot and worlds.limits (default ./params.yaml)")
     im.set_defaults(func=cmd_world_import)
+
+
+def _world_render_parser(world) -> None:
+    """``qann world render``: a world file drawn to PNG."""
     r = world.add_parser("render", help="draw a world file to PNG")
     r.add_argument("file", help="the world file to draw")
     r.add_argument("--out", required=True, help="the PNG to write")
@@ -517,12 +521,27 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--params", help="params file for env.robot and worlds.limits (default ./params.yaml)")
     r.set_defaults(func=cmd_world_render)
 
-    bench = sub.add_parser("bench", help="benchmarks").add_subparsers(dest="sub", required=True)
+
+def _world_parser(sub) -> None:
+    """``qann world`` and its subcommands: make, check, import and draw world files."""
+    world = sub.add_parser("world", help="make, check and draw world files").add_subparsers(dest="sub", required=True)
+    _world_generate_parser(world)
+    _world_validate_parser(world)
+    _world_import_parser(world)
+    _world_render_parser(world)
+
+
+def _bench_env_parser(bench) -> None:
+    """``qann bench env``: env steps/s against raw pymunk."""
     be = bench.add_parser("env", help="env steps/s against the raw pymunk loop")
     be.add_argument("--steps", type=positive_int, default=50_000, help="env steps per run (default 50000)")
     be.add_argument("--repeats", type=positive_int, default=3, help="runs; the medians are printed (default 3)")
     be.add_argument("--seed", type=nonneg_int, default=0, help="the world's and the actions' seed (default 0)")
     be.set_defaults(func=cmd_bench_env)
+
+
+def _bench_qlearn_parser(bench) -> None:
+    """``qann bench qlearn``: Q-learning steps/s against the env alone."""
     bq = bench.add_parser("qlearn", help="Q-learning steps/s against the env's raw step rate")
     bq.add_argument("--episodes", type=positive_int, default=2000, help="Q-learning episodes per run (default 2000)")
     bq.add_argument("--repeats", type=positive_int, default=3, help="runs; the medians are printed (default 3)")
@@ -530,11 +549,19 @@ def build_parser() -> argparse.ArgumentParser:
     bq.add_argument("--preset", choices=["paper", "signed"], default="paper",
                     help="the quantization preset (conf/quantization; default paper)")
     bq.set_defaults(func=cmd_bench_qlearn)
+
+
+def _bench_ann_parser(bench) -> None:
+    """``qann bench ann``: ANN inference per step against the env step."""
     ba = bench.add_parser("ann", help="ANN inference per step against the env step")
     ba.add_argument("--steps", type=positive_int, default=20_000, help="observations per run (default 20000)")
     ba.add_argument("--repeats", type=positive_int, default=3, help="runs; the medians are printed (default 3)")
     ba.add_argument("--seed", type=nonneg_int, default=0, help="the world's and the weights' seed (default 0)")
     ba.set_defaults(func=cmd_bench_ann)
+
+
+def _bench_rollouts_parser(bench) -> None:
+    """``qann bench rollouts``: batched engine robot-steps/s per controller and map size."""
     br = bench.add_parser("rollouts", help="batched engine robot-steps/s per controller against the env path")
     br.add_argument("--slots", type=positive_int, nargs="+", default=[1, 100, 500, 1000], metavar="N",
                     help="robots stepped at once (default: 1 100 500 1000)")
@@ -548,12 +575,20 @@ def build_parser() -> argparse.ArgumentParser:
     br.add_argument("--repeats", type=positive_int, default=1, help="runs; the medians are printed (default 1)")
     br.add_argument("--seed", type=nonneg_int, default=0, help="the worlds' and the weights' seed (default 0)")
     br.set_defaults(func=cmd_bench_rollouts)
+
+
+def _bench_replay_parser(bench) -> None:
+    """``qann bench replay``: greedy rollouts with the cycle replay on and off."""
     bz = bench.add_parser("replay", help="greedy rollouts with the cycle replay on and off")
     bz.add_argument("--tables", type=positive_int, default=3, help="random greedy Q-tables to time (default 3)")
     bz.add_argument("--repeats", type=positive_int, default=3, help="runs; the medians are printed (default 3)")
     bz.add_argument("--max-steps", type=positive_int, default=500, help="steps per episode at most (default 500)")
     bz.add_argument("--seed", type=nonneg_int, default=0, help="the tables' seed (default 0)")
     bz.set_defaults(func=cmd_bench_replay)
+
+
+def _bench_planner_parser(bench) -> None:
+    """``qann bench planner``: planner time and memory against the number of obstacles."""
     bp = bench.add_parser("planner", help="planner time and memory against the number of obstacles")
     bp.add_argument("--sizes", type=positive_int, nargs="+", default=[15, 100, 500, 2000], metavar="N",
                     help="obstacle counts, each on a 100 x 100 m world (default: 15 100 500 2000)")
@@ -561,6 +596,20 @@ def build_parser() -> argparse.ArgumentParser:
     bp.add_argument("--seed", type=nonneg_int, default=0, help="the worlds' seed (default 0)")
     bp.set_defaults(func=cmd_bench_planner)
 
+
+def _bench_parser(sub) -> None:
+    """``qann bench`` and its benchmarks."""
+    bench = sub.add_parser("bench", help="benchmarks").add_subparsers(dest="sub", required=True)
+    _bench_env_parser(bench)
+    _bench_qlearn_parser(bench)
+    _bench_ann_parser(bench)
+    _bench_rollouts_parser(bench)
+    _bench_replay_parser(bench)
+    _bench_planner_parser(bench)
+
+
+def _evaluate_parser(sub) -> None:
+    """``qann evaluate``: every method on any world files."""
     ev = sub.add_parser("evaluate", help="evaluate the methods on any world files")
     ev.add_argument("--worlds", nargs="+", required=True, help="world files or folders of *.json")
     ev.add_argument("--methods", help="comma-separated subset (default: evaluate.methods)")
@@ -576,10 +625,17 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--quiet", "-q", action="store_true", help="no progress output")
     ev.set_defaults(func=cmd_evaluate)
 
+
+def _sweep_parser(sub) -> None:
+    """``qann sweep``: listed for ``qann --help`` only (:func:`main` hands its arguments to Hydra)."""
     sw = sub.add_parser("sweep", help="Hydra multirun of the whole pipeline (qann sweep -m key=v1,v2 ...)",
                         add_help=False)
     sw.add_argument("hydra_args", nargs=argparse.REMAINDER, help="Hydra's arguments: -m and overrides")
     sw.set_defaults(func=None)
+
+
+def _sweep_report_parser(sub) -> None:
+    """``qann sweep-report``: a multirun's jobs as one table and figures."""
     sr = sub.add_parser("sweep-report", help="gather a multirun folder into a table and figures")
     sr.add_argument("dir", help="the multirun folder (multirun/<date>/<time>)")
     sr.add_argument("--out", help="where to write (default: the folder itself)")
@@ -589,6 +645,9 @@ def build_parser() -> argparse.ArgumentParser:
                                                      "e.g. q_ann_retrained.success_rate")
     sr.set_defaults(func=cmd_sweep_report)
 
+
+def _power_parser(sub) -> None:
+    """``qann power``: the seeds that decide the claims, from the pilot run."""
     pw = sub.add_parser("power", help="seeds that decide the claims, from the pilot run (study=pilot)")
     pw.add_argument("job", help="the pilot's job folder (multirun/studies/pilot/0)")
     pw.add_argument("--test-worlds", type=positive_int, default=100, help="test worlds the verdicts run on")
@@ -596,18 +655,28 @@ def build_parser() -> argparse.ArgumentParser:
     pw.add_argument("--conf", help="write the figures as a config file (conf/power/default.yaml)")
     pw.set_defaults(func=cmd_power)
 
+
+def _replication_parser(sub) -> None:
+    """``qann replication``: the verdicts of two runs on disjoint seed sets."""
     rp = sub.add_parser("replication", help="the verdicts of two runs on disjoint seed sets, side by side")
     rp.add_argument("a", help="a folder where `dvc repro` ran (its reports/), e.g. the repository")
     rp.add_argument("b", help="the same on another seed set (a clone run with -S 'seeds=[10,...,14]')")
     rp.add_argument("--out", help="folder for verdicts.json and README.md (reports/studies/replication)")
     rp.set_defaults(func=cmd_replication)
 
+
+def _sweep_best_parser(sub) -> None:
+    """``qann sweep-best``: a sweep's best point as a config file."""
     sb = sub.add_parser("sweep-best", help="a sweep's best point as a config file (conf/tuned/)")
     sb.add_argument("dir", help="the multirun folder of a study")
     sb.add_argument("--out", required=True, help="the config file to write, e.g. conf/tuned/qann.yaml")
     sb.add_argument("--objective", metavar="COLUMN", help="the column to maximise (default: Optuna's best, "
                     "else the jobs' sweep.objective)")
     sb.set_defaults(func=cmd_sweep_best)
+
+
+def _params_parser(sub) -> None:
+    """``qann params``: compose params.yaml from conf/ (or check it)."""
     pa = sub.add_parser("params", help="compose params.yaml from conf/ (what DVC does on `dvc exp run`)")
     pa.add_argument("overrides", nargs="*", help="Hydra overrides, e.g. env.max_steps=300")
     pa.add_argument("--config-dir", default="conf", help="the Hydra config folder (default conf)")
@@ -615,6 +684,9 @@ def build_parser() -> argparse.ArgumentParser:
     pa.add_argument("--check", action="store_true", help="exit 1 if the file differs from a fresh composition")
     pa.set_defaults(func=cmd_params)
 
+
+def _cache_parser(sub) -> None:
+    """``qann cache verify|prune``: check a stage cache's entries; trim it by age or size."""
     ca = sub.add_parser("cache", help="check and trim a sweep's stage cache").add_subparsers(dest="sub", required=True)
     cv = ca.add_parser("verify", help="check every entry against its checksums (exit 1 if one is bad)")
     cv.add_argument("dir", help="the stage cache folder (sweep.cache, e.g. multirun/stage_cache)")
@@ -626,6 +698,25 @@ def build_parser() -> argparse.ArgumentParser:
     cp.add_argument("--max-size", type=nonneg_float, metavar="GB",
                     help="then remove the least recently used entries until the cache holds at most this")
     cp.set_defaults(func=cmd_cache_prune)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``qann`` parser: one subcommand per builder below, in the order ``qann --help`` lists them."""
+    from . import __version__
+
+    p = _Parser(prog="qann", description="Q-ANN path planning pipeline")
+    p.add_argument("--version", action="version", version=f"qann-pipeline {__version__}")
+    sub = p.add_subparsers(dest="command", required=True)
+    _world_parser(sub)
+    _bench_parser(sub)
+    _evaluate_parser(sub)
+    _sweep_parser(sub)
+    _sweep_report_parser(sub)
+    _power_parser(sub)
+    _replication_parser(sub)
+    _sweep_best_parser(sub)
+    _params_parser(sub)
+    _cache_parser(sub)
     return p
 
 

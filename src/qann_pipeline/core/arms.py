@@ -93,33 +93,36 @@ def primary_arm(cfg: Any) -> str:
     return cfg.get("primary_arm", "faithful") if isinstance(cfg, dict) else cfg.primary_arm
 
 
-def departures(cfg) -> dict[str, list[str]]:  # noqa: C901  (to split: docs/design.md, Known debt)
-    """What ``cfg`` (a PipelineConfig, an arm applied) does that the paper's text does not say,
-    in words: ``beyond``, the rules the paper does not have (or has otherwise); ``readings``,
-    the values the paper leaves open or only supposes, set otherwise than its numbers. Both empty
-    when every choice is as printed."""
-    beyond, readings = [], []
-    r, a, t, q = cfg.reward, cfg.ann, cfg.retrain, cfg.qlearning
+def _reward_departures(r, beyond: list[str]) -> None:
+    """The reward's terms the paper does not name (terminal terms, a time cost)."""
     if r.collision or r.goal:
         beyond.append(f"terminal reward terms (collision {r.collision:g}, goal {r.goal:g}): the paper names none")
     if r.time_cost:
         beyond.append(f"a time cost of {r.time_cost:g} per step in r_t: the paper names none")
+
+
+def _trainer_departures(a, beyond: list[str], readings: list[str]) -> None:
+    """The ANN's trainer: the `modern` one, or eq. (6)-(7)'s row rule, steps and rates as read."""
     if a.trainer == "modern":
         beyond.append("the `modern` trainer (softmax, cross-entropy, Adam on every weight) instead of eq. (6)-(7)")
-    else:
-        rule = a.output_rule
-        if rule != "winner":
-            what = {"lvq1": "LVQ1 (the winner towards h when right, away when wrong: a supervised reading)",
-                    "target_row": "the target action's row towards h (not the winner's)",
-                    "eq6": "eq. (6)'s gradient step on the output rows (no Kohonen step)"}.get(rule, rule)
-            beyond.append(f"eq. (7) read as {what}, not the winning row towards h as printed")
-        if a.steps == "batch":
-            readings.append(f"eq. (6)-(7) as batch-mean steps over {a.batch_size} samples (the paper's rates read as "
-                            "per-sample steps)")
-        if a.lr_hidden != 0.01:
-            readings.append(f"eq. (6)'s rate {a.lr_hidden:g} (the paper supposes 0.01)")
-        if a.lr_kohonen != 0.01:
-            readings.append(f"eq. (7)'s rate {a.lr_kohonen:g} (the paper supposes 0.01)")
+        return
+    rule = a.output_rule
+    if rule != "winner":
+        what = {"lvq1": "LVQ1 (the winner towards h when right, away when wrong: a supervised reading)",
+                "target_row": "the target action's row towards h (not the winner's)",
+                "eq6": "eq. (6)'s gradient step on the output rows (no Kohonen step)"}.get(rule, rule)
+        beyond.append(f"eq. (7) read as {what}, not the winning row towards h as printed")
+    if a.steps == "batch":
+        readings.append(f"eq. (6)-(7) as batch-mean steps over {a.batch_size} samples (the paper's rates read as "
+                        "per-sample steps)")
+    if a.lr_hidden != 0.01:
+        readings.append(f"eq. (6)'s rate {a.lr_hidden:g} (the paper supposes 0.01)")
+    if a.lr_kohonen != 0.01:
+        readings.append(f"eq. (7)'s rate {a.lr_kohonen:g} (the paper supposes 0.01)")
+
+
+def _ann_data_departures(a, beyond: list[str], readings: list[str]) -> None:
+    """The ANN's fit beyond its trainer: sample weights, DAgger, targets, input scaling, samples."""
     if a.class_weights != "none":
         beyond.append("class-balanced sample weights in the supervised fit")
     if a.dagger.rounds:
@@ -131,6 +134,10 @@ def departures(cfg) -> dict[str, list[str]]:  # noqa: C901  (to split: docs/desi
     if a.samples != "states":
         readings.append("the ANN trained on the observations the table's episodes saw, each labelled by its state's "
                         "greedy action (the paper: \"the state-action pairs in the Q table\")")
+
+
+def _retrain_departures(t, beyond: list[str], readings: list[str]) -> None:
+    """Retraining: exploration, its signal (TD error or r_t instead of R_t), moving hidden weights."""
     if t.epsilon > 0:
         beyond.append(f"exploration while retraining ({t.epsilon:g} random actions): the paper names none")
     if t.signal == "td":
@@ -139,6 +146,19 @@ def departures(cfg) -> dict[str, list[str]]:  # noqa: C901  (to split: docs/desi
         readings.append("retraining signed by r_t (eq. 5, the paper's \"reinforcement signal\") instead of R_t")
     if t.hidden != "frozen":
         beyond.append("the hidden weights move while retraining (reward-scaled eq. 6)")
+
+
+def departures(cfg) -> dict[str, list[str]]:
+    """What ``cfg`` (a PipelineConfig, an arm applied) does that the paper's text does not say,
+    in words: ``beyond``, the rules the paper does not have (or has otherwise); ``readings``,
+    the values the paper leaves open or only supposes, set otherwise than its numbers. Both empty
+    when every choice is as printed."""
+    beyond, readings = [], []
+    r, a, t, q = cfg.reward, cfg.ann, cfg.retrain, cfg.qlearning
+    _reward_departures(r, beyond)
+    _trainer_departures(a, beyond, readings)
+    _ann_data_departures(a, beyond, readings)
+    _retrain_departures(t, beyond, readings)
     if (q.epsilon.start, q.epsilon.end, q.epsilon.decay_share) != (1.0, 0.05, 0.6):
         readings.append(f"Q-learning's epsilon schedule {q.epsilon.start:g} -> {q.epsilon.end:g} over "
                         f"{q.epsilon.decay_share:.0%} of the episodes (the protocol's reading: 1 -> 0.05 over 60 %)")

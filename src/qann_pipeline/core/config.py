@@ -34,48 +34,58 @@ def _is_number(value: Any) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
-def _convert(value: Any, hint: Any, key: str) -> Any:  # noqa: C901  (to split: docs/design.md, Known debt)
-    if hint is Any:  # passed through as plain data (e.g. a library's keyword arguments)
-        return value
-    origin = typing.get_origin(hint)
-    args = typing.get_args(hint)
-    if origin in (typing.Union, types.UnionType):
-        if value is None and type(None) in args:
-            return None
-        non_none = [a for a in args if a is not type(None)]
-        if len(non_none) == 1:
-            return _convert(value, non_none[0], key)
-        raise TypeError(f"unsupported union {hint}")  # pragma: no cover - programming error
-    if origin is typing.Literal:
-        if value not in args:
-            raise ConfigError(f"{key}: must be one of {list(args)}, got {value!r}")
-        return value
-    if dataclasses.is_dataclass(hint):
-        return from_mapping(hint, value, key)
-    if origin is tuple:
-        if not isinstance(value, (list, tuple)):
-            raise ConfigError(f"{key}: expected a list, got {type(value).__name__} {value!r}")
-        if len(args) == 2 and args[1] is Ellipsis:
-            return tuple(_convert(v, args[0], f"{key}[{i}]") for i, v in enumerate(value))
-        if len(value) != len(args):
-            raise ConfigError(f"{key}: expected {len(args)} values, got {len(value)}")
-        return tuple(_convert(v, a, f"{key}[{i}]") for i, (v, a) in enumerate(zip(value, args)))
-    if origin is dict:
-        if not isinstance(value, Mapping):
-            raise ConfigError(f"{key}: expected a mapping, got {type(value).__name__}")
-        return {str(k): _convert(v, args[1], f"{key}.{k}") for k, v in value.items()}
+def _convert_union(value: Any, hint: Any, args: tuple, key: str) -> Any:
+    """An optional value (``X | None``): None, or ``value`` as ``X``."""
+    if value is None and type(None) in args:
+        return None
+    non_none = [a for a in args if a is not type(None)]
+    if len(non_none) == 1:
+        return _convert(value, non_none[0], key)
+    raise TypeError(f"unsupported union {hint}")  # pragma: no cover - programming error
+
+
+def _convert_tuple(value: Any, args: tuple, key: str) -> tuple:
+    """A list as a tuple: of any length (``tuple[X, ...]``) or of exactly the hint's items."""
+    if not isinstance(value, (list, tuple)):
+        raise ConfigError(f"{key}: expected a list, got {type(value).__name__} {value!r}")
+    if len(args) == 2 and args[1] is Ellipsis:
+        return tuple(_convert(v, args[0], f"{key}[{i}]") for i, v in enumerate(value))
+    if len(value) != len(args):
+        raise ConfigError(f"{key}: expected {len(args)} values, got {len(value)}")
+    return tuple(_convert(v, a, f"{key}[{i}]") for i, (v, a) in enumerate(zip(value, args)))
+
+
+def _convert_dict(value: Any, args: tuple, key: str) -> dict:
+    """A mapping as a dict of string keys, each value as the hint's value type."""
+    if not isinstance(value, Mapping):
+        raise ConfigError(f"{key}: expected a mapping, got {type(value).__name__}")
+    return {str(k): _convert(v, args[1], f"{key}.{k}") for k, v in value.items()}
+
+
+def _to_float(value: Any, key: str) -> float:
+    """A finite number (an integer included) as a float."""
+    if not _is_number(value):
+        raise ConfigError(f"{key}: expected a number, got {type(value).__name__} {value!r}")
+    if not math.isfinite(value):
+        raise ConfigError(f"{key}: must be finite, got {value!r}")
+    return float(value)
+
+
+def _to_int(value: Any, key: str) -> int:
+    """An integer, or a float with an integer value (``3.0``); never a bool."""
+    if isinstance(value, bool) or not isinstance(value, int):
+        if isinstance(value, float) and value.is_integer():
+            return int(value)
+        raise ConfigError(f"{key}: expected an integer, got {type(value).__name__} {value!r}")
+    return int(value)
+
+
+def _convert_scalar(value: Any, hint: Any, key: str) -> Any:
+    """``value`` as a float, int, bool or str, checked."""
     if hint is float:
-        if not _is_number(value):
-            raise ConfigError(f"{key}: expected a number, got {type(value).__name__} {value!r}")
-        if not math.isfinite(value):
-            raise ConfigError(f"{key}: must be finite, got {value!r}")
-        return float(value)
+        return _to_float(value, key)
     if hint is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            if isinstance(value, float) and value.is_integer():
-                return int(value)
-            raise ConfigError(f"{key}: expected an integer, got {type(value).__name__} {value!r}")
-        return int(value)
+        return _to_int(value, key)
     if hint is bool:
         if not isinstance(value, bool):
             raise ConfigError(f"{key}: expected true or false, got {value!r}")
@@ -85,6 +95,28 @@ def _convert(value: Any, hint: Any, key: str) -> Any:  # noqa: C901  (to split: 
             raise ConfigError(f"{key}: expected a string, got {type(value).__name__} {value!r}")
         return value
     raise TypeError(f"unsupported config type {hint}")  # pragma: no cover - programming error
+
+
+def _convert(value: Any, hint: Any, key: str) -> Any:
+    """``value`` as the field type ``hint`` (nested dataclasses, unions with None, literals,
+    tuples, dicts, scalars); errors name ``key``."""
+    if hint is Any:  # passed through as plain data (e.g. a library's keyword arguments)
+        return value
+    origin = typing.get_origin(hint)
+    args = typing.get_args(hint)
+    if origin in (typing.Union, types.UnionType):
+        return _convert_union(value, hint, args, key)
+    if origin is typing.Literal:
+        if value not in args:
+            raise ConfigError(f"{key}: must be one of {list(args)}, got {value!r}")
+        return value
+    if dataclasses.is_dataclass(hint):
+        return from_mapping(hint, value, key)
+    if origin is tuple:
+        return _convert_tuple(value, args, key)
+    if origin is dict:
+        return _convert_dict(value, args, key)
+    return _convert_scalar(value, hint, key)
 
 
 def from_mapping(cls: type[T], data: Any, prefix: str) -> T:

@@ -24,6 +24,7 @@ last bit for about one pair in 160, which would move rewards by an ulp.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, field
 
 import numba
 import numpy as np
@@ -442,6 +443,134 @@ def _normal(ax, ay, bx, by):
     return px * inv, py * inv
 
 
+@dataclass
+class _BankRows:
+    """The rows of a :class:`WorldBank`'s arrays, gathered world after world."""
+
+    edges: list = field(default_factory=list)
+    poly_edges: list = field(default_factory=list)
+    bounds: list = field(default_factory=list)
+    circles: list = field(default_factory=list)
+    vx: list = field(default_factory=list)
+    vy: list = field(default_factory=list)
+    nx: list = field(default_factory=list)
+    ny: list = field(default_factory=list)
+    poly_range: list = field(default_factory=list)
+    walls: list = field(default_factory=list)
+
+    def add_cone(self, cone: ConeWorld) -> None:
+        """A world's rows of the sonar's arrays: its polygons' edges (their ranges offset into the
+        bank's), their bounding disks, its circles."""
+        e0 = len(self.edges)
+        n_edge = int(cone.polygons[-1, 1]) if len(cone.polygons) else 0
+        self.edges.extend(cone.segments[:n_edge].tolist())
+        self.poly_edges.extend((cone.polygons + e0).tolist())
+        self.bounds.extend(cone.bounds.tolist())
+        self.circles.extend(cone.circles.tolist())
+
+    def add_polygons(self, polys) -> list[tuple[float, float, float, float]]:
+        """A world's rows of the moves' polygon arrays (vertices, edge normals, vertex ranges);
+        returns the polygons' bounding boxes (x0, y0, x1, y1)."""
+        boxes = []
+        for s in polys:
+            verts = [tuple(s.body.local_to_world(p)) for p in s.get_vertices()]
+            start = len(self.vx)
+            for i, (bx, by) in enumerate(verts):
+                ax, ay = verts[i - 1]
+                n = _normal(ax, ay, bx, by)
+                self.vx.append(bx)
+                self.vy.append(by)
+                self.nx.append(n[0])
+                self.ny.append(n[1])
+            self.poly_range.append((start, len(self.vx)))
+            xs, ys = [p[0] for p in verts], [p[1] for p in verts]
+            boxes.append((min(xs), min(ys), max(xs), max(ys)))
+        return boxes
+
+
+def _split_shapes(space) -> tuple[list, list, list]:
+    """A world's pymunk shapes by kind: (polygons, circles, its 4 radius-0 border walls)."""
+    polys, circs, segs = [], [], []
+    for s in space.shapes:
+        if isinstance(s, pymunk.Circle):
+            circs.append(s)
+        elif isinstance(s, pymunk.Poly):
+            polys.append(s)
+        elif isinstance(s, pymunk.Segment):
+            segs.append(s)
+    if len(segs) != 4 or any(s.radius != 0 for s in segs):
+        raise ValueError("a world's space needs exactly its 4 radius-0 border walls as segments")
+    return polys, circs, segs
+
+
+def _circle_box(s) -> tuple[float, float, float, float]:
+    """A circle's bounding box (x0, y0, x1, y1)."""
+    cx, cy = s.body.local_to_world(s.offset)
+    return (cx - s.radius, cy - s.radius, cx + s.radius, cy + s.radius)
+
+
+def _wall_row(s) -> tuple[float, float, float, float, float, float]:
+    """A border wall's row of ``walls``: ax, ay, bx, by, nx, ny."""
+    a, b = tuple(s.body.local_to_world(s.a)), tuple(s.body.local_to_world(s.b))
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    inv = 1.0 / (math.sqrt(dx * dx + dy * dy) + DBL_MIN)
+    ux, uy = dx * inv, dy * inv
+    return (a[0], a[1], b[0], b[1], uy, -ux)  # cpvrperp(cpvnormalize(b - a))
+
+
+@dataclass(frozen=True)
+class _Grid:
+    """One world's uniform grid: origin, cell size [m], cells along x and y, and the shape ids
+    registered in each cell (row after row)."""
+
+    ox: float
+    oy: float
+    cell: float
+    ncx: int
+    ncy: int
+    lists: list[list[int]]
+
+
+def _world_grid(boxes, wall_rows, reach: float, cell: float | None) -> _Grid:
+    """The grid over a world's walls and shape boxes ((id, (x0, y0, x1, y1))): cells of ``cell``
+    (default a quarter of ``reach``), at least the world's largest side / 256; each shape is
+    registered in every cell its box meets."""
+    xs = [r[0] for r in wall_rows] + [r[2] for r in wall_rows] + [b[0] for _, b in boxes] + [b[2] for _, b in boxes]
+    ys = [r[1] for r in wall_rows] + [r[3] for r in wall_rows] + [b[1] for _, b in boxes] + [b[3] for _, b in boxes]
+    ox, oy = min(xs), min(ys)
+    side = max(max(xs) - ox, max(ys) - oy, 1e-9)
+    c = max(cell or reach / 4.0, side / 256.0)
+    ncx = max(1, int(math.floor((max(xs) - ox) / c)) + 1)
+    ncy = max(1, int(math.floor((max(ys) - oy) / c)) + 1)
+    lists = [[] for _ in range(ncx * ncy)]
+    for sid, (x0, y0, x1, y1) in boxes:
+        i0, i1 = max(0, int(math.floor((x0 - ox) / c))), min(ncx - 1, int(math.floor((x1 - ox) / c)))
+        j0, j1 = max(0, int(math.floor((y0 - oy) / c))), min(ncy - 1, int(math.floor((y1 - oy) / c)))
+        for j in range(j0, j1 + 1):
+            for i in range(i0, i1 + 1):
+                lists[j * ncx + i].append(sid)
+    return _Grid(ox, oy, c, ncx, ncy, lists)
+
+
+def _grids(per_world_shapes, n_polys: int, reach: float, cell: float | None) -> tuple[list, list, list]:
+    """Every world's grid, concatenated: (geo rows (ox, oy, cell, ncx, ncy, first cell), the
+    cells' starts into the items, the items: shape ids, cell after cell)."""
+    p_off = c_off = 0
+    geos, starts, items, cell_first = [], [0], [], 0
+    for world_polys, world_circles, wall_rows in per_world_shapes:
+        boxes = [(p_off + k, b) for k, b in enumerate(world_polys)]
+        boxes += [(n_polys + c_off + k, b) for k, b in enumerate(world_circles)]
+        p_off += len(world_polys)
+        c_off += len(world_circles)
+        g = _world_grid(boxes, wall_rows, reach, cell)
+        for lst in g.lists:
+            items.extend(lst)
+            starts.append(len(items))
+        geos.append((g.ox, g.oy, g.cell, g.ncx, g.ncy, cell_first))
+        cell_first += g.ncx * g.ncy
+    return geos, starts, items
+
+
 class WorldBank:
     """The static shapes of ``spaces`` (pymunk spaces built by :func:`.space.build_space`, one
     per world) as the arrays of the compiled queries, with a uniform grid per world.
@@ -450,100 +579,37 @@ class WorldBank:
     walls apart (``walls[w]``: ax, ay, bx, by, nx, ny). ``cell`` [m] is the grid's cell size
     (default: a quarter of the sonar's reach, at least the world's largest side / 256)."""
 
-    def __init__(self, spaces, reach: float, cell: float | None = None):  # noqa: C901  (to split: docs/design.md, Known debt)
-        edges, poly_edges, bounds, circles = [], [], [], []
-        vx, vy, nx, ny, poly_range = [], [], [], [], []
-        walls, geos = [], []
-        per_world_shapes = []
+    def __init__(self, spaces, reach: float, cell: float | None = None):
+        rows = _BankRows()
+        per_world_shapes = []  # each world's (polygon boxes, circle boxes, wall rows), for its grid
         poly_shapes, circle_shapes, self.wall_shapes = [], [], []
         for space in spaces:
             cone = ConeWorld.from_space(space)
-            polys, circs, segs = [], [], []
-            for s in space.shapes:
-                if isinstance(s, pymunk.Circle):
-                    circs.append(s)
-                elif isinstance(s, pymunk.Poly):
-                    polys.append(s)
-                elif isinstance(s, pymunk.Segment):
-                    segs.append(s)
-            if len(segs) != 4 or any(s.radius != 0 for s in segs):
-                raise ValueError("a world's space needs exactly its 4 radius-0 border walls as segments")
+            polys, circs, segs = _split_shapes(space)
             poly_shapes += polys
             circle_shapes += circs
             self.wall_shapes.append(segs)
-            e0 = len(edges)
-            n_edge = int(cone.polygons[-1, 1]) if len(cone.polygons) else 0
-            edges.extend(cone.segments[:n_edge].tolist())
-            poly_edges.extend((cone.polygons + e0).tolist())
-            bounds.extend(cone.bounds.tolist())
-            circles.extend(cone.circles.tolist())
-            world_polys, world_circles = [], []
-            for s in polys:
-                verts = [tuple(s.body.local_to_world(p)) for p in s.get_vertices()]
-                start = len(vx)
-                for i, (bx, by) in enumerate(verts):
-                    ax, ay = verts[i - 1]
-                    n = _normal(ax, ay, bx, by)
-                    vx.append(bx)
-                    vy.append(by)
-                    nx.append(n[0])
-                    ny.append(n[1])
-                poly_range.append((start, len(vx)))
-                xs, ys = [p[0] for p in verts], [p[1] for p in verts]
-                world_polys.append((min(xs), min(ys), max(xs), max(ys)))
-            for s in circs:
-                cx, cy = s.body.local_to_world(s.offset)
-                world_circles.append((cx - s.radius, cy - s.radius, cx + s.radius, cy + s.radius))
-            wall_rows = []
-            for s in segs:
-                a, b = tuple(s.body.local_to_world(s.a)), tuple(s.body.local_to_world(s.b))
-                dx, dy = b[0] - a[0], b[1] - a[1]
-                inv = 1.0 / (math.sqrt(dx * dx + dy * dy) + DBL_MIN)
-                ux, uy = dx * inv, dy * inv
-                wall_rows.append((a[0], a[1], b[0], b[1], uy, -ux))  # cpvrperp(cpvnormalize(b - a))
-            walls.append(wall_rows)
+            rows.add_cone(cone)
+            world_polys = rows.add_polygons(polys)
+            world_circles = [_circle_box(s) for s in circs]
+            wall_rows = [_wall_row(s) for s in segs]
+            rows.walls.append(wall_rows)
             per_world_shapes.append((world_polys, world_circles, wall_rows))
-        self.n_polys = len(poly_range)
-        self.edges = np.array(edges, dtype=np.float64).reshape(-1, 4)
-        self.poly_edges = np.array(poly_edges, dtype=np.int64).reshape(-1, 2)
-        self.bounds = np.array(bounds, dtype=np.float64).reshape(-1, 3)
-        self.circles = np.array(circles, dtype=np.float64).reshape(-1, 3)
-        self.vx, self.vy = np.array(vx, dtype=np.float64), np.array(vy, dtype=np.float64)
-        self.nx, self.ny = np.array(nx, dtype=np.float64), np.array(ny, dtype=np.float64)
-        self.poly_range = np.array(poly_range, dtype=np.int64).reshape(-1, 2)
-        self.walls = np.array(walls, dtype=np.float64).reshape(-1, 4, 6)
-        # grids
-        p_off = c_off = 0
-        starts, items, cell_first = [0], [], 0
-        for world_polys, world_circles, wall_rows in per_world_shapes:
-            boxes = [(p_off + k, b) for k, b in enumerate(world_polys)]
-            boxes += [(self.n_polys + c_off + k, b) for k, b in enumerate(world_circles)]
-            p_off += len(world_polys)
-            c_off += len(world_circles)
-            xs = [r[0] for r in wall_rows] + [r[2] for r in wall_rows] + [b[0] for _, b in boxes] + [b[2] for _, b in boxes]
-            ys = [r[1] for r in wall_rows] + [r[3] for r in wall_rows] + [b[1] for _, b in boxes] + [b[3] for _, b in boxes]
-            ox, oy = min(xs), min(ys)
-            side = max(max(xs) - ox, max(ys) - oy, 1e-9)
-            c = max(cell or reach / 4.0, side / 256.0)
-            ncx = max(1, int(math.floor((max(xs) - ox) / c)) + 1)
-            ncy = max(1, int(math.floor((max(ys) - oy) / c)) + 1)
-            lists = [[] for _ in range(ncx * ncy)]
-            for sid, (x0, y0, x1, y1) in boxes:
-                i0, i1 = max(0, int(math.floor((x0 - ox) / c))), min(ncx - 1, int(math.floor((x1 - ox) / c)))
-                j0, j1 = max(0, int(math.floor((y0 - oy) / c))), min(ncy - 1, int(math.floor((y1 - oy) / c)))
-                for j in range(j0, j1 + 1):
-                    for i in range(i0, i1 + 1):
-                        lists[j * ncx + i].append(sid)
-            for lst in lists:
-                items.extend(lst)
-                starts.append(len(items))
-            geos.append((ox, oy, c, ncx, ncy, cell_first))
-            cell_first += ncx * ncy
+        self.n_polys = len(rows.poly_range)
+        self.edges = np.array(rows.edges, dtype=np.float64).reshape(-1, 4)
+        self.poly_edges = np.array(rows.poly_edges, dtype=np.int64).reshape(-1, 2)
+        self.bounds = np.array(rows.bounds, dtype=np.float64).reshape(-1, 3)
+        self.circles = np.array(rows.circles, dtype=np.float64).reshape(-1, 3)
+        self.vx, self.vy = np.array(rows.vx, dtype=np.float64), np.array(rows.vy, dtype=np.float64)
+        self.nx, self.ny = np.array(rows.nx, dtype=np.float64), np.array(rows.ny, dtype=np.float64)
+        self.poly_range = np.array(rows.poly_range, dtype=np.int64).reshape(-1, 2)
+        self.walls = np.array(rows.walls, dtype=np.float64).reshape(-1, 4, 6)
+        geos, starts, items = _grids(per_world_shapes, self.n_polys, reach, cell)
         self.geo = np.array(geos, dtype=np.float64).reshape(-1, 6)
         self.cell_start = np.array(starts, dtype=np.int64)
         self.items = np.array(items, dtype=np.int64)
-        self.n_worlds = len(walls)
-        self.stamps = np.full(self.n_polys + len(circles), -1, dtype=np.int64)
+        self.n_worlds = len(rows.walls)
+        self.stamps = np.full(self.n_polys + len(rows.circles), -1, dtype=np.int64)
         self.tick = 0
         self.shapes = poly_shapes + circle_shapes  # the pymunk shape of each id
         self._out = np.empty(len(self.shapes) + 4, dtype=np.int64)

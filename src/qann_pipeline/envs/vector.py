@@ -81,33 +81,15 @@ class PioneerNavVectorEnv(gym.vector.VectorEnv):
 
     # -- resets -----------------------------------------------------------------------------
 
-    def reset(self, *, seed=None, options=None):  # noqa: C901  (to split: docs/design.md, Known debt)
-        if seed is None:
-            seeds = [None] * self.num_envs
-        elif isinstance(seed, (int, np.integer)):
-            seeds = [int(seed) + i for i in range(self.num_envs)]
-        else:
-            seeds = list(seed)
-            if len(seeds) != self.num_envs:
-                raise ValueError(f"seed: {len(seeds)} seeds for {self.num_envs} sub-envs")
-        options = dict(options or {})
-        tasks = options.pop("tasks", None)
-        world = options.pop("world", None)
-        task = options.pop("task", None)
-        if options:
-            raise ValueError(f"unknown reset options {sorted(options)} (known: world, task, tasks)")
+    def reset(self, *, seed=None, options=None):
+        seeds = self._sub_env_seeds(seed)
+        tasks, world, task = _reset_options(options)
         if tasks is not None:
             if task is not None or world is not None:
                 raise ValueError("options: give tasks alone, or world and task")
-            self._schedule = [self._check(int(w), int(t)) for w, t in tasks]
-            if not self._schedule:
-                raise ValueError("options['tasks'] is empty")
-            self._next = 0
+            self._set_schedule(tasks)
         if world is not None:
-            self._world = np.broadcast_to(np.asarray(world, dtype=np.int64), (self.num_envs,)).copy()
-            for w in self._world:
-                if not 0 <= w < len(self.worlds):
-                    raise ValueError(f"options['world'] = {w} out of range: the env holds {len(self.worlds)} worlds")
+            self._set_worlds(world)
         self._fixed_task = None if task is None else np.broadcast_to(np.asarray(task), (self.num_envs,)).copy()
         for i, sd in enumerate(seeds):
             if sd is not None:
@@ -115,6 +97,31 @@ class PioneerNavVectorEnv(gym.vector.VectorEnv):
         self._reset_slots(self._slots)
         self._autoreset[:] = False
         return self.engine.obs.copy(), self._infos(self._slots)
+
+    def _sub_env_seeds(self, seed) -> list:
+        """Each sub-env's seed of a reset: none, ``seed + i`` for one integer, or one each."""
+        if seed is None:
+            return [None] * self.num_envs
+        if isinstance(seed, (int, np.integer)):
+            return [int(seed) + i for i in range(self.num_envs)]
+        seeds = list(seed)
+        if len(seeds) != self.num_envs:
+            raise ValueError(f"seed: {len(seeds)} seeds for {self.num_envs} sub-envs")
+        return seeds
+
+    def _set_schedule(self, tasks) -> None:
+        """The reset option ``tasks``: the (world, task) that resets take in turn, from the first."""
+        self._schedule = [self._check(int(w), int(t)) for w, t in tasks]
+        if not self._schedule:
+            raise ValueError("options['tasks'] is empty")
+        self._next = 0
+
+    def _set_worlds(self, world) -> None:
+        """The reset option ``world``: each sub-env's world index (one for all, or one each)."""
+        self._world = np.broadcast_to(np.asarray(world, dtype=np.int64), (self.num_envs,)).copy()
+        for w in self._world:
+            if not 0 <= w < len(self.worlds):
+                raise ValueError(f"options['world'] = {w} out of range: the env holds {len(self.worlds)} worlds")
 
     def _check(self, w: int, t: int) -> tuple[int, int]:
         if not 0 <= w < len(self.worlds):
@@ -196,6 +203,18 @@ class PioneerNavVectorEnv(gym.vector.VectorEnv):
     def running(self) -> np.ndarray:
         """Which sub-envs are inside an episode (not waiting for their autoreset)."""
         return self.engine.outcome == RUNNING
+
+
+def _reset_options(options) -> tuple:
+    """(tasks, world, task) of a reset's ``options``, each None where not given; any other
+    option is an error."""
+    options = dict(options or {})
+    tasks = options.pop("tasks", None)
+    world = options.pop("world", None)
+    task = options.pop("task", None)
+    if options:
+        raise ValueError(f"unknown reset options {sorted(options)} (known: world, task, tasks)")
+    return tasks, world, task
 
 
 def _as_dict(config) -> dict:

@@ -353,7 +353,94 @@ def _why(block: Mapping) -> str | None:
     return text
 
 
-def claims(ev: dict, ann_only_status=None, role: str = "primary", pilot: dict | None = None) -> dict[str, dict]:  # noqa: C901  (to split: docs/design.md, Known debt)
+def _figure(ev: dict, name: str, t: Test, role: str, n_seeds: int) -> dict:
+    """One figure of claim ``name`` (its test ``t``) as :func:`claims` judges it: the paired
+    figure's value and bootstrap parts from ``ev``, its band, and its role (primary, secondary or
+    exploratory)."""
+    p = _pair(ev, t.pair)
+    v = p[t.figure] if p is not None else {"value": None, "ci95": [None, None]}
+    pct = t.figure != "path_length_ratio"
+    f = {"claim": name, "text": t.text, "figure": t.figure, "half": t.half, "side": t.side, "line": t.line,
+         "delta": DELTA[t.figure], "v": v, "pct": pct, "ci_levels": v.get("ci_levels"),
+         "boot_se": v.get("boot_se"), "n_seeds": v.get("n_seeds", n_seeds), "pair": p,
+         "boot_se_seeds": v.get("boot_se_seeds"), "boot_se_worlds": v.get("boot_se_worlds"),
+         "boot_se_interaction": v.get("boot_se_interaction"),
+         "n_worlds": v.get("n_worlds"), "has_shares": "boot_se_seeds" in v,
+         "rates": _rates(ev, t.pair)}
+    if role == "primary" and (name, t.figure, t.half) == PRIMARY:
+        f["role"] = "primary"
+    else:
+        f["role"] = "secondary" if role == "primary" else "exploratory"
+    return f
+
+
+def _judge_figures(flat: list[dict]) -> None:
+    """Every figure's ``thin``, ``level``, ``ci`` and ``verdict`` in place: a thin figure is not
+    judged (and stays out of Holm's family: it could never decide), the primary and exploratory
+    ones at 95 %, the secondary ones by Holm's step-down (:func:`holm`)."""
+    for f in flat:
+        f["thin"] = _thin(f)
+        if f["thin"]:  # not judged, and out of Holm's family (it could never decide)
+            f["level"], f["ci"], f["verdict"] = 1 - ALPHA, [None, None], "not shown"
+        elif f["role"] != "secondary":
+            f["level"], f["ci"] = 1 - ALPHA, list(f["v"]["ci95"])
+            f["verdict"] = judge_one(*f["ci"], f["side"], f["line"], f["delta"])
+    holm([f for f in flat if f["role"] == "secondary" and not f["thin"]])
+
+
+def _figure_texts(name: str, f: dict) -> list[str]:
+    """A judged figure in words, with its counts and verdict (C2's with SPL's difference beside it)."""
+    p = f["pair"]
+    if p is None:
+        return [f"{f['text']}: n/a"]
+    n = p["both_solved"] if f["figure"] == "path_length_ratio" else p["tasks"]
+    what = "tasks both solved" if f["figure"] == "path_length_ratio" else "task-seed pairs"
+    shown = _fmt(f["v"], f["pct"], f["ci"], f["level"]) if not f["thin"] else \
+        f"{_fmt(f['v'], f['pct'], [None, None])}, not judged: {f['thin']}"
+    texts = [f"{f['text']}: {shown} ({n} {what}): {f['verdict']}"]
+    if name == "C2":
+        texts.append(f"SPL difference beside it: {_fmt(p['spl_diff'], True)}")
+    return texts
+
+
+def _claim(name: str, statement: str, fs: list[dict], n_seeds: int, pilot: dict | None,
+           n_worlds: int) -> tuple[dict, dict[str, list[str]]]:
+    """One claim's entry of :func:`claims` from its judged figures ``fs`` (each given its
+    ``seeds_needed`` and ``why_no_seeds`` in place), and its figures' verdicts per C1 half."""
+    parts, halves = [], {}
+    for f in fs:
+        parts += _figure_texts(name, f)
+        f["seeds_needed"], f["why_no_seeds"] = (_need(f, pilot, n_worlds) if f["verdict"] == "not shown"
+                                                 and not f["thin"] else (None, None))
+        if f["half"]:
+            halves.setdefault(f["half"], []).append(f["verdict"])
+    verdict = combine([f["verdict"] for f in fs])
+    needs = [f["seeds_needed"] for f in fs if f["verdict"] == "not shown" and not f["thin"]]
+    entry = {
+        "verdict": verdict, "statement": statement, "figures": parts, "seeds": n_seeds,
+        "seeds_needed": (max(needs) if needs and None not in needs else None) if verdict == "not shown" else None,
+        "tests": [{"text": f["text"], "figure": f["figure"], "role": f["role"], "level": f["level"],
+                   "value": f["v"].get("value"), "ci": f["ci"], "delta": f["delta"], "verdict": f["verdict"],
+                   "seeds_needed": f["seeds_needed"], "why_no_seeds": f["why_no_seeds"],
+                   "not_judged": f["thin"]} for f in fs],
+    }
+    return entry, halves
+
+
+def _add_halves(c1: dict, halves: dict[str, list[str]], status: str | None, why: str | None) -> None:
+    """C1's ``halves`` (each half's verdict; ``untestable`` for a degenerate ANN-only arm) and
+    ``ann_only_status`` in place, and, for a degenerate arm, the sentence saying why."""
+    halves.setdefault("ann_only", [])
+    c1["halves"] = {h: (UNTESTABLE if h == "ann_only" and status == "degenerate" else combine(vs))
+                    for h, vs in halves.items()}
+    c1["ann_only_status"] = status
+    if status == "degenerate":
+        c1["figures"].append(
+            "vs ANN-only: untestable, the ANN-only arm is degenerate (it learned nothing a constant or random "
+            "policy does not do" + (f": {why}" if why else "") + "), so the verdict rests on the Q-only half")
+
+
+def claims(ev: dict, ann_only_status=None, role: str = "primary", pilot: dict | None = None) -> dict[str, dict]:
     """Per claim: its verdict, its statement, and each figure with its interval and counts.
 
     ``role`` (:data:`ROLES`): ``primary`` for the primary arm (or a config without arms): the
@@ -375,72 +462,14 @@ def claims(ev: dict, ann_only_status=None, role: str = "primary", pilot: dict | 
     status, why = ann_only_state(ann_only_status)
     figs: dict[str, list[dict]] = {}
     for name, (_statement, tests) in _tests().items():
-        figs[name] = []
-        for t in tests:
-            if t.half == "ann_only" and status == "degenerate":
-                continue
-            p = _pair(ev, t.pair)
-            v = p[t.figure] if p is not None else {"value": None, "ci95": [None, None]}
-            pct = t.figure != "path_length_ratio"
-            f = {"claim": name, "text": t.text, "figure": t.figure, "half": t.half, "side": t.side, "line": t.line,
-                 "delta": DELTA[t.figure], "v": v, "pct": pct, "ci_levels": v.get("ci_levels"),
-                 "boot_se": v.get("boot_se"), "n_seeds": v.get("n_seeds", n_seeds), "pair": p,
-                 "boot_se_seeds": v.get("boot_se_seeds"), "boot_se_worlds": v.get("boot_se_worlds"),
-                 "boot_se_interaction": v.get("boot_se_interaction"),
-                 "n_worlds": v.get("n_worlds"), "has_shares": "boot_se_seeds" in v,
-                 "rates": _rates(ev, t.pair)}
-            if role == "primary" and (name, t.figure, t.half) == PRIMARY:
-                f["role"] = "primary"
-            else:
-                f["role"] = "secondary" if role == "primary" else "exploratory"
-            figs[name].append(f)
-    flat = [f for fs in figs.values() for f in fs]
-    for f in flat:
-        f["thin"] = _thin(f)
-        if f["thin"]:  # not judged, and out of Holm's family (it could never decide)
-            f["level"], f["ci"], f["verdict"] = 1 - ALPHA, [None, None], "not shown"
-        elif f["role"] != "secondary":
-            f["level"], f["ci"] = 1 - ALPHA, list(f["v"]["ci95"])
-            f["verdict"] = judge_one(*f["ci"], f["side"], f["line"], f["delta"])
-    holm([f for f in flat if f["role"] == "secondary" and not f["thin"]])
+        figs[name] = [_figure(ev, name, t, role, n_seeds) for t in tests
+                      if not (t.half == "ann_only" and status == "degenerate")]
+    _judge_figures([f for fs in figs.values() for f in fs])
     out = {}
     for name, (statement, _tests_of) in _tests().items():
-        parts, halves = [], {}
-        for f in figs[name]:
-            p = f["pair"]
-            if p is None:
-                parts.append(f"{f['text']}: n/a")
-            else:
-                n = p["both_solved"] if f["figure"] == "path_length_ratio" else p["tasks"]
-                what = "tasks both solved" if f["figure"] == "path_length_ratio" else "task-seed pairs"
-                shown = _fmt(f["v"], f["pct"], f["ci"], f["level"]) if not f["thin"] else \
-                    f"{_fmt(f['v'], f['pct'], [None, None])}, not judged: {f['thin']}"
-                parts.append(f"{f['text']}: {shown} ({n} {what}): {f['verdict']}")
-                if name == "C2":
-                    parts.append(f"SPL difference beside it: {_fmt(p['spl_diff'], True)}")
-            f["seeds_needed"], f["why_no_seeds"] = (_need(f, pilot, n_worlds) if f["verdict"] == "not shown"
-                                                     and not f["thin"] else (None, None))
-            if f["half"]:
-                halves.setdefault(f["half"], []).append(f["verdict"])
-        verdict = combine([f["verdict"] for f in figs[name]])
-        needs = [f["seeds_needed"] for f in figs[name] if f["verdict"] == "not shown" and not f["thin"]]
-        out[name] = {
-            "verdict": verdict, "statement": statement, "figures": parts, "seeds": n_seeds,
-            "seeds_needed": (max(needs) if needs and None not in needs else None) if verdict == "not shown" else None,
-            "tests": [{"text": f["text"], "figure": f["figure"], "role": f["role"], "level": f["level"],
-                       "value": f["v"].get("value"), "ci": f["ci"], "delta": f["delta"], "verdict": f["verdict"],
-                       "seeds_needed": f["seeds_needed"], "why_no_seeds": f["why_no_seeds"],
-                       "not_judged": f["thin"]} for f in figs[name]],
-        }
+        out[name], halves = _claim(name, statement, figs[name], n_seeds, pilot, n_worlds)
         if name == "C1":
-            halves.setdefault("ann_only", [])
-            out[name]["halves"] = {h: (UNTESTABLE if h == "ann_only" and status == "degenerate" else combine(vs))
-                                   for h, vs in halves.items()}
-            out[name]["ann_only_status"] = status
-            if status == "degenerate":
-                out[name]["figures"].append(
-                    "vs ANN-only: untestable, the ANN-only arm is degenerate (it learned nothing a constant or random "
-                    "policy does not do" + (f": {why}" if why else "") + "), so the verdict rests on the Q-only half")
+            _add_halves(out[name], halves, status, why)
     return out
 
 

@@ -648,22 +648,39 @@ def _save(fig, path: Path) -> None:
         raise
 
 
-def figures(results: list[dict], curves: dict, names, out: Path) -> list[str]:  # noqa: C901  (to split: docs/design.md, Known debt)
+def figures(results: list[dict], curves: dict, names, out: Path) -> list[str]:
+    """Every figure of the study under ``out/figures``, in order; returns their paths relative to ``out``."""
     import matplotlib
 
     matplotlib.use("Agg")
-    from matplotlib.figure import Figure
 
     short = [n[:3] for n in names]
-    seeds = [r["seed"] for r in results]
-    k = len(results)
-    written = []
+    written: list[str] = []
 
     def save(fig, name):
         _save(fig, out / "figures" / name)
         written.append(f"figures/{name}")
 
-    # 1: confusion matrices (row-normalised: each row is one teacher action)
+    _figure_confusion(results, short, save)
+    _figure_predictions(results, short, save)
+    _figure_near_far(results, save)
+    _figure_onpolicy(results, names, save)
+    _figure_hidden_rows(results, save)
+    if curves:
+        _figure_curves([r["seed"] for r in results], curves, save)
+    arm_names = _arm_names(results)
+    if arm_names:
+        _figure_interventions(results, arm_names, save)
+    _figure_success_vs_offline(results, names, save)
+    return written
+
+
+def _figure_confusion(results: list[dict], short: list[str], save) -> None:
+    """Figure 1: the validation confusion matrices of the copies on disk (row-normalised: each row
+    is one teacher action)."""
+    from matplotlib.figure import Figure
+
+    k = len(results)
     fig = Figure(figsize=(3.1 * k, 3.3))
     for i, r in enumerate(results):
         ax = fig.add_subplot(1, k, i + 1)
@@ -684,7 +701,12 @@ def figures(results: list[dict], curves: dict, names, out: Path) -> list[str]:  
     fig.suptitle("Validation confusion matrices of the copies on disk (row-normalised)", fontsize=10)
     save(fig, "confusion.png")
 
-    # 2: label vs prediction shares
+
+def _figure_predictions(results: list[dict], short: list[str], save) -> None:
+    """Figure 2: the teacher's label shares against the copy's prediction shares, per seed."""
+    from matplotlib.figure import Figure
+
+    k = len(results)
     fig = Figure(figsize=(3.1 * k, 3.0))
     for i, r in enumerate(results):
         ax = fig.add_subplot(1, k, i + 1, sharey=fig.axes[0] if i else None)
@@ -698,9 +720,15 @@ def figures(results: list[dict], curves: dict, names, out: Path) -> list[str]:  
             ax.legend(fontsize=7)
     save(fig, "predictions.png")
 
-    # 3: near vs far accuracy, missed turns, validation success
+
+def _figure_near_far(results: list[dict], save) -> None:
+    """Figure 3: accuracy near obstacles and far, missed turns, and validation success against the
+    teacher's."""
+    from matplotlib.figure import Figure
+
+    seeds = [r["seed"] for r in results]
     fig = Figure(figsize=(11, 3.2))
-    xs = np.arange(k)
+    xs = np.arange(len(results))
     panels = (
         ([r["disk"]["near_far"]["near"]["accuracy"] for r in results], "near (front < edge)",
          [r["disk"]["near_far"]["far"]["accuracy"] for r in results], "far", "copy accuracy on validation samples"),
@@ -720,7 +748,15 @@ def figures(results: list[dict], curves: dict, names, out: Path) -> list[str]:  
         ax.legend(fontsize=7)
     save(fig, "near_far.png")
 
-    # 4: on-policy: agreement along the copy's own trajectories, the action before each crash
+
+def _figure_onpolicy(results: list[dict], names, save) -> None:
+    """Figure 4: on-policy agreement along the copy's own trajectories, and the action before each
+    crash."""
+    from matplotlib.figure import Figure
+
+    seeds = [r["seed"] for r in results]
+    k = len(results)
+    xs = np.arange(k)
     fig = Figure(figsize=(11, 3.2))
     ax = fig.add_subplot(1, 2, 1)
     op = [r["disk"]["closed_loop"]["onpolicy"] for r in results]
@@ -747,7 +783,14 @@ def figures(results: list[dict], curves: dict, names, out: Path) -> list[str]:  
     ax.legend(fontsize=7, loc="lower right")
     save(fig, "onpolicy.png")
 
-    # 5: hidden layer and rows
+
+def _figure_hidden_rows(results: list[dict], save) -> None:
+    """Figure 5: the hidden layer's saturation, the motion rows' spread against h's, dead units and
+    how far the rows sit outside [0, 1]^n."""
+    from matplotlib.figure import Figure
+
+    seeds = [r["seed"] for r in results]
+    xs = np.arange(len(results))
     fig = Figure(figsize=(11, 3.2))
     ax = fig.add_subplot(1, 3, 1)
     ax.bar(xs - 0.2, [r["disk"]["hidden"]["low"] for r in results], 0.4, label="h < 0.05")
@@ -772,72 +815,97 @@ def figures(results: list[dict], curves: dict, names, out: Path) -> list[str]:  
     ax.legend(fontsize=7)
     save(fig, "hidden_rows.png")
 
-    # 6: training curves
-    if curves:
-        fig = Figure(figsize=(12, 3.4))
-        ax = fig.add_subplot(1, 2, 2)
-        for s in seeds:
-            c = [row for row in curves.get(s, []) if row.get("loss") is not None]
-            if c:
-                ax.plot([row["epoch"] for row in c], [row["loss"] for row in c], label=f"seed {s}")
-        ax.axhline(0.5, color="grey", ls="--", lw=0.8)
-        ax.set_xlabel("epoch")
-        ax.set_ylabel("eq. (6) loss (0.5: every score exp(-beta d) ~ 0)")
-        ax.set_title("training loss: 0.5 means the rows left every h (no gradient)", fontsize=9)
-        ax = fig.add_subplot(1, 2, 1)
-        for s in seeds:
-            c = curves.get(s)
-            if not c:
-                continue
-            ep = [row["epoch"] for row in c]
-            line, = ax.plot(ep, [row["val_accuracy"] for row in c], label=f"seed {s}")
-            ax.plot(ep, [row["train_accuracy"] for row in c], ls=":", color=line.get_color())
-            b = best_epoch(c)
-            if b["best_epoch"]:
-                ax.plot([b["best_epoch"]], [b["val_accuracy_best"]], "o", color=line.get_color())
-        ax.set_xlabel("epoch")
-        ax.set_ylabel("accuracy (solid: validation, dotted: training)")
-        ax.set_title("the stage's training curves (dot: the kept epoch)", fontsize=9)
-        ax.legend(fontsize=7)
-        save(fig, "curves.png")
 
-    # 7: interventions as heatmaps (rows: the copy on disk, then every arm; columns: seeds)
+def _figure_curves(seeds: list[int], curves: dict, save) -> None:
+    """Figure 6: the stage's training curves (accuracy with the kept epoch, and the eq. (6) loss)."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(12, 3.4))
+    ax = fig.add_subplot(1, 2, 2)
+    for s in seeds:
+        c = [row for row in curves.get(s, []) if row.get("loss") is not None]
+        if c:
+            ax.plot([row["epoch"] for row in c], [row["loss"] for row in c], label=f"seed {s}")
+    ax.axhline(0.5, color="grey", ls="--", lw=0.8)
+    ax.set_xlabel("epoch")
+    ax.set_ylabel("eq. (6) loss (0.5: every score exp(-beta d) ~ 0)")
+    ax.set_title("training loss: 0.5 means the rows left every h (no gradient)", fontsize=9)
+    ax = fig.add_subplot(1, 2, 1)
+    for s in seeds:
+        c = curves.get(s)
+        if not c:
+            continue
+        ep = [row["epoch"] for row in c]
+        line, = ax.plot(ep, [row["val_accuracy"] for row in c], label=f"seed {s}")
+        ax.plot(ep, [row["train_accuracy"] for row in c], ls=":", color=line.get_color())
+        b = best_epoch(c)
+        if b["best_epoch"]:
+            ax.plot([b["best_epoch"]], [b["val_accuracy_best"]], "o", color=line.get_color())
+    ax.set_xlabel("epoch")
+    ax.set_ylabel("accuracy (solid: validation, dotted: training)")
+    ax.set_title("the stage's training curves (dot: the kept epoch)", fontsize=9)
+    ax.legend(fontsize=7)
+    save(fig, "curves.png")
+
+
+def _arm_names(results: list[dict]) -> list[str]:
+    """Every arm's name over the seeds, in first-seen order."""
     arm_names = []
     for r in results:
         for a in r["arms"]:
             if a not in arm_names:
                 arm_names.append(a)
-    if arm_names:
-        labels = ["disk (the stage)"] + arm_names
-        metrics = [("validation copy accuracy", lambda m: m["accuracy"], "Greens", (0.3, 0.7)),
-                   ("forward prediction share", lambda m: m["pred_shares"][FORWARD], "Oranges", (0, 1)),
-                   ("missed turns near obstacles", lambda m: m["near_far"]["near"]["missed_turns"], "Reds", (0, 1)),
-                   ("success on the validation worlds", lambda m: m["closed_loop"]["success_rate"], "Blues", (0, 0.8))]
-        fig = Figure(figsize=(4.0 * len(metrics), 0.34 * len(labels) + 1.6))
-        for j, (title, get, cmap, (vlo, vhi)) in enumerate(metrics):
-            ax = fig.add_subplot(1, len(metrics), j + 1)
-            grid = np.full((len(labels), k), np.nan)
-            for i, r in enumerate(results):
-                ms = [r["disk"]] + [r["arms"].get(a) for a in arm_names]
-                for row, m in enumerate(ms):
-                    if m is not None and "error" not in m:
-                        v = get(m)
-                        grid[row, i] = np.nan if v is None else v
-            ax.imshow(grid, vmin=vlo, vmax=vhi, cmap=cmap, aspect="auto")
-            for a in range(grid.shape[0]):
-                for b in range(grid.shape[1]):
-                    if np.isfinite(grid[a, b]):
-                        ax.text(b, a, f"{grid[a, b]:.2f}", ha="center", va="center", fontsize=7,
-                                color="white" if grid[a, b] > vlo + 0.65 * (vhi - vlo) else "black")
-            ax.set_xticks(range(k), [str(sd) for sd in seeds])
-            ax.set_xlabel("seed")
-            ax.set_yticks(range(len(labels)), labels if j == 0 else [""] * len(labels), fontsize=7)
-            ax.set_title(title, fontsize=9)
-        fig.suptitle("train_ann retrained per arm (epochs capped; the same data and validation labels)",
-                     fontsize=10, y=1.0 + 0.25 / fig.get_figheight())
-        save(fig, "interventions.png")
+    return arm_names
 
-    # 8: what predicts closed-loop success: every copy (disk and arms), coloured by seed
+
+def _intervention_grid(results: list[dict], arm_names: list[str], get) -> np.ndarray:
+    """One metric (``get``) as a (copy on disk + arms, seeds) grid; NaN where missing or failed."""
+    grid = np.full((1 + len(arm_names), len(results)), np.nan)
+    for i, r in enumerate(results):
+        ms = [r["disk"]] + [r["arms"].get(a) for a in arm_names]
+        for row, m in enumerate(ms):
+            if m is not None and "error" not in m:
+                v = get(m)
+                grid[row, i] = np.nan if v is None else v
+    return grid
+
+
+def _figure_interventions(results: list[dict], arm_names: list[str], save) -> None:
+    """Figure 7: the interventions as heatmaps (rows: the copy on disk, then every arm; columns:
+    seeds)."""
+    from matplotlib.figure import Figure
+
+    seeds = [r["seed"] for r in results]
+    k = len(results)
+    labels = ["disk (the stage)"] + arm_names
+    metrics = [("validation copy accuracy", lambda m: m["accuracy"], "Greens", (0.3, 0.7)),
+               ("forward prediction share", lambda m: m["pred_shares"][FORWARD], "Oranges", (0, 1)),
+               ("missed turns near obstacles", lambda m: m["near_far"]["near"]["missed_turns"], "Reds", (0, 1)),
+               ("success on the validation worlds", lambda m: m["closed_loop"]["success_rate"], "Blues", (0, 0.8))]
+    fig = Figure(figsize=(4.0 * len(metrics), 0.34 * len(labels) + 1.6))
+    for j, (title, get, cmap, (vlo, vhi)) in enumerate(metrics):
+        ax = fig.add_subplot(1, len(metrics), j + 1)
+        grid = _intervention_grid(results, arm_names, get)
+        ax.imshow(grid, vmin=vlo, vmax=vhi, cmap=cmap, aspect="auto")
+        for a in range(grid.shape[0]):
+            for b in range(grid.shape[1]):
+                if np.isfinite(grid[a, b]):
+                    ax.text(b, a, f"{grid[a, b]:.2f}", ha="center", va="center", fontsize=7,
+                            color="white" if grid[a, b] > vlo + 0.65 * (vhi - vlo) else "black")
+        ax.set_xticks(range(k), [str(sd) for sd in seeds])
+        ax.set_xlabel("seed")
+        ax.set_yticks(range(len(labels)), labels if j == 0 else [""] * len(labels), fontsize=7)
+        ax.set_title(title, fontsize=9)
+    fig.suptitle("train_ann retrained per arm (epochs capped; the same data and validation labels)",
+                 fontsize=10, y=1.0 + 0.25 / fig.get_figheight())
+    save(fig, "interventions.png")
+
+
+def _figure_success_vs_offline(results: list[dict], names, save) -> None:
+    """Figure 8: what predicts closed-loop success: every copy (disk and arms), coloured by seed."""
+    from matplotlib.figure import Figure
+
+    seeds = [r["seed"] for r in results]
     rows = [row for row in flat_rows(results, names) if "error" not in row]
     fig = Figure(figsize=(13, 3.4))
     for j, key in enumerate(("val_accuracy", "acc_near", "missed_turns_near", "pred_forward")):
@@ -858,7 +926,6 @@ def figures(results: list[dict], curves: dict, names, out: Path) -> list[str]:  
             ax.legend(fontsize=6)
     fig.suptitle("every retrained copy (circles: the copy on disk): which offline measure tracks success", fontsize=10)
     save(fig, "success_vs_offline.png")
-    return written
 
 
 # -- main --------------------------------------------------------------------------------------
@@ -896,7 +963,8 @@ def _clean(obj):
     return obj
 
 
-def main(argv=None) -> int:
+def _parser() -> argparse.ArgumentParser:
+    """The study's command line (see the module's docstring)."""
     p = argparse.ArgumentParser(prog="python -m qann_pipeline.evaluation.copy_diagnosis", description=__doc__.split("\n")[0])
     p.add_argument("--export", default="data/export")
     p.add_argument("--models", default="data/models/qann")
@@ -914,31 +982,34 @@ def main(argv=None) -> int:
                    help="redraw the figures and the CSV from --out/diagnosis.json (no training)")
     p.add_argument("--arm", action="append", default=[],
                    help="an extra arm NAME:key=value,... (ANNConfig fields; seed_offset=N)")
-    args = p.parse_args(argv)
+    return p
 
-    start = time.perf_counter()
-    from ..core.config import load_params, section
+
+def _replot(args, cfg, names, out: Path) -> None:
+    """``--replot``: the figures, the CSV and diagnosis.json redrawn from ``out/diagnosis.json``."""
+    import json
+
     from ..core.io import atomic_write_csv, atomic_write_json
     from ..core.paths import Paths
-    from ..envs.config import ACTION_NAMES, EnvConfig
+
+    doc = json.loads((out / "diagnosis.json").read_text(encoding="utf-8"))
+    results = doc["results"]
+    curves = _curves(Path(args.curve) if args.curve else Paths(cfg).train_ann_curve)
+    _finish(doc, results, curves, names, out, atomic_write_json, atomic_write_csv)
+    print(f"copy_diagnosis: redrew {out} from diagnosis.json", flush=True)
+
+
+def _study_context(args, cfg) -> dict:
+    """What every (seed, arm) job reads (:func:`_job`): the configs, the worlds, the observation
+    bounds, the stage's curves, the arms and the front sonars."""
+    from ..core.config import section
+    from ..core.paths import Paths
+    from ..envs.config import EnvConfig
     from ..envs.observation import obs_bounds
     from ..envs.reward import RewardConfig
     from ..learners.ann import ANNConfig
     from ..worlds import load_split
 
-    names = list(ACTION_NAMES)
-    out = Path(args.out)
-    cfg = load_params(args.params)
-    if args.replot:
-        import json
-
-        doc = json.loads((out / "diagnosis.json").read_text(encoding="utf-8"))
-        results = doc["results"]
-        curves = _curves(Path(args.curve) if args.curve else Paths(cfg).train_ann_curve)
-        _finish(doc, results, curves, names, out, atomic_write_json, atomic_write_csv)
-        print(f"copy_diagnosis: redrew {out} from diagnosis.json", flush=True)
-        return 0
-    seeds = parse_seeds(args.seeds)
     paths = Paths(cfg)
     env = section(cfg, "env", EnvConfig)
     reward = section(cfg, "reward", RewardConfig)
@@ -952,13 +1023,42 @@ def main(argv=None) -> int:
         arms += extra_arms()
     arms += [parse_arm(a) for a in args.arm]
     front = front_sonars(env.sonar.angles_deg)
+    return {"env": env, "reward": reward, "train_worlds": train_worlds, "val_worlds": val_worlds, "low": low,
+            "high": high, "export": args.export, "models": args.models, "qtables": args.qtables,
+            "ann_params": dataclasses.asdict(ann_params), "front": front, "curves": curves, "arms": arms,
+            "epochs": args.epochs, "log": _print}
+
+
+def _print_arm_summary(arm_summary: list[dict]) -> None:
+    """One progress line per arm: its mean accuracy, forward share, missed turns and success."""
+    for row in arm_summary:
+        missed = row["missed_turns_near"]
+        print(f"  {row['arm']:<26} accuracy {row['val_accuracy']:.3f}  forward {row['pred_forward']:.2f}  "
+              f"missed turns near {'n/a' if missed is None else f'{missed:.2f}'}"
+              f"  success {row['val_success']:.3f} (min {row['min_success']:.2f}, >= 0.3 on "
+              f"{row['seeds_success_0.3']}/{row['seeds']})", flush=True)
+
+
+def main(argv=None) -> int:
+    """Run the study (or ``--replot``) and write diagnosis.json, diagnosis.csv and the figures."""
+    args = _parser().parse_args(argv)
+    start = time.perf_counter()
+    from ..core.config import load_params
+    from ..core.io import atomic_write_csv, atomic_write_json
+    from ..envs.config import ACTION_NAMES
+
+    names = list(ACTION_NAMES)
+    out = Path(args.out)
+    cfg = load_params(args.params)
+    if args.replot:
+        _replot(args, cfg, names, out)
+        return 0
+    seeds = parse_seeds(args.seeds)
+    ctx = _study_context(args, cfg)
+    arms, front, curves = ctx["arms"], ctx["front"], ctx["curves"]
     print(f"copy_diagnosis: seeds {seeds}, {len(arms)} arms ({', '.join(a[0] for a in arms)}), epochs capped at "
           f"{args.epochs}, output rules in ANNConfig: {', '.join(output_rules())}; front sonars {front}; "
-          f"{len(val_worlds)} validation worlds", flush=True)
-    ctx = {"env": env, "reward": reward, "train_worlds": train_worlds, "val_worlds": val_worlds, "low": low,
-           "high": high, "export": args.export, "models": args.models, "qtables": args.qtables,
-           "ann_params": dataclasses.asdict(ann_params), "front": front, "curves": curves, "arms": arms,
-           "epochs": args.epochs, "log": _print}
+          f"{len(ctx['val_worlds'])} validation worlds", flush=True)
     results = _clean(run_study(seeds, ctx, args.jobs))
     wall = time.perf_counter() - start
     doc = {"command": "python -m qann_pipeline.evaluation.copy_diagnosis " + " ".join(sys.argv[1:] if argv is None else argv),
@@ -969,12 +1069,7 @@ def main(argv=None) -> int:
     _finish(doc, results, {s: curves.get(s, []) for s in seeds}, names, out, atomic_write_json, atomic_write_csv)
     doc["wall_s"] = time.perf_counter() - start
     atomic_write_json(out / "diagnosis.json", _clean(doc))
-    for row in doc["arm_summary"]:
-        missed = row["missed_turns_near"]
-        print(f"  {row['arm']:<26} accuracy {row['val_accuracy']:.3f}  forward {row['pred_forward']:.2f}  "
-              f"missed turns near {'n/a' if missed is None else f'{missed:.2f}'}"
-              f"  success {row['val_success']:.3f} (min {row['min_success']:.2f}, >= 0.3 on "
-              f"{row['seeds_success_0.3']}/{row['seeds']})", flush=True)
+    _print_arm_summary(doc["arm_summary"])
     print(f"copy_diagnosis: wrote {out}/diagnosis.json, diagnosis.csv and {len(doc['figures'])} figures in "
           f"{doc['wall_s']:.0f} s", flush=True)
     return 0

@@ -206,27 +206,14 @@ def plan_tasks(worlds: list[tuple[str, object]], env_cfg) -> list[list[tuple[flo
     return out
 
 
-def evaluate_worlds(worlds: list[tuple[str, object]], controllers: dict, env_cfg, reward_cfg, cfg: EvaluateConfig,
-                    progress: bool = False, slots: int = 1024,
-                    plans: list | None = None) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
-    """Run every controller on every task of ``worlds`` (name, World), under the nominal sensor
-    and under each of ``cfg.perturbations``, on the batched rollout engine (``slots`` robots at
-    once). Returns the nominal episodes, the trajectories of the first ``cfg.trajectory_worlds``
-    worlds (nominal; the optimal path as method ``optimal``) and the perturbed episodes (with
-    their ``perturbation``). ``plans`` (from :func:`plan_tasks`) saves planning the same tasks
-    again when one evaluation calls this once per seed."""
+def _run_conditions(ws: list, conds: list, controllers: dict, jobs: list, keep: list, bank, reward_cfg,
+                    progress: bool, slots: int) -> dict:
+    """Every controller under every sensor condition ``conds`` on the batched rollout engine (one
+    engine per condition, ``slots`` robots at once): {(condition, method): its results per job},
+    the trajectories kept for the ``keep`` jobs under the nominal sensor."""
     from ..envs.engine import RolloutEngine
-    from ..envs.physics import WorldBank
     from ..learners.controllers import run_episodes
 
-    conds = [(name, replace(c, max_steps=cfg.max_steps)) for name, c in conditions(env_cfg, cfg)]
-    ws = [w for _, w in worlds]
-    # Every method starts a task from the same seed (sonar noise, if any), so results do not
-    # depend on which other methods ran before.
-    jobs = [(k, t, int(np.random.SeedSequence([cfg.seed, k, t]).generate_state(1)[0]))
-            for k, w in enumerate(ws) for t in range(len(w.tasks))]
-    keep = [k < cfg.trajectory_worlds for k, _, _ in jobs]
-    bank = WorldBank.from_worlds(ws, env_cfg.robot.radius + env_cfg.sonar.max_range)
     units = [(cname, c, m) for cname, c in conds for m in controllers]
     it = units
     if progress:
@@ -240,8 +227,24 @@ def evaluate_worlds(worlds: list[tuple[str, object]], controllers: dict, env_cfg
             engines[cname] = RolloutEngine(ws, c, reward_cfg, n_slots=max(1, min(slots, len(jobs))), bank=bank)
         nominal = cname == NOMINAL
         results[cname, m] = run_episodes(engines[cname], controllers[m], jobs, keep if nominal else None)
+    return results
+
+
+def _episode_row(cname: str, name: str, t: int, m: str, r, optimal: float) -> dict:
+    """One episode's row of the episodes CSV (``r``: its rollout result)."""
+    return {
+        "perturbation": cname, "world": name, "task": t, "method": m, "success": int(r.success),
+        "collision": int(r.collision), "timeout": int(r.timeout), "steps": r.steps,
+        "path_length": r.path_length, "optimal_length": optimal,
+        "unvisited_share": (r.unvisited_steps / r.steps) if r.unvisited_steps is not None else None,
+    }
+
+
+def _episode_rows(worlds: list[tuple[str, object]], conds: list, controllers: dict, results: dict, keep: list,
+                  plans: list) -> tuple[list[dict], list[dict]]:
+    """The episode rows (per world, task, sensor condition, method) and the trajectory rows (the
+    optimal path, then each method's nominal trajectory, of the ``keep`` tasks), in that order."""
     rows, traj = [], []
-    plans = plan_tasks(worlds, env_cfg) if plans is None else plans
     j = 0
     for k, (name, world) in enumerate(worlds):
         for t in range(len(world.tasks)):
@@ -253,16 +256,36 @@ def evaluate_worlds(worlds: list[tuple[str, object]], controllers: dict, env_cfg
                 nominal = cname == NOMINAL
                 for m in controllers:
                     r = results[cname, m][j]
-                    rows.append({
-                        "perturbation": cname, "world": name, "task": t, "method": m, "success": int(r.success),
-                        "collision": int(r.collision), "timeout": int(r.timeout), "steps": r.steps,
-                        "path_length": r.path_length, "optimal_length": optimal,
-                        "unvisited_share": (r.unvisited_steps / r.steps) if r.unvisited_steps is not None else None,
-                    })
+                    rows.append(_episode_row(cname, name, t, m, r, optimal))
                     if keep[j] and nominal:
                         traj.extend({"world": name, "task": t, "method": m, "step": i, "x": x, "y": y}
                                     for i, (x, y) in enumerate(r.trajectory))
             j += 1
+    return rows, traj
+
+
+def evaluate_worlds(worlds: list[tuple[str, object]], controllers: dict, env_cfg, reward_cfg, cfg: EvaluateConfig,
+                    progress: bool = False, slots: int = 1024,
+                    plans: list | None = None) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
+    """Run every controller on every task of ``worlds`` (name, World), under the nominal sensor
+    and under each of ``cfg.perturbations``, on the batched rollout engine (``slots`` robots at
+    once). Returns the nominal episodes, the trajectories of the first ``cfg.trajectory_worlds``
+    worlds (nominal; the optimal path as method ``optimal``) and the perturbed episodes (with
+    their ``perturbation``). ``plans`` (from :func:`plan_tasks`) saves planning the same tasks
+    again when one evaluation calls this once per seed."""
+    from ..envs.physics import WorldBank
+
+    conds = [(name, replace(c, max_steps=cfg.max_steps)) for name, c in conditions(env_cfg, cfg)]
+    ws = [w for _, w in worlds]
+    # Every method starts a task from the same seed (sonar noise, if any), so results do not
+    # depend on which other methods ran before.
+    jobs = [(k, t, int(np.random.SeedSequence([cfg.seed, k, t]).generate_state(1)[0]))
+            for k, w in enumerate(ws) for t in range(len(w.tasks))]
+    keep = [k < cfg.trajectory_worlds for k, _, _ in jobs]
+    bank = WorldBank.from_worlds(ws, env_cfg.robot.radius + env_cfg.sonar.max_range)
+    results = _run_conditions(ws, conds, controllers, jobs, keep, bank, reward_cfg, progress, slots)
+    plans = plan_tasks(worlds, env_cfg) if plans is None else plans
+    rows, traj = _episode_rows(worlds, conds, controllers, results, keep, plans)
     df = pd.DataFrame(rows)
     is_nominal = df["perturbation"] == NOMINAL
     episodes = df[is_nominal].drop(columns="perturbation").reset_index(drop=True)
@@ -303,6 +326,67 @@ def run_evaluation(worlds, files_by_seed: dict[int, dict[str, Path]], env_cfg, r
     return summary
 
 
+@dataclass(frozen=True)
+class _MethodGroups:
+    """The requested methods by how often they run: the references once (seed -1), the shared
+    learned ones once per seed, the arm-scoped ones (an arm's chain) once per arm and seed."""
+
+    refs: list[str]
+    shared: list[str]
+    arm_scoped: list[str]
+
+
+def _method_groups(cfg: EvaluateConfig, arm_files: dict | None) -> _MethodGroups:
+    """``cfg.methods`` split into :class:`_MethodGroups` (arm-scoped: those whose file lies in an
+    arm's folder, only with ``arm_files``)."""
+    from ..core.paths import ARM_DATA
+
+    learned = [m for m in cfg.methods if BY_NAME[m].artefact is not None]
+    refs = [m for m in cfg.methods if BY_NAME[m].artefact is None]
+    arm_scoped = [m for m in learned if BY_NAME[m].artefact in ARM_DATA] if arm_files else []
+    shared = [m for m in learned if m not in arm_scoped]
+    return _MethodGroups(refs, shared, arm_scoped)
+
+
+def _check_all_files(groups: _MethodGroups, files_by_seed: dict[int, dict[str, Path]],
+                     arm_files: dict[str, dict[int, dict[str, Path]]] | None) -> None:
+    """Every model file of every seed (and arm) present, before any episode runs."""
+    for files in files_by_seed.values():
+        check_files(groups.shared, files)
+    for per in (arm_files or {}).values():
+        for files in per.values():
+            check_files(groups.arm_scoped, files)
+
+
+def _units(groups: _MethodGroups, seeds: list[int], arm_files: dict | None) -> list[tuple[str, int]]:
+    """The (arm, seed) units of an evaluation, in run order: the references (arm ``all``, seed -1),
+    the shared methods per seed, then each arm's chain per seed."""
+    from ..core.arms import SHARED
+
+    return (([(SHARED, REFERENCE_SEED)] if groups.refs else []) + ([(SHARED, s) for s in seeds] if groups.shared else [])
+            + ([(a, s) for a in (arm_files or {}) for s in seeds] if groups.arm_scoped else []))
+
+
+def _summaries(episodes: pd.DataFrame, perturbed: pd.DataFrame, cfg: EvaluateConfig, n_worlds: int,
+               seeds: list[int], arm_files: dict | None, primary_arm: str | None) -> dict:
+    """The evaluation's summary: one chain's (:func:`summarize`, its worlds, seeds and
+    robustness), or with ``arm_files`` one per arm over its methods and the shared ones."""
+    from ..core.arms import SHARED
+
+    if arm_files is None:
+        summary = summarize(episodes, cfg)
+        summary["worlds"] = n_worlds
+        summary["seeds"] = seeds
+        summary["robustness"] = robustness(episodes, perturbed, cfg)
+        return summary
+    summary = {"primary_arm": primary_arm, "worlds": n_worlds, "seeds": seeds, "arms": {}}
+    for a in arm_files:
+        ep_a = episodes[episodes["arm"].isin([a, SHARED])].drop(columns="arm")
+        pe_a = perturbed[perturbed["arm"].isin([a, SHARED])].drop(columns="arm")
+        summary["arms"][a] = {**summarize(ep_a, cfg), "robustness": robustness(ep_a, pe_a, cfg)}
+    return summary
+
+
 def evaluate_all(worlds, files_by_seed: dict[int, dict[str, Path]], env_cfg, reward_cfg, cfg: EvaluateConfig,
                  progress: bool = False, jobs: int = 1, arm_files: dict[str, dict[int, dict[str, Path]]] | None = None,
                  primary_arm: str | None = None) -> tuple[dict, pd.DataFrame, pd.DataFrame, pd.DataFrame]:
@@ -317,33 +401,24 @@ def evaluate_all(worlds, files_by_seed: dict[int, dict[str, Path]], env_cfg, rew
     column ``all``; the summary then holds one summary per arm (``arms``), each over that arm's
     methods and the shared ones, paired by task as before."""
     from ..core.arms import SHARED
-    from ..core.paths import ARM_DATA
     from ..core.seeds import per_seed
 
-    learned = [m for m in cfg.methods if BY_NAME[m].artefact is not None]
-    refs = [m for m in cfg.methods if BY_NAME[m].artefact is None]
-    arm_scoped = [m for m in learned if BY_NAME[m].artefact in ARM_DATA] if arm_files else []
-    shared = [m for m in learned if m not in arm_scoped]
+    groups = _method_groups(cfg, arm_files)
     seeds = list(files_by_seed)
-    for files in files_by_seed.values():
-        check_files(shared, files)
-    for per in (arm_files or {}).values():
-        for files in per.values():
-            check_files(arm_scoped, files)
-    units = (([(SHARED, REFERENCE_SEED)] if refs else []) + ([(SHARED, s) for s in seeds] if shared else [])
-             + ([(a, s) for a in (arm_files or {}) for s in seeds] if arm_scoped else []))
+    _check_all_files(groups, files_by_seed, arm_files)
+    units = _units(groups, seeds, arm_files)
     plans = plan_tasks(worlds, env_cfg)
-    first = {units[0]} | ({(SHARED, seeds[0])} if shared and seeds else set()) | \
-        {(a, seeds[0]) for a in (arm_files or {}) if arm_scoped and seeds}
+    first = {units[0]} | ({(SHARED, seeds[0])} if groups.shared and seeds else set()) | \
+        {(a, seeds[0]) for a in (arm_files or {}) if groups.arm_scoped and seeds}
 
     def one(unit):
         arm, key = unit
         if key == REFERENCE_SEED:
-            methods, files = refs, {}
+            methods, files = groups.refs, {}
         elif arm == SHARED:
-            methods, files = shared, files_by_seed[key]
+            methods, files = groups.shared, files_by_seed[key]
         else:
-            methods, files = arm_scoped, arm_files[arm][key]
+            methods, files = groups.arm_scoped, arm_files[arm][key]
         controllers = load_controllers(methods, files, env_cfg, cfg)
         # trajectories: the references and the first training seed (of each arm)
         c = cfg if unit in first else replace(cfg, trajectory_worlds=0)
@@ -357,16 +432,7 @@ def evaluate_all(worlds, files_by_seed: dict[int, dict[str, Path]], env_cfg, rew
     episodes, traj, perturbed = (pd.concat([r[k] for r in results], ignore_index=True) for k in range(3))
     if arm_files is None:  # one chain: no arm column
         episodes, traj, perturbed = (d.drop(columns="arm") for d in (episodes, traj, perturbed))
-        summary = summarize(episodes, cfg)
-        summary["worlds"] = len(worlds)
-        summary["seeds"] = seeds
-        summary["robustness"] = robustness(episodes, perturbed, cfg)
-    else:
-        summary = {"primary_arm": primary_arm, "worlds": len(worlds), "seeds": seeds, "arms": {}}
-        for a in arm_files:
-            ep_a = episodes[episodes["arm"].isin([a, SHARED])].drop(columns="arm")
-            pe_a = perturbed[perturbed["arm"].isin([a, SHARED])].drop(columns="arm")
-            summary["arms"][a] = {**summarize(ep_a, cfg), "robustness": robustness(ep_a, pe_a, cfg)}
+    summary = _summaries(episodes, perturbed, cfg, len(worlds), seeds, arm_files, primary_arm)
     return summary, episodes, traj, perturbed
 
 

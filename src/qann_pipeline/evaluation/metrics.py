@@ -21,6 +21,8 @@ on the same test worlds (``seed_world_bootstrap``, ``method_metrics_over_seeds``
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import pandas as pd
 
@@ -171,9 +173,27 @@ def seed_world_bootstrap(df: pd.DataFrame, values, weights=None, n_boot: int = 2
     values = np.asarray(values, dtype=float)
     weights = np.ones(len(values)) if weights is None else np.asarray(weights, dtype=float)
     values = np.where(weights > 0, values, 0.0)  # unweighted rows may hold NaN (failed episodes)
-    seeds, worlds, num, den, _present = _seed_world_sums(df, values, weights)
-    n_seeds, n_worlds = num.shape
+    seeds, _worlds, num, den, _present = _seed_world_sums(df, values, weights)
     tot_num, tot_den = num.sum(axis=1), den.sum(axis=1)
+    out = _seed_figure(seeds, num.shape[1], tot_num, tot_den, levels)
+    if out["value"] is None:
+        return out
+    reps = _replicates(num, den, tot_num, tot_den, n_boot, np.random.default_rng(seed))
+    out["boot_se_seeds"], out["boot_se_worlds"] = _sd(reps.by_seeds[reps.ok_s]), _sd(reps.by_worlds[reps.ok_w])
+    both = reps.ok & reps.ok_s & reps.ok_w
+    out["boot_se_interaction"] = _sd((reps.crossed - reps.by_seeds - reps.by_worlds)[both])
+    stats = reps.crossed[reps.ok]
+    if stats.size == 0:
+        return out
+    _fill_intervals(out, stats, levels)
+    return out
+
+
+def _seed_figure(seeds: np.ndarray, n_worlds: int, tot_num: np.ndarray, tot_den: np.ndarray,
+                 levels: tuple[float, ...]) -> dict:
+    """``seed_world_bootstrap``'s answer before any resampling: the mean over seeds of r_s, the
+    per-seed r_s and the counts, every interval and spread still None."""
+    n_seeds = len(seeds)
     has = tot_den > 0  # seeds whose ratio is defined (a NaN in a weighted row propagates, as in bootstrap_mean)
     per = np.divide(tot_num, tot_den, out=np.zeros(n_seeds), where=has)
     out = {
@@ -189,21 +209,40 @@ def seed_world_bootstrap(df: pd.DataFrame, values, weights=None, n_boot: int = 2
     }
     if levels:
         out["ci_levels"] = {level_key(lv): [None, None] for lv in levels}
-    if out["value"] is None:
-        return out
-    rng = np.random.default_rng(seed)
+    return out
+
+
+@dataclass(frozen=True)
+class _Replicates:
+    """The bootstrap replicates of ``seed_world_bootstrap``, each with the mask of the replicates
+    where it is defined: crossed (seeds and worlds drawn), seeds only (the worlds held fixed) and
+    worlds only (every seed once)."""
+
+    crossed: np.ndarray
+    ok: np.ndarray
+    by_seeds: np.ndarray
+    ok_s: np.ndarray
+    by_worlds: np.ndarray
+    ok_w: np.ndarray
+
+
+def _replicates(num: np.ndarray, den: np.ndarray, tot_num: np.ndarray, tot_den: np.ndarray, n_boot: int,
+                rng: np.random.Generator) -> _Replicates:
+    """The crossed and the one-factor replicates, from the worlds drawn first, then the seeds
+    (the order of random numbers ``seed_world_bootstrap`` documents)."""
+    n_seeds, n_worlds = num.shape
     world_copies = _counts(rng.integers(0, n_worlds, size=(n_boot, n_worlds)), n_worlds)  # one world draw per replicate
     seed_copies = _counts(rng.integers(0, n_seeds, size=(n_boot, n_seeds)), n_seeds)
     bn, bd = world_copies @ num.T, world_copies @ den.T  # (n_boot, n_seeds): each seed's sums on the drawn worlds
     crossed, ok = _mean_of_drawn(seed_copies, bn, bd)
     by_seeds, ok_s = _mean_of_drawn(seed_copies, tot_num[None, :], tot_den[None, :])
     by_worlds, ok_w = _mean_of_drawn(np.ones((1, n_seeds)), bn, bd)
-    out["boot_se_seeds"], out["boot_se_worlds"] = _sd(by_seeds[ok_s]), _sd(by_worlds[ok_w])
-    both = ok & ok_s & ok_w
-    out["boot_se_interaction"] = _sd((crossed - by_seeds - by_worlds)[both])
-    stats = crossed[ok]
-    if stats.size == 0:
-        return out
+    return _Replicates(crossed, ok, by_seeds, ok_s, by_worlds, ok_w)
+
+
+def _fill_intervals(out: dict, stats: np.ndarray, levels: tuple[float, ...]) -> None:
+    """Set ``out``'s percentile intervals (``ci95``, ``ci_levels``) and ``boot_se`` from the
+    defined crossed replicates ``stats``."""
     lo, hi = np.percentile(stats, [2.5, 97.5])
     out["ci95"] = [float(lo), float(hi)]
     out["boot_se"] = _sd(stats)
@@ -211,7 +250,6 @@ def seed_world_bootstrap(df: pd.DataFrame, values, weights=None, n_boot: int = 2
         a = 100 * (1 - lv) / 2
         lo, hi = np.percentile(stats, [a, 100 - a])
         out["ci_levels"][level_key(lv)] = [float(lo), float(hi)]
-    return out
 
 
 def method_metrics_over_seeds(df: pd.DataFrame, n_boot: int = 2000, seed: int = 0) -> dict:
@@ -278,17 +316,17 @@ def paired_over_seeds(df: pd.DataFrame, a: str, b: str, n_boot: int = 2000, seed
 
 
 def t_half_width(vals) -> float | None:
-    """The half-width of the 95 % t-interval of the mean of ``vals``; None below two values."""
+    """The half-width of the 95 % t-interval of the mean of ``vals`` (None and non-finite values
+    left out); None below two values. The standard deviation is numpy's ``std(ddof=1)``, so that
+    the report's learning-speed band and the sweep summary's ``_ci95`` keep their bits."""
     import math
 
     from scipy import stats
 
-    x = [float(v) for v in vals if v is not None and math.isfinite(v)]
+    x = np.array([float(v) for v in vals if v is not None and math.isfinite(v)], dtype=float)
     if len(x) < 2:
         return None
-    mean = sum(x) / len(x)
-    sd = math.sqrt(sum((v - mean) ** 2 for v in x) / (len(x) - 1))
-    return float(stats.t.ppf(0.975, len(x) - 1) * sd / math.sqrt(len(x)))
+    return float(stats.t.ppf(0.975, len(x) - 1) * x.std(ddof=1) / math.sqrt(len(x)))
 
 
 # --- Power analysis: how many seeds decide a paired figure ----------------------------------------

@@ -292,7 +292,75 @@ def _args(argv):
     return p.parse_args(argv)
 
 
+def _bound_table(data: list[SeedData]) -> pd.DataFrame:
+    """Each seed's bounds (:func:`bounds`) and forward share of its validation labels, printed as they come."""
+    bound_rows = []
+    for sd in data:
+        b = bounds(sd)
+        b.update({"seed": sd.seed, "label_forward": float(np.mean(sd.validation[1] == 0))})
+        bound_rows.append(b)
+        print(f"seed {sd.seed}: {len(sd.data)} training rows, {len(sd.validation[1])} validation samples; "
+              f"state lookup {b['lookup_accuracy']:.3f}, majority ({b['majority_action']}) {b['majority_accuracy']:.3f}",
+              flush=True)
+    return pd.DataFrame(bound_rows)
+
+
+def _tune(sd0: SeedData, base: ANNConfig, low, high, tune_epochs: int,
+          only: list[str] | None) -> tuple[pd.DataFrame, dict]:
+    """``--tune``: per (rule, scaling) of ``steps: sample``, every alpha of :data:`TUNE_GRID` on the
+    first seed; returns the tuning rows and the chosen alpha per (rule, scaling)."""
+    tune_rows, tuned = [], {}
+    for rule in RULES:
+        for sc in SCALINGS:
+            if not _selected(paper_reading(rule, "sample", sc).name, only):
+                continue
+            g = []
+            for a in TUNE_GRID:
+                row = run_one(paper_reading(rule, "sample", sc, a), sd0, base, low, high, tune_epochs)
+                g.append({"output_rule": rule, "input_scaling": sc, "alpha": a, "seed": sd0.seed,
+                          "epochs_cap": row["epochs_cap"], "val_accuracy": row["val_accuracy"],
+                          "best_epoch": row["best_epoch"], "seconds": row["seconds"]})
+            best = max(g, key=lambda r: r["val_accuracy"])  # ties: the smaller alpha (the grid's order)
+            tuned[(rule, sc)] = best["alpha"]
+            tune_rows += g
+            print(f"tune {rule} sample {sc} (seed {sd0.seed}, {tune_epochs} epochs): "
+                  + ", ".join(f"{_rate(r['alpha'])} {r['val_accuracy']:.3f}" for r in g)
+                  + f" -> {_rate(best['alpha'])}", flush=True)
+    return pd.DataFrame(tune_rows), tuned
+
+
+def _run_readings(readings: list[Reading], data: list[SeedData], bound_df: pd.DataFrame, base: ANNConfig,
+                  low, high, epochs: int | None, seeds_text: str) -> list[dict]:
+    """Every reading on every seed (:func:`run_one`), each row with its seed's bounds; one progress
+    line per reading."""
+    rows = []
+    for i, reading in enumerate(readings, 1):
+        accs = []
+        for sd in data:
+            row = run_one(reading, sd, base, low, high, epochs)
+            row.update({k: v for k, v in bound_df[bound_df["seed"] == sd.seed].iloc[0].items()
+                        if k in ("lookup_accuracy", "majority_accuracy")})
+            rows.append(row)
+            accs.append(row["val_accuracy"])
+        took = sum(r["seconds"] for r in rows[-len(data):])
+        print(f"[{i}/{len(readings)}] {reading.name}: copy {_interval(accs)} over seeds {seeds_text} "
+              f"({', '.join(f'{a:.3f}' for a in accs)}); {took:.0f} s", flush=True)
+    return rows
+
+
+def _write_outputs(out: Path, df: pd.DataFrame, bound_df: pd.DataFrame, tuning: pd.DataFrame | None,
+                   meta: dict) -> None:
+    """readings.csv, bounds.csv, tuning.csv (with ``--tune``) and readings.md, each written atomically."""
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_csv(out / "readings.csv", df)
+    atomic_write_csv(out / "bounds.csv", bound_df)
+    if tuning is not None:
+        atomic_write_csv(out / "tuning.csv", tuning)
+    atomic_write_text(out / "readings.md", markdown(df, bound_df, tuning, meta))
+
+
 def main(argv=None) -> int:
+    """Run the selected readings on every seed and write the study's tables (the module's docstring)."""
     args = _args(sys.argv[1:] if argv is None else argv)
     t_start = time.perf_counter()
     params = load_params(args.params)
@@ -307,61 +375,16 @@ def main(argv=None) -> int:
     if args.epochs is not None and args.epochs < 1:
         raise ConfigError("--epochs: must be >= 1")
     data = [load_seed(args.export, s, base, names) for s in seeds]
-    bound_rows = []
-    for sd in data:
-        b = bounds(sd)
-        b.update({"seed": sd.seed, "label_forward": float(np.mean(sd.validation[1] == 0))})
-        bound_rows.append(b)
-        print(f"seed {sd.seed}: {len(sd.data)} training rows, {len(sd.validation[1])} validation samples; "
-              f"state lookup {b['lookup_accuracy']:.3f}, majority ({b['majority_action']}) {b['majority_accuracy']:.3f}",
-              flush=True)
-    bound_df = pd.DataFrame(bound_rows)
+    bound_df = _bound_table(data)
     only = [k.strip() for k in args.only.split(",") if k.strip()] if args.only else None
-    tuning, tuned = None, {}
-    if args.tune:
-        tune_rows = []
-        sd0 = data[0]
-        for rule in RULES:
-            for sc in SCALINGS:
-                if not _selected(paper_reading(rule, "sample", sc).name, only):
-                    continue
-                g = []
-                for a in TUNE_GRID:
-                    row = run_one(paper_reading(rule, "sample", sc, a), sd0, base, low, high, args.tune_epochs)
-                    g.append({"output_rule": rule, "input_scaling": sc, "alpha": a, "seed": sd0.seed,
-                              "epochs_cap": row["epochs_cap"], "val_accuracy": row["val_accuracy"],
-                              "best_epoch": row["best_epoch"], "seconds": row["seconds"]})
-                best = max(g, key=lambda r: r["val_accuracy"])  # ties: the smaller alpha (the grid's order)
-                tuned[(rule, sc)] = best["alpha"]
-                tune_rows += g
-                print(f"tune {rule} sample {sc} (seed {sd0.seed}, {args.tune_epochs} epochs): "
-                      + ", ".join(f"{_rate(r['alpha'])} {r['val_accuracy']:.3f}" for r in g)
-                      + f" -> {_rate(best['alpha'])}", flush=True)
-        tuning = pd.DataFrame(tune_rows)
+    tuning, tuned = _tune(data[0], base, low, high, args.tune_epochs, only) if args.tune else (None, {})
     readings = [r for r in all_readings(tuned) if _selected(r.name, only)]
-    rows = []
-    for i, reading in enumerate(readings, 1):
-        accs = []
-        for sd in data:
-            row = run_one(reading, sd, base, low, high, args.epochs)
-            row.update({k: v for k, v in bound_df[bound_df["seed"] == sd.seed].iloc[0].items()
-                        if k in ("lookup_accuracy", "majority_accuracy")})
-            rows.append(row)
-            accs.append(row["val_accuracy"])
-        took = sum(r["seconds"] for r in rows[-len(data):])
-        print(f"[{i}/{len(readings)}] {reading.name}: copy {_interval(accs)} over seeds {args.seeds} "
-              f"({', '.join(f'{a:.3f}' for a in accs)}); {took:.0f} s", flush=True)
-    df = pd.DataFrame(rows)
+    df = pd.DataFrame(_run_readings(readings, data, bound_df, base, low, high, args.epochs, args.seeds))
     wall = time.perf_counter() - t_start
     command = "python -m qann_pipeline.evaluation.readings " + " ".join(sys.argv[1:] if argv is None else argv)
     meta = {"seeds": args.seeds, "epochs": args.epochs or base.epochs, "patience": base.patience, "command": command,
             "wall": f"{wall / 60:.1f} min", "tune_seed": seeds[0], "tune_epochs": args.tune_epochs}
-    args.out.mkdir(parents=True, exist_ok=True)
-    atomic_write_csv(args.out / "readings.csv", df)
-    atomic_write_csv(args.out / "bounds.csv", bound_df)
-    if tuning is not None:
-        atomic_write_csv(args.out / "tuning.csv", tuning)
-    atomic_write_text(args.out / "readings.md", markdown(df, bound_df, tuning, meta))
+    _write_outputs(args.out, df, bound_df, tuning, meta)
     print(f"wrote {args.out / 'readings.csv'} and {args.out / 'readings.md'} in {wall:.0f} s", flush=True)
     return 0
 

@@ -298,7 +298,7 @@ def run_episode(env, controller: Controller, task: int, record=None, keep_trajec
                          unvisited, total, traj)
 
 
-def run_episodes(engine, controller: Controller, episodes, keep_trajectory=None,  # noqa: C901  (to split: docs/design.md, Known debt)
+def run_episodes(engine, controller: Controller, episodes, keep_trajectory=None,
                  replay: bool = True, record=None) -> list[EpisodeResult]:
     """Every episode of ``episodes`` ((world, task, seed or None) of ``engine``'s worlds) with
     ``controller``, on the batched engine: the slots run in lockstep and a finished episode's
@@ -309,77 +309,103 @@ def run_episodes(engine, controller: Controller, episodes, keep_trajectory=None,
     (:mod:`.envs.replay`: the same results, bit for bit; ``replay=False`` computes every step).
     ``record(episode_ids, obs)``, when given, sees the observations (float32 rows) the controller
     acts on at each step, and the final one of each success, as ``run_episode``'s ``record``."""
-    from ..envs.engine import COLLISION, RUNNING, SUCCESS
-    from ..envs.replay import CycleReplay
+    run = _Lockstep(engine, controller, list(episodes), keep_trajectory, replay, record)
+    run.start(list(range(run.n)))
+    goal_radius = engine.cfg.goal_radius
+    active = np.flatnonzero(run.job >= 0)
+    while active.size:
+        done = run.step(active, goal_radius)
+        finished = run.finish(active, done)
+        if finished:
+            run.start(finished)
+        active = np.flatnonzero(run.job >= 0)
+    return run.results
 
-    episodes = list(episodes)
-    keep = [False] * len(episodes) if keep_trajectory is None else [bool(k) for k in keep_trajectory]
-    policy = controller.batch(engine.n_slots)
-    n = engine.n_slots
-    if policy is None:
-        policy, n = OneAtATime(controller), 1
-    resets = type(policy).reset is not BatchPolicy.reset
-    results: list[EpisodeResult | None] = [None] * len(episodes)
-    job = np.full(n, -1, dtype=np.int64)
-    total = np.zeros(n)
-    traj: list[list | None] = [None] * n
-    nxt = 0
-    cycles = CycleReplay(engine) if replay and not engine._noisy else None
-    stepper = engine if cycles is None else cycles
 
-    def start(slots: list[int]) -> None:
-        nonlocal nxt
-        take = slots[: max(0, len(episodes) - nxt)]
+class _Lockstep:
+    """One :func:`run_episodes` call: the batch policy on ``n`` slots, the episode each slot
+    runs (``job``; -1: none), its reward so far and (x, y) trajectory, the next episode to
+    start, the results; the steps go through the cycle replay where there is one."""
+
+    def __init__(self, engine, controller: Controller, episodes: list, keep_trajectory, replay: bool, record):
+        from ..envs.replay import CycleReplay
+
+        self.engine, self.episodes, self.record = engine, episodes, record
+        self.keep = [False] * len(episodes) if keep_trajectory is None else [bool(k) for k in keep_trajectory]
+        policy = controller.batch(engine.n_slots)
+        n = engine.n_slots
+        if policy is None:
+            policy, n = OneAtATime(controller), 1
+        self.policy, self.n = policy, n
+        self.resets = type(policy).reset is not BatchPolicy.reset
+        self.results: list[EpisodeResult | None] = [None] * len(episodes)
+        self.job = np.full(n, -1, dtype=np.int64)
+        self.total = np.zeros(n)
+        self.traj: list[list | None] = [None] * n
+        self.nxt = 0
+        self.cycles = CycleReplay(engine) if replay and not engine._noisy else None
+        self.stepper = engine if self.cycles is None else self.cycles
+
+    def start(self, slots: list[int]) -> None:
+        """The next episodes in ``slots`` (a slot left without one is idle from now on)."""
+        engine, episodes, job = self.engine, self.episodes, self.job
+        take = slots[: max(0, len(episodes) - self.nxt)]
         for s in slots[len(take):]:
             job[s] = -1
         if not take:
             return
-        ids = list(range(nxt, nxt + len(take)))
-        nxt += len(take)
+        ids = list(range(self.nxt, self.nxt + len(take)))
+        self.nxt += len(take)
         seeds = [episodes[j][2] for j in ids]
         engine.reset(take, [episodes[j][0] for j in ids], [episodes[j][1] for j in ids],
                      None if all(sd is None for sd in seeds) else seeds)
-        if cycles is not None:
-            cycles.started(take)
+        if self.cycles is not None:
+            self.cycles.started(take)
         job[take] = ids
-        total[take] = 0.0
+        self.total[take] = 0.0
         for s, j in zip(take, ids):
-            if resets:
-                policy.reset(s)
-            if keep[j] or traj[s] is not None:
-                traj[s] = [(float(engine.x[s]), float(engine.y[s]))] if keep[j] else None
+            if self.resets:
+                self.policy.reset(s)
+            if self.keep[j] or self.traj[s] is not None:
+                self.traj[s] = [(float(engine.x[s]), float(engine.y[s]))] if self.keep[j] else None
 
-    start(list(range(n)))
-    goal_radius = engine.cfg.goal_radius
-    active = np.flatnonzero(job >= 0)
-    while active.size:
+    def step(self, active: np.ndarray, goal_radius: float) -> np.ndarray:
+        """One step of the ``active`` slots in lockstep; returns which of them ended."""
+        from ..envs.engine import RUNNING
+
+        engine, record = self.engine, self.record
         if record is not None:
-            record(job[active], engine.obs[active])
+            record(self.job[active], engine.obs[active])
         obs = engine.obs[active].astype(np.float64)
-        actions = policy.actions(obs, active, goal_radius)
-        stepper.step(active, actions)
+        actions = self.policy.actions(obs, active, goal_radius)
+        self.stepper.step(active, actions)
         rewards = engine.reward[active]
         done = engine.outcome[active] != RUNNING
-        policy.observe(active, obs, actions, rewards, engine.obs[active], done)
-        total[active] += rewards
-        if any(keep):
+        self.policy.observe(active, obs, actions, rewards, engine.obs[active], done)
+        self.total[active] += rewards
+        if any(self.keep):
             for s in active.tolist():
-                if traj[s] is not None:
-                    traj[s].append((float(engine.x[s]), float(engine.y[s])))
+                if self.traj[s] is not None:
+                    self.traj[s].append((float(engine.x[s]), float(engine.y[s])))
+        return done
+
+    def finish(self, active: np.ndarray, done: np.ndarray) -> list[int]:
+        """The results of the episodes that ended (``done`` of ``active``); returns their slots."""
+        from ..envs.engine import COLLISION, SUCCESS
+
+        engine = self.engine
         finished = active[done].tolist()
-        if record is not None:
+        if self.record is not None:
             won = active[done][engine.outcome[active[done]] == SUCCESS]
             if won.size:
-                record(job[won], engine.obs[won])
+                self.record(self.job[won], engine.obs[won])
         for s in finished:
             o = int(engine.outcome[s])
             ok, hit = o == SUCCESS, o == COLLISION
-            results[job[s]] = EpisodeResult(ok, hit, not (ok or hit), int(engine.steps[s]), float(engine.path_length[s]),
-                                            policy.unvisited_steps(s), float(total[s]), traj[s] or [])
-        if finished:
-            start(finished)
-        active = np.flatnonzero(job >= 0)
-    return results
+            self.results[self.job[s]] = EpisodeResult(ok, hit, not (ok or hit), int(engine.steps[s]),
+                                                      float(engine.path_length[s]), self.policy.unvisited_steps(s),
+                                                      float(self.total[s]), self.traj[s] or [])
+        return finished
 
 
 class ANNController(Controller):

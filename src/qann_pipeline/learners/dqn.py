@@ -96,19 +96,14 @@ def train_dqn(worlds, env_cfg, reward_cfg, cfg: DQNConfig, progress: bool = Fals
     from stable_baselines3 import DQN
     from stable_baselines3.common.callbacks import BaseCallback
 
-    from ..envs.engine import RolloutEngine
-    from .controllers import run_episodes
     from .sb3_env import training_env
 
     deterministic_torch()
     ecfg = replace(env_cfg, max_steps=cfg.max_steps)
     low, high = obs_bounds(env_cfg.sonar, worlds)
     env = training_env(worlds, ecfg, reward_cfg, cfg.n_envs, low, high)
-    selection = validation or worlds
-    eval_tasks = task_cycle(selection)[: cfg.eval_tasks]
-    engine = RolloutEngine(selection, ecfg, reward_cfg, n_slots=len(eval_tasks))
-    s = ecfg.sonar
-    noisy = s.noise_std > 0 or s.dropout > 0
+    evals = _Validation.build(validation or worlds, ecfg, reward_cfg, cfg.eval_tasks, seed, env_cfg.goal_radius,
+                              low, high)
     every = max(1, cfg.eval_freq // cfg.n_envs)  # callback calls are vector steps of n_envs env steps
     hp = dict(cfg.hyperparams)
     hp["policy_kwargs"] = {"net_arch": net_arch(cfg), "optimizer_kwargs": {"foreach": True}}
@@ -124,13 +119,9 @@ def train_dqn(worlds, env_cfg, reward_cfg, cfg: DQNConfig, progress: bool = Fals
         def _on_step(self) -> bool:
             if self.n_calls % every:
                 return True
-            ctl = DQNController(self.model.policy, env_cfg.goal_radius, low, high)
-            seeds = [int(np.random.SeedSequence([seed, 13, len(curve), w, t]).generate_state(1)[0]) if noisy else None
-                     for w, t in eval_tasks]
-            res = run_episodes(engine, ctl, [(w, t, sd) for (w, t), sd in zip(eval_tasks, seeds)])
-            rate = float(np.mean([r.success for r in res]))
-            curve.append({"timestep": int(self.num_timesteps), "mean_reward": float(np.mean([r.reward for r in res])),
-                          "mean_length": float(np.mean([r.steps for r in res])), "success_rate": rate})
+            row = evals.evaluate(self.model.policy, len(curve), int(self.num_timesteps))
+            curve.append(row)
+            rate = row["success_rate"]
             if rate >= kept["success"]:
                 kept.update(success=rate, timestep=int(self.num_timesteps),
                             state=copy.deepcopy(self.model.policy.state_dict()))
@@ -145,6 +136,45 @@ def train_dqn(worlds, env_cfg, reward_cfg, cfg: DQNConfig, progress: bool = Fals
     if kept["state"] is not None:
         model.policy.load_state_dict(kept["state"])
     return model, curve, kept["timestep"], wall
+
+
+@dataclass(frozen=True)
+class _Validation:
+    """The validation evaluations of :func:`train_dqn`: the tasks, the engine that runs them all
+    at once, whether its sonar is noisy (then each evaluation draws its own episode seeds), and
+    the policy's input scaling."""
+
+    engine: Any
+    tasks: list
+    noisy: bool
+    seed: int
+    goal_radius: float
+    low: Any
+    high: Any
+
+    @classmethod
+    def build(cls, selection, ecfg, reward_cfg, n_tasks: int, seed: int, goal_radius: float, low, high) -> _Validation:
+        """At most ``n_tasks`` tasks of the ``selection`` worlds (interleaved) on one engine."""
+        from ..envs.engine import RolloutEngine
+
+        eval_tasks = task_cycle(selection)[:n_tasks]
+        engine = RolloutEngine(selection, ecfg, reward_cfg, n_slots=len(eval_tasks))
+        s = ecfg.sonar
+        noisy = s.noise_std > 0 or s.dropout > 0
+        return cls(engine, eval_tasks, noisy, seed, goal_radius, low, high)
+
+    def evaluate(self, policy, index: int, timestep: int) -> dict:
+        """The ``index``-th evaluation, at ``timestep``, of the greedy ``policy`` through
+        :class:`DQNController`: its row of the evaluation curve."""
+        from .controllers import run_episodes
+
+        ctl = DQNController(policy, self.goal_radius, self.low, self.high)
+        seeds = [int(np.random.SeedSequence([self.seed, 13, index, w, t]).generate_state(1)[0]) if self.noisy else None
+                 for w, t in self.tasks]
+        res = run_episodes(self.engine, ctl, [(w, t, sd) for (w, t), sd in zip(self.tasks, seeds)])
+        rate = float(np.mean([r.success for r in res]))
+        return {"timestep": timestep, "mean_reward": float(np.mean([r.reward for r in res])),
+                "mean_length": float(np.mean([r.steps for r in res])), "success_rate": rate}
 
 
 def _lean_policy_calls(policy) -> None:
@@ -262,44 +292,78 @@ def _lean_adam(optimizer):
     def step() -> None:
         if not plain():
             return optimizer.step()
-        params, grads, exp_avgs, exp_avg_sqs, state_steps = [], [], [], [], []
-        for p in group["params"]:  # Adam._init_group
-            if p.grad is not None:
-                state = optimizer.state.get(p)
-                if not state or p.grad.is_sparse or p.device.type != "cpu" or p.dtype != th.float32:
-                    return optimizer.step()  # the lazy state initialisation (or anything unusual): torch's own
-                params.append(p)
-                grads.append(p.grad)
-                exp_avgs.append(state["exp_avg"])
-                exp_avg_sqs.append(state["exp_avg_sq"])
-                state_steps.append(state["step"])
-        if not params or not all(s.is_cpu and s.dtype == th.float32 and s.dim() == 0 for s in state_steps):
+        tensors = _adam_tensors(optimizer, group)
+        if tensors is None:
             return optimizer.step()
-        beta1, beta2 = group["betas"]
-        lr, eps = group["lr"], group["eps"]
-        prev = th.is_grad_enabled()
-        th.set_grad_enabled(False)  # the step's _use_grad_for_differentiable
-        try:  # _multi_tensor_adam: capturable=False, amsgrad=False, weight_decay=0, maximize=False
-            th._foreach_add_(state_steps, one, alpha=1.0)
-            th._foreach_lerp_(exp_avgs, grads, 1 - beta1)
-            th._foreach_mul_(exp_avg_sqs, beta2)
-            th._foreach_addcmul_(exp_avg_sqs, grads, grads, 1 - beta2)
-            steps = [s.item() for s in state_steps]  # (torch reads each twice: the same float)
-            bias_correction1 = [1 - beta1**t for t in steps]
-            bias_correction2 = [1 - beta2**t for t in steps]
-            step_size = [(lr / bc) * -1 for bc in bias_correction1]
-            bias_correction2_sqrt = [bc**0.5 for bc in bias_correction2]
-            exp_avg_sq_sqrt = th._foreach_sqrt(exp_avg_sqs)
-            th._foreach_div_(exp_avg_sq_sqrt, bias_correction2_sqrt)
-            th._foreach_add_(exp_avg_sq_sqrt, eps)
-            th._foreach_addcdiv_(params, exp_avgs, exp_avg_sq_sqrt, step_size)
-        finally:
-            th.set_grad_enabled(prev)
+        _multi_tensor_adam(tensors, group, one)
 
     return step
 
 
-def _lean_training(model):  # noqa: C901  (to split: docs/design.md, Known debt)
+@dataclass(frozen=True)
+class _AdamTensors:
+    """The tensors of one Adam step, in the order of the group's parameters that have a grad."""
+
+    params: list
+    grads: list
+    exp_avgs: list
+    exp_avg_sqs: list
+    state_steps: list
+
+
+def _adam_tensors(optimizer, group) -> _AdamTensors | None:
+    """``Adam._init_group`` for :func:`_lean_adam`'s step: the parameters with a grad and their
+    state, or None where torch's own ``step`` must run (the lazy state initialisation, or
+    anything unusual)."""
+    import torch as th
+
+    params, grads, exp_avgs, exp_avg_sqs, state_steps = [], [], [], [], []
+    for p in group["params"]:  # Adam._init_group
+        if p.grad is not None:
+            state = optimizer.state.get(p)
+            if not state or p.grad.is_sparse or p.device.type != "cpu" or p.dtype != th.float32:
+                return None  # the lazy state initialisation (or anything unusual): torch's own
+            params.append(p)
+            grads.append(p.grad)
+            exp_avgs.append(state["exp_avg"])
+            exp_avg_sqs.append(state["exp_avg_sq"])
+            state_steps.append(state["step"])
+    if not params or not all(s.is_cpu and s.dtype == th.float32 and s.dim() == 0 for s in state_steps):
+        return None
+    return _AdamTensors(params, grads, exp_avgs, exp_avg_sqs, state_steps)
+
+
+def _multi_tensor_adam(tensors: _AdamTensors, group, one) -> None:
+    """torch's ``_multi_tensor_adam`` (capturable=False, amsgrad=False, weight_decay=0,
+    maximize=False) on ``tensors``, with the group's betas, lr and eps: the same foreach operations and
+    Python-float bias corrections, in the same order, with grad disabled as the step does."""
+    import torch as th
+
+    params, grads, exp_avgs, exp_avg_sqs = tensors.params, tensors.grads, tensors.exp_avgs, tensors.exp_avg_sqs
+    state_steps = tensors.state_steps
+    beta1, beta2 = group["betas"]
+    lr, eps = group["lr"], group["eps"]
+    prev = th.is_grad_enabled()
+    th.set_grad_enabled(False)  # the step's _use_grad_for_differentiable
+    try:  # _multi_tensor_adam: capturable=False, amsgrad=False, weight_decay=0, maximize=False
+        th._foreach_add_(state_steps, one, alpha=1.0)
+        th._foreach_lerp_(exp_avgs, grads, 1 - beta1)
+        th._foreach_mul_(exp_avg_sqs, beta2)
+        th._foreach_addcmul_(exp_avg_sqs, grads, grads, 1 - beta2)
+        steps = [s.item() for s in state_steps]  # (torch reads each twice: the same float)
+        bias_correction1 = [1 - beta1**t for t in steps]
+        bias_correction2 = [1 - beta2**t for t in steps]
+        step_size = [(lr / bc) * -1 for bc in bias_correction1]
+        bias_correction2_sqrt = [bc**0.5 for bc in bias_correction2]
+        exp_avg_sq_sqrt = th._foreach_sqrt(exp_avg_sqs)
+        th._foreach_div_(exp_avg_sq_sqrt, bias_correction2_sqrt)
+        th._foreach_add_(exp_avg_sq_sqrt, eps)
+        th._foreach_addcdiv_(params, exp_avgs, exp_avg_sq_sqrt, step_size)
+    finally:
+        th.set_grad_enabled(prev)
+
+
+def _lean_training(model):
     """SB3's ``DQN.train`` and ``OffPolicyAlgorithm.collect_rollouts`` (SB3 2.x), as instance
     methods of ``model`` that do the same operations in the same order with less Python around
     them: the same global-RNG draws (``np.random.rand`` for epsilon, ``randint`` for the replay
@@ -315,28 +379,44 @@ def _lean_training(model):  # noqa: C901  (to split: docs/design.md, Known debt)
     setup this does not cover (another buffer, VecNormalize, action noise, episodic train_freq,
     another network), SB3's own methods run. Returns the function that removes the instance
     methods again, so that ``model.save`` sees SB3's attributes only."""
-    import torch as th
-    from stable_baselines3.common.buffers import ReplayBuffer
-    from stable_baselines3.common.type_aliases import RolloutReturn, TrainFrequencyUnit
-    from stable_baselines3.common.utils import polyak_update
-    from torch.nn import functional as F
-
     policy = model.policy
     online, target = _lean_forward(policy.q_net), _lean_forward(policy.q_net_target)
     if (online is None or target is None or model.action_noise is not None or model.use_sde
             or not isinstance(model.action_space, spaces.Discrete) or model.optimize_memory_usage):
         return lambda: None
-    sb3_train, sb3_collect = model.train, model.collect_rollouts
+    # (each captures SB3's own method, for the setups it does not cover, before it is replaced)
+    train = _lean_train(model, online, target)
+    collect_rollouts = _lean_collect_rollouts(model)
+    model.train = train
+    model.collect_rollouts = collect_rollouts
+
+    def undo() -> None:
+        model.__dict__.pop("train", None)
+        model.__dict__.pop("collect_rollouts", None)
+
+    return undo
+
+
+def _logging(model) -> bool:
+    """Does SB3's logger write anywhere (then its own methods run)."""
+    return bool(model.logger.output_formats)
+
+
+def _lean_train(model, online, target):
+    """The lean ``DQN.train`` of :func:`_lean_training`, for ``model`` whose Q-networks
+    :func:`_lean_forward` gave ``online`` and ``target``: a closure over SB3's own ``train``
+    (which runs where the logger writes or the buffer is another), the policy's parameters and
+    the lean step of its optimizer (made again when SB3 replaces the optimizer)."""
+    from stable_baselines3.common.buffers import ReplayBuffer
+
+    policy = model.policy
+    sb3_train = model.train
     params = list(policy.parameters())  # what clip_grad_norm_ walks (q_net's, then q_net_target's), fixed objects
     adam = {"optimizer": None, "step": None}  # policy.optimizer's step, lean where _lean_adam can
-    action_space = model.action_space
-
-    def logging() -> bool:  # does SB3's logger write anywhere (then its own methods run)
-        return bool(model.logger.output_formats)
 
     def train(gradient_steps: int, batch_size: int = 100) -> None:
         rb = model.replay_buffer
-        if logging() or type(rb) is not ReplayBuffer or rb.optimize_memory_usage or model._vec_normalize_env is not None:
+        if _logging(model) or type(rb) is not ReplayBuffer or rb.optimize_memory_usage or model._vec_normalize_env is not None:
             return sb3_train(gradient_steps, batch_size=batch_size)
         policy.set_training_mode(True)
         optimizer = policy.optimizer
@@ -348,52 +428,102 @@ def _lean_training(model):  # noqa: C901  (to split: docs/design.md, Known debt)
             group["lr"] = lr
         gamma, max_norm = model.gamma, float(model.max_grad_norm)
         for _ in range(gradient_steps):
-            # ReplayBuffer.sample / _get_samples
-            upper_bound = rb.buffer_size if rb.full else rb.pos
-            batch_inds = np.random.randint(0, upper_bound, size=batch_size)
-            if rb.n_envs == 1:
-                # randint(0, high=1) is all zeros and leaves the legacy global RNG's state as it
-                # is (NumPy draws nothing for a range of one value), so it is not called; the
-                # rows are the same ones indexed through env 0
-                next_obs = th.from_numpy(rb.next_observations[:, 0][batch_inds])
-                obs = th.from_numpy(rb.observations[:, 0][batch_inds])
-                actions = th.from_numpy(rb.actions[:, 0][batch_inds])
-                dones = th.from_numpy((rb.dones[:, 0][batch_inds] * (1 - rb.timeouts[:, 0][batch_inds])).reshape(-1, 1))
-                rewards = th.from_numpy(rb.rewards[:, 0][batch_inds].reshape(-1, 1))
-            else:
-                env_indices = np.random.randint(0, high=rb.n_envs, size=(len(batch_inds),))
-                next_obs = th.from_numpy(rb.next_observations[batch_inds, env_indices, :])
-                obs = th.from_numpy(rb.observations[batch_inds, env_indices, :])
-                actions = th.from_numpy(rb.actions[batch_inds, env_indices, :])
-                dones = th.from_numpy((rb.dones[batch_inds, env_indices]
-                                       * (1 - rb.timeouts[batch_inds, env_indices])).reshape(-1, 1))
-                rewards = th.from_numpy(rb.rewards[batch_inds, env_indices].reshape(-1, 1))
-            with th.no_grad():
-                next_q_values = target(next_obs)
-                next_q_values, _ = next_q_values.max(dim=1)
-                next_q_values = next_q_values.reshape(-1, 1)
-                target_q_values = rewards + (1 - dones) * gamma * next_q_values
-            current_q_values = online(obs)
-            current_q_values = th.gather(current_q_values, dim=1, index=actions.long())
-            loss = F.smooth_l1_loss(current_q_values, target_q_values)
+            loss = _td_loss(online, target, _replay_sample(rb, batch_size), gamma)
             for group in optimizer.param_groups:  # optimizer.zero_grad() (set_to_none)
                 for p in group["params"]:
                     p.grad = None
             loss.backward()
-            with th.no_grad():  # clip_grad_norm_(policy.parameters(), max_grad_norm): foreach on CPU
-                grads = [p.grad for p in params if p.grad is not None]
-                if grads:
-                    norms = th._foreach_norm(grads, 2.0)
-                    total_norm = th.linalg.vector_norm(th.stack(norms), 2.0)
-                    clip_coef = max_norm / (total_norm + 1e-6)
-                    th._foreach_mul_(grads, th.clamp(clip_coef, max=1.0))
+            _clip_grad_norm(params, max_norm)
             adam_step()
         model._n_updates += gradient_steps
 
-    def collect_rollouts(env, callback, train_freq, replay_buffer, action_noise=None, learning_starts=0,  # noqa: C901  (to split: docs/design.md, Known debt)
+    return train
+
+
+@dataclass(frozen=True)
+class _ReplayBatch:
+    """A replay batch as ``ReplayBufferSamples`` holds it: tensors over the indexed rows."""
+
+    observations: Any
+    actions: Any
+    next_observations: Any
+    dones: Any
+    rewards: Any
+
+
+def _replay_sample(rb, batch_size: int) -> _ReplayBatch:
+    """``ReplayBuffer.sample`` / ``_get_samples``: the same global-RNG draws (the rows, then
+    the envs) and the same rows, as tensors over the freshly indexed arrays."""
+    import torch as th
+
+    upper_bound = rb.buffer_size if rb.full else rb.pos
+    batch_inds = np.random.randint(0, upper_bound, size=batch_size)
+    if rb.n_envs == 1:
+        # randint(0, high=1) is all zeros and leaves the legacy global RNG's state as it
+        # is (NumPy draws nothing for a range of one value), so it is not called; the
+        # rows are the same ones indexed through env 0
+        next_obs = th.from_numpy(rb.next_observations[:, 0][batch_inds])
+        obs = th.from_numpy(rb.observations[:, 0][batch_inds])
+        actions = th.from_numpy(rb.actions[:, 0][batch_inds])
+        dones = th.from_numpy((rb.dones[:, 0][batch_inds] * (1 - rb.timeouts[:, 0][batch_inds])).reshape(-1, 1))
+        rewards = th.from_numpy(rb.rewards[:, 0][batch_inds].reshape(-1, 1))
+    else:
+        env_indices = np.random.randint(0, high=rb.n_envs, size=(len(batch_inds),))
+        next_obs = th.from_numpy(rb.next_observations[batch_inds, env_indices, :])
+        obs = th.from_numpy(rb.observations[batch_inds, env_indices, :])
+        actions = th.from_numpy(rb.actions[batch_inds, env_indices, :])
+        dones = th.from_numpy((rb.dones[batch_inds, env_indices]
+                               * (1 - rb.timeouts[batch_inds, env_indices])).reshape(-1, 1))
+        rewards = th.from_numpy(rb.rewards[batch_inds, env_indices].reshape(-1, 1))
+    return _ReplayBatch(obs, actions, next_obs, dones, rewards)
+
+
+def _td_loss(online, target, batch: _ReplayBatch, gamma: float):
+    """``DQN.train``'s loss on ``batch``: the 1-step TD target from the target network (no
+    grad), the online Q-values of the actions taken, their smooth L1 (Huber) loss."""
+    import torch as th
+    from torch.nn import functional as F
+
+    with th.no_grad():
+        next_q_values = target(batch.next_observations)
+        next_q_values, _ = next_q_values.max(dim=1)
+        next_q_values = next_q_values.reshape(-1, 1)
+        target_q_values = batch.rewards + (1 - batch.dones) * gamma * next_q_values
+    current_q_values = online(batch.observations)
+    current_q_values = th.gather(current_q_values, dim=1, index=batch.actions.long())
+    return F.smooth_l1_loss(current_q_values, target_q_values)
+
+
+def _clip_grad_norm(params: list, max_norm: float) -> None:
+    """``clip_grad_norm_(params, max_norm)`` as torch runs it on CPU (foreach): the total
+    2-norm of the grads, and every grad scaled by ``min(1, max_norm / (norm + 1e-6))``."""
+    import torch as th
+
+    with th.no_grad():
+        grads = [p.grad for p in params if p.grad is not None]
+        if grads:
+            norms = th._foreach_norm(grads, 2.0)
+            total_norm = th.linalg.vector_norm(th.stack(norms), 2.0)
+            clip_coef = max_norm / (total_norm + 1e-6)
+            th._foreach_mul_(grads, th.clamp(clip_coef, max=1.0))
+
+
+def _lean_collect_rollouts(model):
+    """The lean ``OffPolicyAlgorithm.collect_rollouts`` of :func:`_lean_training`: a closure
+    over SB3's own (which runs for the setups it does not cover), the policy and the action
+    space. Each vector step as SB3 takes it: the action, the env step, the callback (given the
+    loop's locals, as SB3 does), the info buffers, the transition stored, ``DQN._on_step``."""
+    from stable_baselines3.common.buffers import ReplayBuffer
+    from stable_baselines3.common.type_aliases import RolloutReturn, TrainFrequencyUnit
+
+    policy = model.policy
+    sb3_collect = model.collect_rollouts
+    action_space = model.action_space
+
+    def collect_rollouts(env, callback, train_freq, replay_buffer, action_noise=None, learning_starts=0,
                          log_interval=None):
         rb = replay_buffer
-        if (logging() or action_noise is not None or train_freq.unit != TrainFrequencyUnit.STEP
+        if (_logging(model) or action_noise is not None or train_freq.unit != TrainFrequencyUnit.STEP
                 or type(rb) is not ReplayBuffer or rb.optimize_memory_usage or model._vec_normalize_env is not None
                 or not isinstance(rb.observation_space, spaces.Box)):
             return sb3_collect(env, callback, train_freq, replay_buffer, action_noise=action_noise,
@@ -401,18 +531,11 @@ def _lean_training(model):  # noqa: C901  (to split: docs/design.md, Known debt)
         policy.set_training_mode(False)
         num_collected_steps, num_collected_episodes = 0, 0
         n_envs = env.num_envs
-        action_dim = rb.action_dim
         every = max(model.target_update_interval // model.n_envs, 1)
         callback.on_rollout_start()
         continue_training = True
         while num_collected_steps < train_freq.frequency:
-            # _sample_action, DQN.predict (not deterministic) for a vectorized observation
-            if model.num_timesteps < learning_starts:
-                actions = np.array([action_space.sample() for _ in range(n_envs)])
-            elif np.random.rand() < model.exploration_rate:
-                actions = np.array([action_space.sample() for _ in range(model._last_obs.shape[0])])
-            else:
-                actions, _ = policy.predict(model._last_obs, None, None, False)
+            actions = _sample_actions(model, policy, action_space, n_envs, learning_starts)
             buffer_actions = actions
             new_obs, rewards, dones, infos = env.step(actions)
             model.num_timesteps += n_envs
@@ -421,39 +544,10 @@ def _lean_training(model):  # noqa: C901  (to split: docs/design.md, Known debt)
             if not callback.on_step():
                 return RolloutReturn(num_collected_steps * n_envs, num_collected_episodes, continue_training=False)
             ended = dones.tolist()
-            for idx, info in enumerate(infos):  # _update_info_buffer
-                maybe_ep_info = info.get("episode")
-                maybe_is_success = info.get("is_success")
-                if maybe_ep_info is not None:
-                    model.ep_info_buffer.extend([maybe_ep_info])
-                if maybe_is_success is not None and ended[idx]:
-                    model.ep_success_buffer.append(maybe_is_success)
-            # _store_transition and ReplayBuffer.add: the same rows written into the buffer
-            model._last_original_obs = model._last_obs
-            pos = rb.pos
-            rb.observations[pos] = model._last_original_obs
-            next_obs = rb.next_observations[pos]
-            next_obs[...] = new_obs
-            for i, done in enumerate(ended):
-                if done and infos[i].get("terminal_observation") is not None:
-                    next_obs[i] = infos[i]["terminal_observation"]
-            rb.actions[pos] = buffer_actions.reshape((rb.n_envs, action_dim))
-            rb.rewards[pos] = rewards
-            rb.dones[pos] = dones
-            if rb.handle_timeout_termination:
-                rb.timeouts[pos] = np.array([info.get("TimeLimit.truncated", False) for info in infos])
-            rb.pos += 1
-            if rb.pos == rb.buffer_size:
-                rb.full = True
-                rb.pos = 0
-            model._last_obs = new_obs
+            _update_info_buffer(model, infos, ended)
+            _store_transition(model, rb, buffer_actions, new_obs, rewards, dones, infos, ended)
             model._current_progress_remaining = 1.0 - float(model.num_timesteps) / float(model._total_timesteps)
-            # DQN._on_step
-            model._n_calls += 1
-            if model._n_calls % every == 0:
-                polyak_update(model.q_net.parameters(), model.q_net_target.parameters(), model.tau)
-                polyak_update(model.batch_norm_stats, model.batch_norm_stats_target, 1.0)
-            model.exploration_rate = model.exploration_schedule(model._current_progress_remaining)
+            _dqn_on_step(model, every)
             for done in ended:
                 if done:
                     num_collected_episodes += 1
@@ -461,14 +555,64 @@ def _lean_training(model):  # noqa: C901  (to split: docs/design.md, Known debt)
         callback.on_rollout_end()
         return RolloutReturn(num_collected_steps * n_envs, num_collected_episodes, continue_training)
 
-    model.train = train
-    model.collect_rollouts = collect_rollouts
+    return collect_rollouts
 
-    def undo() -> None:
-        model.__dict__.pop("train", None)
-        model.__dict__.pop("collect_rollouts", None)
 
-    return undo
+def _sample_actions(model, policy, action_space, n_envs: int, learning_starts: int) -> np.ndarray:
+    """``_sample_action`` and ``DQN.predict`` (not deterministic) for a vectorized observation:
+    random before ``learning_starts``, then epsilon-greedy (the same global-RNG and action-space
+    draws)."""
+    if model.num_timesteps < learning_starts:
+        return np.array([action_space.sample() for _ in range(n_envs)])
+    if np.random.rand() < model.exploration_rate:
+        return np.array([action_space.sample() for _ in range(model._last_obs.shape[0])])
+    actions, _ = policy.predict(model._last_obs, None, None, False)
+    return actions
+
+
+def _update_info_buffer(model, infos, ended: list) -> None:
+    """``_update_info_buffer``: the episodes' Monitor infos and the successes of those that ended."""
+    for idx, info in enumerate(infos):
+        maybe_ep_info = info.get("episode")
+        maybe_is_success = info.get("is_success")
+        if maybe_ep_info is not None:
+            model.ep_info_buffer.extend([maybe_ep_info])
+        if maybe_is_success is not None and ended[idx]:
+            model.ep_success_buffer.append(maybe_is_success)
+
+
+def _store_transition(model, rb, buffer_actions, new_obs, rewards, dones, infos, ended: list) -> None:
+    """``_store_transition`` and ``ReplayBuffer.add``: the same rows written into the buffer (an
+    ended episode's next observation is its terminal one), then the new last observation."""
+    model._last_original_obs = model._last_obs
+    pos = rb.pos
+    rb.observations[pos] = model._last_original_obs
+    next_obs = rb.next_observations[pos]
+    next_obs[...] = new_obs
+    for i, done in enumerate(ended):
+        if done and infos[i].get("terminal_observation") is not None:
+            next_obs[i] = infos[i]["terminal_observation"]
+    rb.actions[pos] = buffer_actions.reshape((rb.n_envs, rb.action_dim))
+    rb.rewards[pos] = rewards
+    rb.dones[pos] = dones
+    if rb.handle_timeout_termination:
+        rb.timeouts[pos] = np.array([info.get("TimeLimit.truncated", False) for info in infos])
+    rb.pos += 1
+    if rb.pos == rb.buffer_size:
+        rb.full = True
+        rb.pos = 0
+    model._last_obs = new_obs
+
+
+def _dqn_on_step(model, every: int) -> None:
+    """``DQN._on_step``: the target network's update every ``every`` calls, the exploration rate."""
+    from stable_baselines3.common.utils import polyak_update
+
+    model._n_calls += 1
+    if model._n_calls % every == 0:
+        polyak_update(model.q_net.parameters(), model.q_net_target.parameters(), model.tau)
+        polyak_update(model.batch_norm_stats, model.batch_norm_stats_target, 1.0)
+    model.exploration_rate = model.exploration_schedule(model._current_progress_remaining)
 
 
 META_NAME = "qann_meta.json"

@@ -7,6 +7,7 @@ paired comparison by :func:`verdict`.
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
 
@@ -157,7 +158,7 @@ def learning_speed(paths, grid_points: int = 60) -> pd.DataFrame:
     onto one grid (held flat after its last evaluation), then the mean and a 95 % t-interval
     over seeds. Q-learning: the greedy table's evaluations; Q-ANN: the supervised network at its
     table's step count, then along retraining; ANN-only and DQN: their own evaluations."""
-    from scipy import stats
+    from ..evaluation.metrics import t_half_width
 
     curves: dict[str, dict[int, tuple[np.ndarray, np.ndarray]]] = {}
     steps_at: dict[int, pd.DataFrame] = {}
@@ -186,7 +187,8 @@ def learning_speed(paths, grid_points: int = 60) -> pd.DataFrame:
             col = ys[:, k][~np.isnan(ys[:, k])]
             if not len(col):
                 continue
-            half = float(stats.t.ppf(0.975, len(col) - 1) * col.std(ddof=1) / np.sqrt(len(col))) if len(col) > 1 else 0.0
+            half = t_half_width(col)
+            half = 0.0 if half is None else half  # one seed: no band
             rows.append({"method": m, "steps": float(g), "mean": float(col.mean()), "lo": float(col.mean() - half),
                          "hi": float(col.mean() + half), "seeds": int(len(col))})
     return pd.DataFrame(rows, columns=["method", "steps", "mean", "lo", "hi", "seeds"])
@@ -360,24 +362,64 @@ def _ann_only_status(m: dict) -> str | None:
     return ann_only_state(m)[0] if m and ("status" in m or "overall" in m) else None
 
 
-def build_report(cfg, paths, n_trajectory_figures: int = 3) -> dict:  # noqa: C901  (to split: docs/design.md, Known debt)
+def build_report(cfg, paths, n_trajectory_figures: int = 3) -> dict:
     """Write the report, its figures, the learning-speed curves and the headline metrics;
     returns the claims' verdicts (of the primary arm, with every arm's under ``arms``).
     ``cfg``: a composed config mapping or a PipelineConfig. With the paper's arms
     (:mod:`qann_pipeline.core.arms`), one section per arm, the primary one first, each with its own
     claims and its departures from the paper; the shared methods (DQN, the references) appear in
     each arm's tables beside that arm's methods."""
-    import os
-
-    from ..core.arms import departures
-    from ..core.io import atomic_write_csv, atomic_write_dir, atomic_write_json, atomic_write_text
-    from ..core.paths import ARM_STAGES
-    from ..evaluation.claims import RULE, context_lines, family_claims, primary_line
-    from ..evaluation.evaluation import arm_summary
     from ..pipeline.settings import load_config
 
     data = cfg
     cfg = load_config(cfg)
+    inp = _read_inputs(paths)
+    parts = {arm: _arm_part(arm, cfg, data, inp, paths, n_trajectory_figures) for arm in inp.arms}
+    verdicts = {arm: part.verdicts for arm, part in parts.items()}
+    fam_verdicts: dict[str, dict] = {}
+    for arm, part in parts.items():
+        for f, v in part.fam_verdicts.items():
+            fam_verdicts.setdefault(f, {})[arm] = v
+    statuses = {arm: part.status for arm, part in parts.items()}
+    lines = _verdict_lines(cfg, paths, inp, verdicts, fam_verdicts) + _overview_lines(inp, verdicts, statuses)
+    for arm in inp.arms:
+        lines += parts[arm].lines
+    lines += _studies_lines(paths) + _setup_lines(cfg, paths, inp)
+    _write_outputs(paths, [part.speed for part in parts.values()], {arm: part.head for arm, part in parts.items()},
+                   lines)
+    main = verdicts[inp.arms[0]]
+    out = {"report": str(paths.report), "claims": {k: c["verdict"] for k, c in main.items()},
+           "figures": [str(f) for part in parts.values() for f in part.figs]}
+    if inp.arms != [None]:
+        out["primary_arm"] = inp.primary
+        out["arms"] = {a: {k: c["verdict"] for k, c in v.items()} for a, v in verdicts.items()}
+    if fam_verdicts:
+        out["families"] = {f: {str(a): {k: c["verdict"] for k, c in v.items()} for a, v in fv.items()}
+                           for f, fv in fam_verdicts.items()}
+    return out
+
+
+@dataclass(frozen=True)
+class _Inputs:
+    """What the report reads once for every arm: the shared stages' metrics (``evaluate``'s among
+    them), the arms (the primary one first; ``[None]`` without arms), the trajectories, and the
+    other families' episodes, the tasks' difficulty and the test split's episodes (those three
+    only where the families and the difficulty are there)."""
+
+    shared: dict
+    ev_all: dict
+    arms: list
+    primary: str | None
+    traj: pd.DataFrame
+    fam_episodes: dict
+    difficulty: pd.DataFrame | None
+    test_episodes: pd.DataFrame | None
+
+
+def _read_inputs(paths) -> _Inputs:
+    """The report's shared inputs; a missing evaluation or trajectories file is a MissingInputError."""
+    from ..core.paths import ARM_STAGES
+
     shared = {s: _read(paths.metrics_file(s)) for s in STAGES if s not in ("report", *ARM_STAGES)}
     ev_all = shared["evaluate"]
     if not ev_all:
@@ -389,35 +431,63 @@ def build_report(cfg, paths, n_trajectory_figures: int = 3) -> dict:  # noqa: C9
     if primary in arms:
         arms = [primary] + [a for a in arms if a != primary]
     traj = pd.read_csv(paths.trajectories)
-    speeds, sections, verdicts, heads, figs, statuses, fam_verdicts = [], {}, {}, {}, [], {}, {}
     fam_episodes = {f: pd.read_csv(paths.families / f / "episodes.csv") for f in (ev_all.get("families") or {})
                     if (paths.families / f / "episodes.csv").is_file()}
     difficulty = (pd.read_csv(paths.families / "difficulty.csv") if (paths.families / "difficulty.csv").is_file()
                   else None)
     test_episodes = pd.read_csv(paths.episodes) if difficulty is not None and fam_episodes else None
-    for arm in arms:
-        p = paths if arm is None else paths.arm(arm)
-        metrics = {**shared, **{s: _read(p.metrics_file(s)) for s in ARM_STAGES}}
-        ev = arm_summary(ev_all, arm)
-        status = statuses[arm] = _ann_only_status(metrics.get("ann_only") or {})
-        verdicts[arm] = family_claims(ev, arm, primary, "test", metrics.get("ann_only"), cfg.power)
-        fam_ev = {f: arm_summary(fe, arm) for f, fe in (ev_all.get("families") or {}).items()}
-        for f, fe in fam_ev.items():
-            fam_verdicts.setdefault(f, {})[arm] = family_claims(fe, arm, primary, f, metrics.get("ann_only"), cfg.power)
-        tr = traj if arm is None or "arm" not in traj else traj[traj["arm"].isin([arm, "all"])]
-        figures = paths.figures if arm is None else paths.figures / arm
-        speed = learning_speed(p)
-        speeds.append(speed if arm is None else speed.assign(arm=arm))
-        a_cfg = _arm_config(cfg, data, arm)
-        lines, traj_figs = _arm_section(arm, primary, a_cfg, ev, metrics, p, paths, tr, figures, speed, verdicts[arm],
-                                        status, departures(a_cfg), n_trajectory_figures)
-        lines += family_lines(arm, fam_ev, fam_episodes, test_episodes, difficulty, figures, paths)
-        sections[arm] = lines
-        figs += traj_figs
-        heads[arm] = headline(ev, verdicts[arm])
-    seeds = ev_all.get("seeds", [])
-    first = arm_summary(ev_all, primary)
-    n_worlds = first["methods"][next(iter(first["methods"]))]["n_worlds"]
+    return _Inputs(shared, ev_all, arms, primary, traj, fam_episodes, difficulty, test_episodes)
+
+
+@dataclass(frozen=True)
+class _ArmPart:
+    """One chain's share of the report: its section's lines and trajectory figures, its claims'
+    verdicts on the test split and on each other family, its ANN-only status, its learning-speed
+    rows (with the arm's column) and its headline rows."""
+
+    lines: list[str]
+    figs: list[Path]
+    verdicts: dict
+    fam_verdicts: dict
+    status: str | None
+    speed: pd.DataFrame
+    head: dict
+
+
+def _arm_part(arm, cfg, data, inp: _Inputs, paths, n_trajectory_figures: int) -> _ArmPart:
+    """Judge one chain's claims and write its section (figures included), in the order the
+    report has always drawn them."""
+    from ..core.arms import departures
+    from ..core.paths import ARM_STAGES
+    from ..evaluation.claims import family_claims
+    from ..evaluation.evaluation import arm_summary
+
+    p = paths if arm is None else paths.arm(arm)
+    metrics = {**inp.shared, **{s: _read(p.metrics_file(s)) for s in ARM_STAGES}}
+    ev = arm_summary(inp.ev_all, arm)
+    status = _ann_only_status(metrics.get("ann_only") or {})
+    verdicts = family_claims(ev, arm, inp.primary, "test", metrics.get("ann_only"), cfg.power)
+    fam_ev = {f: arm_summary(fe, arm) for f, fe in (inp.ev_all.get("families") or {}).items()}
+    fam_verdicts = {f: family_claims(fe, arm, inp.primary, f, metrics.get("ann_only"), cfg.power)
+                    for f, fe in fam_ev.items()}
+    traj = inp.traj
+    tr = traj if arm is None or "arm" not in traj else traj[traj["arm"].isin([arm, "all"])]
+    figures = paths.figures if arm is None else paths.figures / arm
+    speed = learning_speed(p)
+    a_cfg = _arm_config(cfg, data, arm)
+    lines, traj_figs = _arm_section(arm, inp.primary, a_cfg, ev, metrics, p, paths, tr, figures, speed, verdicts,
+                                    status, departures(a_cfg), n_trajectory_figures)
+    lines += family_lines(arm, fam_ev, inp.fam_episodes, inp.test_episodes, inp.difficulty, figures, paths)
+    return _ArmPart(lines, traj_figs, verdicts, fam_verdicts, status,
+                    speed if arm is None else speed.assign(arm=arm), headline(ev, verdicts))
+
+
+def _verdict_lines(cfg, paths, inp: _Inputs, verdicts: dict, fam_verdicts: dict) -> list[str]:
+    """The report's title, the primary comparison, the verdict tables (the test split, then each
+    other family), the rule and what the power analysis's pilot says of the seeds."""
+    from ..evaluation.claims import RULE, primary_line
+
+    arms, primary, ev_all = inp.arms, inp.primary, inp.ev_all
     lines = [
         "# Q-ANN reproduction: report",
         "",
@@ -436,6 +506,19 @@ def build_report(cfg, paths, n_trajectory_figures: int = 3) -> dict:  # noqa: C9
         lines += [f"On the {f} family ({fe.get('worlds')} worlds never trained or selected on: "
                   f"{FAMILY_ABOUT.get(f, f)}; the same statistics):", "", verdict_table(arms, primary, fv), ""]
     lines += [f"Rule: {RULE}.", "", *pilot_lines(cfg.power, len(ev_all.get("seeds", [])), paths), ""]
+    return lines
+
+
+def _overview_lines(inp: _Inputs, verdicts: dict, statuses: dict) -> list[str]:
+    """The arms and their table (with arms), then the evaluation's context: its seeds and worlds."""
+    from ..evaluation.claims import context_lines
+    from ..evaluation.evaluation import arm_summary
+
+    arms, primary, ev_all = inp.arms, inp.primary, inp.ev_all
+    seeds = ev_all.get("seeds", [])
+    first = arm_summary(ev_all, primary)
+    n_worlds = first["methods"][next(iter(first["methods"]))]["n_worlds"]
+    lines = []
     if arms != [None]:
         lines += ["## The paper's claims, arm by arm", "",
                   f"Each arm is a full chain (its own Q-learning, export, supervised training, retraining and ANN-only "
@@ -447,15 +530,28 @@ def build_report(cfg, paths, n_trajectory_figures: int = 3) -> dict:  # noqa: C9
               f"{len(seeds)} training seeds ({', '.join(map(str, seeds))}) x {n_worlds} test "
               "worlds; every selection (kept table, early stopping, checkpoints, kept weights) was made on the "
               "validation worlds.", ""]
-    for arm in arms:
-        lines += sections[arm]
-    lines += ["## Studies", "", "Sweeps of the free parameters on the validation worlds (training seeds 0-2; "
-              "`qann sweep -m study=NAME`, then `qann sweep-report multirun/studies/NAME --out reports/studies/NAME`), "
-              "committed in the repository:", ""]
+    return lines
+
+
+def _studies_lines(paths) -> list[str]:
+    """The list of the committed study pages, linked from the report."""
+    import os
+
+    lines = ["## Studies", "", "Sweeps of the free parameters on the validation worlds (training seeds 0-2; "
+             "`qann sweep -m study=NAME`, then `qann sweep-report multirun/studies/NAME --out reports/studies/NAME`), "
+             "committed in the repository:", ""]
     studies = Path(os.path.relpath(paths.reports / "studies", paths.report.parent))
     lines += [f"- [{name}]({(studies / name).as_posix()}/): {what}" for name, what in STUDIES + PAGES]
-    lines += ["", "## Set-up", ""]
-    gw = shared["generate_worlds"]
+    return lines
+
+
+def _setup_lines(cfg, paths, inp: _Inputs) -> list[str]:
+    """The report's set-up: the worlds, the key settings, where the wall times are, the package versions."""
+    import os
+
+    arms = inp.arms
+    lines = ["", "## Set-up", ""]
+    gw = inp.shared["generate_worlds"]
     if gw:
         lines += [f"- Worlds: {gw['train']['worlds']} training worlds ({gw['train']['tasks']} tasks), "
                   f"{gw['validation']['worlds']} validation worlds ({gw['validation']['tasks']} tasks), "
@@ -469,6 +565,13 @@ def build_report(cfg, paths, n_trajectory_figures: int = 3) -> dict:  # noqa: C9
               + ("" if arms == [None] else f" and each arm's in `{paths.cfg.arm_reports}/<arm>/timings/`")
               + " (kept apart, so that reruns compare byte for byte).", "",
               "Package versions: " + ", ".join(f"{k} {v}" for k, v in _versions().items()), ""]
+    return lines
+
+
+def _write_outputs(paths, speeds: list[pd.DataFrame], heads: dict, lines: list[str]) -> None:
+    """Write the learning-speed curves, the headline metrics (one folder per arm) and the report."""
+    from ..core.io import atomic_write_csv, atomic_write_dir, atomic_write_json, atomic_write_text
+
     atomic_write_csv(paths.learning_speed, pd.concat(speeds, ignore_index=True) if speeds else pd.DataFrame())
 
     def fill_headline(tmp: Path) -> None:
@@ -480,17 +583,6 @@ def build_report(cfg, paths, n_trajectory_figures: int = 3) -> dict:  # noqa: C9
 
     atomic_write_dir(paths.headline, fill_headline)
     atomic_write_text(paths.report, "\n".join(lines))
-    main = verdicts[arms[0]]
-    out = {"report": str(paths.report), "claims": {k: c["verdict"] for k, c in main.items()},
-           "figures": [str(f) for f in figs]}
-    if arms != [None]:
-        out["primary_arm"] = primary
-        out["arms"] = {a: {k: c["verdict"] for k, c in v.items()} for a, v in verdicts.items()}
-    if fam_verdicts:
-        out["families"] = {f: {str(a): {k: c["verdict"] for k, c in v.items()} for a, v in fv.items()}
-                           for f, fv in fam_verdicts.items()}
-    return out
-
 
 FAMILY_ABOUT = {"structured": "rooms with doors, serpentine corridors, U-shaped traps, walls between start and goal, "
                               "and the example ROS office map"}
@@ -710,12 +802,36 @@ def _arm_section(arm, primary, cfg, ev, metrics, p, paths, traj, figures, speed,
     import os
 
     from ..evaluation.claims import claim_lines
-    from ..worlds import load_world
 
     fig_link = Path(os.path.relpath(figures, paths.report.parent))
     summary_figure(ev, figures / "summary.png")
     curves_figure(p, figures / "learning_curves.png")
     learning_speed_figure(speed, figures / "learning_speed.png")
+    traj_figs = _trajectory_figures(traj, paths, figures, n_trajectory_figures)
+    h = "##" if arm is None else "###"
+    lines = _arm_heading(arm, primary, deps)
+    lines += [f"{h} The paper's claims" + ("" if arm is None else f" in arm `{arm}`"), "", *claim_lines(ev, verdicts), ""]
+    if status is not None:
+        am = metrics.get("ann_only") or {}
+        lines += [f"ANN-only status: **{status}**" + (f" ({am['status_text']})" if am.get("status_text") else "") + ".", ""]
+    lines += _test_world_lines(h, ev, fig_link)
+    lines += [f"{h} Learning speed", "", "Validation success against env steps of training, every learner on one "
+              "axis (Q-ANN: the supervised network at its table's step count, then along retraining).", "",
+              f"![learning speed]({fig_link / 'learning_speed.png'})", ""]
+    lines += _robustness_lines(h, ev, figures, fig_link)
+    lines += [f"{h} Trajectories", "", "In the manner of the paper's Fig. 4 and 5: one test world, each method's path "
+              "(a cross marks where it ended), the optimal path, start and goal.", ""]
+    lines += [f"![{f.stem}]({fig_link / f.name})" for f in traj_figs]
+    lines += _training_lines(h, metrics, fig_link)
+    lines += _config_lines(h, arm, cfg)
+    return lines, traj_figs
+
+
+def _trajectory_figures(traj: pd.DataFrame, paths, figures: Path, n_trajectory_figures: int) -> list[Path]:
+    """The trajectory figures of the first ``n_trajectory_figures`` test worlds of ``traj`` (those
+    whose world file is there), each on the task with the longest optimal path."""
+    from ..worlds import load_world
+
     traj_figs = []
     for name in list(dict.fromkeys(traj["world"]))[:n_trajectory_figures]:
         wpath = paths.test_worlds / f"{name}.json"
@@ -730,27 +846,33 @@ def _arm_section(arm, primary, cfg, ev, metrics, p, paths, traj, figures, speed,
         f = figures / f"trajectories_{name}.png"
         trajectory_figure(world, d, task, f"test {name}, task {task} (first training seed)", f)
         traj_figs.append(f)
-    h = "##" if arm is None else "###"
-    lines = [] if arm is None else [f"## Arm `{arm}`{' (primary)' if arm == primary else ''}", "",
-                                    f"{ARM_ABOUT.get(arm, 'A user-defined arm')}.", ""]
-    if arm is not None:
-        if deps["beyond"]:
-            lines += ["Beyond the paper's rules:", ""] + [f"- {d}" for d in deps["beyond"]] + [""]
-        if deps["readings"]:
-            lines += ["Values the paper leaves open or only supposes, set otherwise here:", ""] + \
-                [f"- {d}" for d in deps["readings"]] + [""]
-        if not deps["beyond"] and not deps["readings"]:
-            lines += ["Every choice as printed.", ""]
-    lines += [f"{h} The paper's claims" + ("" if arm is None else f" in arm `{arm}`"), "", *claim_lines(ev, verdicts), ""]
-    if status is not None:
-        am = metrics.get("ann_only") or {}
-        lines += [f"ANN-only status: **{status}**" + (f" ({am['status_text']})" if am.get("status_text") else "") + ".", ""]
-    lines += [f"{h} Test worlds: every method", "", summary_table(ev), "",
-              "Each figure is the mean over training seeds of the per-seed figure; intervals: crossed "
-              "bootstrap over seeds and worlds (one world resample shared by every seed; Agarwal et al. 2021, Owen 2007). SPL: success weighted by optimal / "
-              "actual path length (Anderson et al. 2018). Path ratio: path length over the optimal (planner, robot "
-              "radius inflated) on successful episodes. The references (straight-to-goal, Bug2, random) are not "
-              "trained: one seed."]
+    return traj_figs
+
+
+def _arm_heading(arm, primary, deps) -> list[str]:
+    """An arm's heading, what it is and its departures from the paper (nothing without arms)."""
+    if arm is None:
+        return []
+    lines = [f"## Arm `{arm}`{' (primary)' if arm == primary else ''}", "", f"{ARM_ABOUT.get(arm, 'A user-defined arm')}.", ""]
+    if deps["beyond"]:
+        lines += ["Beyond the paper's rules:", ""] + [f"- {d}" for d in deps["beyond"]] + [""]
+    if deps["readings"]:
+        lines += ["Values the paper leaves open or only supposes, set otherwise here:", ""] + \
+            [f"- {d}" for d in deps["readings"]] + [""]
+    if not deps["beyond"] and not deps["readings"]:
+        lines += ["Every choice as printed.", ""]
+    return lines
+
+
+def _test_world_lines(h: str, ev: dict, fig_link: Path) -> list[str]:
+    """Every method on the test worlds: the summary table and how to read it, Q-learning's unvisited
+    states, the summary figure, the per-seed table and the paired comparisons."""
+    lines = [f"{h} Test worlds: every method", "", summary_table(ev), "",
+             "Each figure is the mean over training seeds of the per-seed figure; intervals: crossed "
+             "bootstrap over seeds and worlds (one world resample shared by every seed; Agarwal et al. 2021, Owen 2007). SPL: success weighted by optimal / "
+             "actual path length (Anderson et al. 2018). Path ratio: path length over the optimal (planner, robot "
+             "radius inflated) on successful episodes. The references (straight-to-goal, Bug2, random) are not "
+             "trained: one seed."]
     if BASELINE in ev["methods"] and "unvisited_share" in ev["methods"][BASELINE]:
         u = ev.get("unvisited_tasks", {})
         lines += ["", f"Q-learning only spent {100 * ev['methods'][BASELINE]['unvisited_share']:.1f} % of its steps "
@@ -758,38 +880,46 @@ def _arm_section(arm, primary, cfg, ev, metrics, p, paths, traj, figures, speed,
                       "tasks)."]
     lines += ["", f"![summary]({fig_link / 'summary.png'})", "", "Per training seed (success / SPL):", "",
               per_seed_table(ev), "", f"{h} Paired comparisons", "", paired_table(ev), ""]
-    lines += [f"{h} Learning speed", "", "Validation success against env steps of training, every learner on one "
-              "axis (Q-ANN: the supervised network at its table's step count, then along retraining).", "",
-              f"![learning speed]({fig_link / 'learning_speed.png'})", ""]
+    return lines
+
+
+def _robustness_lines(h: str, ev: dict, figures: Path, fig_link: Path) -> list[str]:
+    """The sensor perturbations' table and figure (drawn here), where the evaluation has them."""
     rob_table = robustness_table(ev)
-    if rob_table:
-        robustness_figure(ev, figures / "robustness.png")
-        lines += [f"{h} Robustness: sensor perturbations", "",
-                  "Every method again on the same test tasks with the sonar readings perturbed (Gaussian noise "
-                  "of the given standard deviation [m], or each reading lost, reading max range, with the given "
-                  "probability); the controllers are the same, trained on the nominal sensor. Cells: success / "
-                  "collisions, 95 % intervals over seeds x worlds.", "", rob_table, "",
-                  f"![robustness]({fig_link / 'robustness.png'})", ""]
-    lines += [f"{h} Trajectories", "", "In the manner of the paper's Fig. 4 and 5: one test world, each method's path "
-              "(a cross marks where it ended), the optimal path, start and goal.", ""]
-    lines += [f"![{f.stem}]({fig_link / f.name})" for f in traj_figs]
-    lines += ["", f"{h} Training", "", f"![learning curves]({fig_link / 'learning_curves.png'})", "",
-              _seeds_table(metrics, [
-                  ("Q-learning: env steps", "qlearn", lambda m: f"{m['steps']:,}"),
-                  ("Q-learning: kept episode", "qlearn", lambda m: str(m["kept_episode"])),
-                  ("Q-learning: kept table, validation success", "qlearn", lambda m: _pct(m["greedy_success_rate"])),
-                  ("Q-learning: kept table, training success", "qlearn", lambda m: _pct(m["train_greedy_success_rate"])),
-                  ("Q-ANN: validation accuracy (teacher's labels)", "train_ann", lambda m: f"{m['val_accuracy']:.3f}"),
-                  ("Q-ANN: epochs (best)", "train_ann", lambda m: f"{m['epochs_run']} ({m['best_epoch']})"),
-                  ("retraining: validation success before -> kept", "retrain_ann",
-                   lambda m: f"{_pct(m['before']['success_rate'])} -> {_pct(m['after']['success_rate'])}"),
-                  ("retraining: kept episode", "retrain_ann", lambda m: str(m["kept_episode"])),
-                  ("ANN-only: env steps", "ann_only", lambda m: f"{m['steps']:,}"),
-                  ("ANN-only: validation success start -> kept", "ann_only",
-                   lambda m: f"{_pct(m['before']['success_rate'])} -> {_pct(m['after']['success_rate'])}"),
-                  ("DQN: kept step (validation success)", "train_dqn",
-                   lambda m: f"{m['kept_timestep']:,} ({_pct(m['kept_eval_success_rate'])})"),
-              ]), ""]
+    if not rob_table:
+        return []
+    robustness_figure(ev, figures / "robustness.png")
+    return [f"{h} Robustness: sensor perturbations", "",
+            "Every method again on the same test tasks with the sonar readings perturbed (Gaussian noise "
+            "of the given standard deviation [m], or each reading lost, reading max range, with the given "
+            "probability); the controllers are the same, trained on the nominal sensor. Cells: success / "
+            "collisions, 95 % intervals over seeds x worlds.", "", rob_table, "",
+            f"![robustness]({fig_link / 'robustness.png'})", ""]
+
+
+def _training_lines(h: str, metrics: dict, fig_link: Path) -> list[str]:
+    """The training curves' figure and every learner's training figures per seed."""
+    return ["", f"{h} Training", "", f"![learning curves]({fig_link / 'learning_curves.png'})", "",
+            _seeds_table(metrics, [
+                ("Q-learning: env steps", "qlearn", lambda m: f"{m['steps']:,}"),
+                ("Q-learning: kept episode", "qlearn", lambda m: str(m["kept_episode"])),
+                ("Q-learning: kept table, validation success", "qlearn", lambda m: _pct(m["greedy_success_rate"])),
+                ("Q-learning: kept table, training success", "qlearn", lambda m: _pct(m["train_greedy_success_rate"])),
+                ("Q-ANN: validation accuracy (teacher's labels)", "train_ann", lambda m: f"{m['val_accuracy']:.3f}"),
+                ("Q-ANN: epochs (best)", "train_ann", lambda m: f"{m['epochs_run']} ({m['best_epoch']})"),
+                ("retraining: validation success before -> kept", "retrain_ann",
+                 lambda m: f"{_pct(m['before']['success_rate'])} -> {_pct(m['after']['success_rate'])}"),
+                ("retraining: kept episode", "retrain_ann", lambda m: str(m["kept_episode"])),
+                ("ANN-only: env steps", "ann_only", lambda m: f"{m['steps']:,}"),
+                ("ANN-only: validation success start -> kept", "ann_only",
+                 lambda m: f"{_pct(m['before']['success_rate'])} -> {_pct(m['after']['success_rate'])}"),
+                ("DQN: kept step (validation success)", "train_dqn",
+                 lambda m: f"{m['kept_timestep']:,} ({_pct(m['kept_eval_success_rate'])})"),
+            ]), ""]
+
+
+def _config_lines(h: str, arm, cfg) -> list[str]:
+    """The chain's key settings, one line each."""
     key = {
         "quantization": cfg.quantization.name,
         "reward.w": list(cfg.reward.w),
@@ -806,7 +936,6 @@ def _arm_section(arm, primary, cfg, ev, metrics, p, paths, traj, figures, speed,
         "retrain (episodes, lr, hidden, signal, epsilon)": [cfg.retrain.episodes, cfg.retrain.lr, cfg.retrain.hidden,
                                                             cfg.retrain.signal, cfg.retrain.epsilon],
     }
-    lines += [f"{h} Configuration" + ("" if arm is None else f" of arm `{arm}`"), ""]
+    lines = [f"{h} Configuration" + ("" if arm is None else f" of arm `{arm}`"), ""]
     lines += [f"- `{k}`: {v}" for k, v in key.items()] + [""]
-    return lines, traj_figs
-
+    return lines

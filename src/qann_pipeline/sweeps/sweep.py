@@ -34,6 +34,7 @@ import logging
 import os
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -77,6 +78,75 @@ def skipped_stages(cfg) -> dict[str, str]:
     return out
 
 
+@dataclass(frozen=True)
+class _JobRun:
+    """What every stage of one job runs with: the checked config and its plain data, the job's
+    folder and paths, and the stage cache (None without one) with each cached stage's key."""
+
+    cfg: Any
+    data: Any
+    root: Path
+    paths: Paths
+    progress: bool
+    store: Any
+    keys: dict[str, str]
+
+
+def _finished_before(root: Path, key: str | None) -> dict[str, Any] | None:
+    """The summary of a finished run of the same key in ``root`` (``job.json``), rebuilt from its
+    stages' metrics and written again; None when there is none to reuse."""
+    done = root / "job.json"
+    if key and done.is_file() and (root / "summary.json").is_file():
+        record = json.loads(done.read_text())
+        if record.get("key") == key and isinstance(record.get("metrics"), dict):
+            print(f"[{root}] finished before (same config and source): skipped, its summary rebuilt from its "
+                  "stages' metrics", flush=True)
+            summary = job_summary(record["metrics"])
+            atomic_write_json(root / "summary.json", summary)
+            return summary
+    return None
+
+
+def _run_stage(job: _JobRun, name: str) -> tuple[Any, Any]:
+    """One stage of a job, run or (with the stage cache) copied from a job that ran the same
+    inputs: its metrics and its timing (seconds, or the cache key and the copy's seconds)."""
+    import importlib
+
+    from .stagecache import stage_outs
+
+    module = importlib.import_module(f"qann_pipeline.stages.{name}")
+    t0 = time.perf_counter()
+    if name not in job.keys:
+        print(f"[{job.root}] {name} ...", flush=True)
+        metrics = module.run(job.cfg, job.paths, progress=job.progress)
+        return metrics, round(time.perf_counter() - t0, 3)
+    store, key = job.store, job.keys[name]
+    outs = stage_outs(job.data, name)
+    with store.hold(name, key):
+        got = store.restore(name, key, outs, job.root)
+        if got is None:
+            print(f"[{job.root}] {name} ...", flush=True)
+            metrics = module.run(job.cfg, job.paths, progress=job.progress)
+            store.store(name, key, outs, job.root, metrics)
+            return metrics, round(time.perf_counter() - t0, 3)
+        print(f"[{job.root}] {name}: the same inputs ran before, outputs copied from the stage cache "
+              f"({store.entry(name, key)})", flush=True)
+        return got, {"cached": key, "copy_s": round(time.perf_counter() - t0, 3)}
+
+
+def _write_job(root: Path, key: str | None, metrics: dict[str, Any], times: dict[str, Any]) -> dict[str, Any]:
+    """A finished job's ``summary.json``, ``timings.json`` and (with a key) ``job.json``; returns the summary."""
+    summary = job_summary(metrics)
+    atomic_write_json(root / "summary.json", summary)
+    atomic_write_json(root / "timings.json", times)  # apart: summary.json is the same on a rerun
+    if key:
+        # the stages' metrics, from which a rerun rebuilds the summary (of the report's, its verdicts: the rest
+        # names files under this root, and job.json is the same bytes wherever the job ran)
+        kept = {k: ({"claims": v.get("claims")} if k == "report" else v) for k, v in metrics.items()}
+        atomic_write_json(root / "job.json", {"key": key, "metrics": kept})
+    return summary
+
+
 def run_pipeline(cfg: dict[str, Any], root: Path, progress: bool = False, stages=STAGES,
                  cache: str | Path | None = None) -> dict[str, Any]:
     """Every stage in order on ``cfg`` (a resolved config dict) with outputs under ``root``, but
@@ -89,9 +159,7 @@ def run_pipeline(cfg: dict[str, Any], root: Path, progress: bool = False, stages
     interruption skips the jobs that finished). With
     ``cache`` (a folder), each stage is looked up in the stage cache by its inputs' key and copied
     from there when another job computed it (:mod:`qann_pipeline.sweeps.stagecache`)."""
-    import importlib
-
-    from .stagecache import StageCache, job_key, stage_keys, stage_outs
+    from .stagecache import StageCache, job_key, stage_keys
 
     # one chain on the base config: the paper's arms are dvc repro's (qann_pipeline.core.arms; a study of
     # an arm applies it to the base, `+arm@_global_=NAME`)
@@ -101,53 +169,21 @@ def run_pipeline(cfg: dict[str, Any], root: Path, progress: bool = False, stages
     root = Path(root)
     skip = skipped_stages(cfg)
     key = job_key(data, [s for s in stages if s not in skip]) if isinstance(data, dict) else None
-    done = root / "job.json"
     paths = Paths({"paths": cfg.paths}, root)
-    if key and done.is_file() and (root / "summary.json").is_file():
-        record = json.loads(done.read_text())
-        if record.get("key") == key and isinstance(record.get("metrics"), dict):
-            print(f"[{root}] finished before (same config and source): skipped, its summary rebuilt from its "
-                  "stages' metrics", flush=True)
-            summary = job_summary(record["metrics"])
-            atomic_write_json(root / "summary.json", summary)
-            return summary
+    summary = _finished_before(root, key)
+    if summary is not None:
+        return summary
     store = StageCache(cache) if cache is not None and isinstance(data, dict) else None
     keys = stage_keys(data, [s for s in stages if s not in skip]) if store else {}
+    job = _JobRun(cfg, data, root, paths, progress, store, keys)
     metrics: dict[str, Any] = {}
     times: dict[str, Any] = {}
     for name in stages:
         if name in skip:
             print(f"[{root}] {name} skipped: {skip[name]}", flush=True)
             continue
-        module = importlib.import_module(f"qann_pipeline.stages.{name}")
-        t0 = time.perf_counter()
-        if name not in keys:
-            print(f"[{root}] {name} ...", flush=True)
-            metrics[name] = module.run(cfg, paths, progress=progress)
-            times[name] = round(time.perf_counter() - t0, 3)
-            continue
-        outs = stage_outs(data, name)
-        with store.hold(name, keys[name]):
-            got = store.restore(name, keys[name], outs, root)
-            if got is None:
-                print(f"[{root}] {name} ...", flush=True)
-                metrics[name] = module.run(cfg, paths, progress=progress)
-                store.store(name, keys[name], outs, root, metrics[name])
-                times[name] = round(time.perf_counter() - t0, 3)
-            else:
-                print(f"[{root}] {name}: the same inputs ran before, outputs copied from the stage cache "
-                      f"({store.entry(name, keys[name])})", flush=True)
-                metrics[name] = got
-                times[name] = {"cached": keys[name], "copy_s": round(time.perf_counter() - t0, 3)}
-    summary = job_summary(metrics)
-    atomic_write_json(root / "summary.json", summary)
-    atomic_write_json(root / "timings.json", times)  # apart: summary.json is the same on a rerun
-    if key:
-        # the stages' metrics, from which a rerun rebuilds the summary (of the report's, its verdicts: the rest
-        # names files under this root, and job.json is the same bytes wherever the job ran)
-        kept = {k: ({"claims": v.get("claims")} if k == "report" else v) for k, v in metrics.items()}
-        atomic_write_json(done, {"key": key, "metrics": kept})
-    return summary
+        metrics[name], times[name] = _run_stage(job, name)
+    return _write_job(root, key, metrics, times)
 
 
 def _seed_values(stage: dict, *keys: str) -> list[float]:
@@ -378,58 +414,67 @@ def _checking_launchers():
     return patched()
 
 
-def hydra_sweep(argv: list[str], config_dir: str | Path = "conf") -> int:  # noqa: C901  (to split: docs/design.md, Known debt)
-    """``qann sweep`` : run Hydra on ``conf/`` with ``argv`` (``-m`` and overrides)."""
-    import hydra
-
-    config_dir = Path(config_dir).resolve()
-    if not (config_dir / "config.yaml").is_file():
-        print(f"error: {config_dir}/config.yaml not found (run from the repository root or pass --config-dir)",
-              file=sys.stderr)
-        return 2
+def _hydra_args(argv: list[str]) -> list[str]:
+    """Hydra's arguments: ``argv``, with the joblib launcher for a multirun that names none."""
     args = list(argv)
     if not any(a.startswith("hydra/launcher=") for a in args) and ("-m" in args or "--multirun" in args):
         args.append("hydra/launcher=joblib")
-    if not os.environ.get("QANN_SACCT_WARNINGS"):
-        # submitit polls sacct, which fails on clusters without accounting: a warning per poll and job
-        logging.getLogger("submitit").addFilter(_QuietSacct())
+    return args
 
-    @hydra.main(version_base=None, config_path=str(config_dir), config_name="config")
-    def _job(cfg) -> float | None:
-        from hydra.core.hydra_config import HydraConfig
 
-        from ..core.locks import FolderInUse, exclusive
+def _job_cache(sweep: dict[str, Any], cwd: str) -> Any:
+    """A job's stage cache folder (``sweep.cache``, relative to where ``qann sweep`` ran), or None."""
+    cache = sweep.get("cache")
+    if cache is not None and not Path(cache).is_absolute():
+        cache = Path(cwd) / cache
+    return cache
 
-        hc = HydraConfig.get()
-        out = Path(hc.runtime.output_dir)
-        _die_with_sweep()
-        try:
-            data = _resolved(cfg)
-            sweep = (data.get("sweep") or {})
-            cache = sweep.get("cache")
-            if cache is not None and not Path(cache).is_absolute():
-                cache = Path(hc.runtime.cwd) / cache
-            with exclusive(out, "job folder"):  # another sweep's job in this folder: this one fails alone
-                (out / "failed.json").unlink(missing_ok=True)  # of an earlier run of this job
-                summary = run_pipeline(data, out, progress=False, cache=cache)
-        except FolderInUse as exc:  # another run's folder: say so, and leave its files (no failed.json there)
-            print(f"[{out}] error: {exc}", file=sys.stderr, flush=True)
-            _log_failure(f"{out}: {exc}")
-            return float("nan")
-        except QannError as exc:  # a bad value or input: this job fails with one line, the others go on
-            if os.environ.get("HYDRA_FULL_ERROR") == "1":
-                raise
-            print(f"[{out}] error: {exc}", file=sys.stderr, flush=True)
-            atomic_write_json(out / "failed.json", {"error": str(exc), "overrides": list(hc.overrides.task)})
-            _log_failure(f"{out}: {exc}")
-            return float("nan")
-        objective = sweep.get("objective") or SweepConfig().objective
-        shown = {k: v for k, v in summary.items() if k.startswith("verdict.")} or {
-            objective: summary.get(objective), "evaluate.split": summary.get("evaluate.split")}
-        print(f"[{out}] done: " + ", ".join(f"{k} {v}" for k, v in shown.items()), flush=True)
-        value = summary.get(objective)
-        return float(value) if value is not None else float("nan")
 
+def _job_done(out: Path, summary: dict[str, Any], sweep: dict[str, Any]) -> float:
+    """A finished job's line (its verdicts, else its objective) and the objective for the sweeper."""
+    objective = sweep.get("objective") or SweepConfig().objective
+    shown = {k: v for k, v in summary.items() if k.startswith("verdict.")} or {
+        objective: summary.get(objective), "evaluate.split": summary.get("evaluate.split")}
+    print(f"[{out}] done: " + ", ".join(f"{k} {v}" for k, v in shown.items()), flush=True)
+    value = summary.get(objective)
+    return float(value) if value is not None else float("nan")
+
+
+def _run_job(cfg) -> float | None:
+    """One Hydra job: the whole pipeline in its own folder (held while it runs); a bad config or
+    input fails this job alone with one line and its ``failed.json``, NaN to the sweeper."""
+    from hydra.core.hydra_config import HydraConfig
+
+    from ..core.locks import FolderInUse, exclusive
+
+    hc = HydraConfig.get()
+    out = Path(hc.runtime.output_dir)
+    _die_with_sweep()
+    try:
+        data = _resolved(cfg)
+        sweep = (data.get("sweep") or {})
+        cache = _job_cache(sweep, hc.runtime.cwd)
+        with exclusive(out, "job folder"):  # another sweep's job in this folder: this one fails alone
+            (out / "failed.json").unlink(missing_ok=True)  # of an earlier run of this job
+            summary = run_pipeline(data, out, progress=False, cache=cache)
+    except FolderInUse as exc:  # another run's folder: say so, and leave its files (no failed.json there)
+        print(f"[{out}] error: {exc}", file=sys.stderr, flush=True)
+        _log_failure(f"{out}: {exc}")
+        return float("nan")
+    except QannError as exc:  # a bad value or input: this job fails with one line, the others go on
+        if os.environ.get("HYDRA_FULL_ERROR") == "1":
+            raise
+        print(f"[{out}] error: {exc}", file=sys.stderr, flush=True)
+        atomic_write_json(out / "failed.json", {"error": str(exc), "overrides": list(hc.overrides.task)})
+        _log_failure(f"{out}: {exc}")
+        return float("nan")
+    return _job_done(out, summary, sweep)
+
+
+@contextlib.contextmanager
+def _sweep_process(args: list[str]):
+    """Hydra's ``sys.argv`` and the jobs' environment (the failures file it yields, this pid) for
+    the sweep's length; then the sweep folders released and everything as it was."""
     import tempfile
 
     saved, saved_env = sys.argv, {k: os.environ.get(k) for k in (FAILURES_ENV, SWEEP_PID_ENV)}
@@ -439,12 +484,7 @@ def hydra_sweep(argv: list[str], config_dir: str | Path = "conf") -> int:  # noq
     os.environ[FAILURES_ENV] = failures  # the jobs (joblib's workers, submitit's on this host) append to it
     os.environ[SWEEP_PID_ENV] = str(os.getpid())
     try:
-        with _checking_launchers():
-            _job()
-        lines = Path(failures).read_text().splitlines()
-    except _Refused as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        yield failures
     finally:
         _FOLDERS.release()
         sys.argv = saved
@@ -454,6 +494,10 @@ def hydra_sweep(argv: list[str], config_dir: str | Path = "conf") -> int:  # noq
             else:
                 os.environ[k] = v
         Path(failures).unlink(missing_ok=True)
+
+
+def _report_failures(lines: list[str]) -> int:
+    """The failed jobs' lines at the sweep's end: 1 when there are any, else 0."""
     if lines:
         print(f"{len(lines)} job(s) failed (each folder holds failed.json; HYDRA_FULL_ERROR=1 shows the traceback):",
               file=sys.stderr)
@@ -461,3 +505,32 @@ def hydra_sweep(argv: list[str], config_dir: str | Path = "conf") -> int:  # noq
             print(f"  {line}", file=sys.stderr)
         return 1
     return 0
+
+
+def hydra_sweep(argv: list[str], config_dir: str | Path = "conf") -> int:
+    """``qann sweep`` : run Hydra on ``conf/`` with ``argv`` (``-m`` and overrides)."""
+    import hydra
+
+    config_dir = Path(config_dir).resolve()
+    if not (config_dir / "config.yaml").is_file():
+        print(f"error: {config_dir}/config.yaml not found (run from the repository root or pass --config-dir)",
+              file=sys.stderr)
+        return 2
+    args = _hydra_args(argv)
+    if not os.environ.get("QANN_SACCT_WARNINGS"):
+        # submitit polls sacct, which fails on clusters without accounting: a warning per poll and job
+        logging.getLogger("submitit").addFilter(_QuietSacct())
+
+    @hydra.main(version_base=None, config_path=str(config_dir), config_name="config")
+    def _job(cfg) -> float | None:
+        return _run_job(cfg)
+
+    with _sweep_process(args) as failures:
+        try:
+            with _checking_launchers():
+                _job()
+            lines = Path(failures).read_text().splitlines()
+        except _Refused as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+    return _report_failures(lines)

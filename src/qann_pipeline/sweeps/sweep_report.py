@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
@@ -151,7 +152,7 @@ def aggregate(df: pd.DataFrame, keys: list[str]) -> pd.DataFrame:
     n over the jobs of the swept seeds. Where a combination is one job (n == 1, the seeds inside
     the job), its own intervals (:data:`OWN_SUFFIXES`) are kept instead: ``<figure>_ci95`` is then
     the job's t-interval over its training seeds, ``_lo/_hi`` its bootstrap bounds."""
-    from scipy import stats
+    from ..evaluation.metrics import t_half_width
 
     group = [k for k in keys if not _is_seed(k)]
     cols = [c for c in df.columns if c not in keys and c != "job" and _numeric(df[c])]
@@ -169,7 +170,8 @@ def aggregate(df: pd.DataFrame, keys: list[str]) -> pd.DataFrame:
         for c in metric_cols:
             x = g[c].dropna().to_numpy(float)
             row[c] = float(x.mean()) if len(x) else math.nan
-            row[f"{c}_ci95"] = float(stats.t.ppf(0.975, len(x) - 1) * x.std(ddof=1) / math.sqrt(len(x))) if len(x) > 1 else math.nan
+            half = t_half_width(x)  # the jobs' figures are finite: summary.json holds no NaN nor infinity
+            row[f"{c}_ci95"] = math.nan if half is None else half
         for c in own:  # one job: its own interval; several: the t-interval over them stays
             if len(g) == 1:
                 row[c] = float(g[c].iloc[0])
@@ -491,17 +493,58 @@ def _seeds_text(df: pd.DataFrame) -> str:
     return f"{k} training seed{'' if n == [1] else 's'} per job"
 
 
-def sweep_report(sweep_dir: str | Path, out_dir: str | Path | None = None, sort: str | None = None,  # noqa: C901  (to split: docs/design.md, Known debt)
+def sweep_report(sweep_dir: str | Path, out_dir: str | Path | None = None, sort: str | None = None,
                  best: str | None = None) -> dict:
     """sweep.csv, sweep_summary.csv, sweep.md and figures/ in ``out_dir`` (default: the sweep
     folder); the rows in descending order of the column ``sort`` when given (NaN last). The best
     point is the row of the highest ``best`` (default: the jobs' ``sweep.objective``, else the
     retrained Q-ANN's SPL), marked in the table and the figures. A study of named points
     (``point/<study>``) gets one figure per dimension it varies (:func:`point_dimensions`)."""
-    from matplotlib.figure import Figure
-
     sweep_dir = Path(sweep_dir)
     out = Path(out_dir) if out_dir else sweep_dir
+    t = _read_sweep(sweep_dir, sort, best)
+    _write_tables(out, t.df, t.agg)
+    md = _page_lines(sweep_dir, t)
+    splits = _splits(t.df)
+    where = "/".join(splits) or "test"
+    methods = [m for m in METHOD_NAMES if f"{m}.success_rate" in t.agg.columns]
+    tuning = (sweep_dir / "optimization_results.yaml").is_file()
+    figures = _swept_figures(t, methods, tuning, where, out)
+    dims = {} if tuning else point_dimensions(sweep_dir, t.df, t.keys)  # trials vary every key at once
+    if dims:
+        pkey = next(k for k in t.keys if k.startswith("point/"))
+        figures += _dimension_figures(t.agg, pkey, dims, methods, where, t.top, t.objective, out)
+        md += ["", "Dimensions (what each point changes from `base`, from the jobs' resolved configs): "
+               + "; ".join(f"{dim}: " + ", ".join(f"{p} ({v})" for p, v in d["rows"].items())
+                           for dim, d in dims.items())]
+    md += ["", *[f"![{f.stem}](figures/{f.name})" for f in figures], ""]
+    atomic_write_text(out / "sweep.md", "\n".join(md))
+    return {"jobs": len(t.df), "keys": t.keys, "figures": [str(f) for f in figures], "table": t.agg,
+            "markdown": "\n".join(md), "objective": t.objective,
+            "best": None if t.top is None else {k: t.top[k] for k in [*t.group, t.objective]}, "dimensions": dims}
+
+
+@dataclass(frozen=True)
+class _Sweep:
+    """A multirun as its page reads it: the jobs (``df``) and the swept keys, the summary in the
+    page's row order (``agg``), the keys its rows group by (the swept ones but the seeds), the
+    objective, the best row (None where none is marked), the sort column and whether the jobs ran
+    on the test worlds only."""
+
+    df: pd.DataFrame
+    keys: list[str]
+    agg: pd.DataFrame
+    group: list[str]
+    objective: str
+    top: pd.Series | None
+    sort: str | None
+    on_test: bool
+
+
+def _read_sweep(sweep_dir: Path, sort: str | None, best: str | None) -> _Sweep:
+    """The jobs and their summary, the objective and the best point (none on the test worlds unless
+    ``best`` asks: every selection is made on the validation worlds), the rows sorted by ``sort``
+    (by default the objective for a tuning study)."""
     df, keys = collect(sweep_dir)
     agg = aggregate(df, keys)
     group = [k for k in keys if not _is_seed(k)]
@@ -518,114 +561,148 @@ def sweep_report(sweep_dir: str | Path, out_dir: str | Path | None = None, sort:
             raise SweepReportError(f"--sort {sort}: not a column of the sweep's table (columns: "
                                    f"{', '.join(c for c in agg.columns if not c.endswith('_ci95'))})")
         agg = agg.sort_values(sort, ascending=False, na_position="last", kind="stable").reset_index(drop=True)
+    return _Sweep(df, keys, agg, group, objective, top, sort, on_test)
+
+
+def _write_tables(out: Path, df: pd.DataFrame, agg: pd.DataFrame) -> None:
+    """sweep.csv and sweep_summary.csv, after removing this page's figures of an earlier run."""
     for old in (out / "figures").glob("*.png") if (out / "figures").is_dir() else []:
         if old.name.startswith(("sweep_", "dim_", "trials")):  # this page's figures of an earlier run
             old.unlink()
     atomic_write_text(out / "sweep.csv", df.to_csv(index=False, float_format="%.6g"))
     atomic_write_text(out / "sweep_summary.csv", agg.to_csv(index=False, float_format="%.6g"))
-    # the keys that vary make the rows; those the same in every job are said once above the table
-    shown = [k for k in group if agg[k].nunique(dropna=False) > 1] or group
-    same = ", ".join(f"{k}={agg[k].iloc[0]}" for k in group if k not in shown)
-    cols = shown + ["n"] + [c for c in TABLE if c in agg.columns]
-    for c in (sort, objective):
-        if c is not None and c in agg.columns and c not in cols:
-            cols.append(c)
 
+
+def _page_lines(sweep_dir: Path, t: _Sweep) -> list[str]:
+    """sweep.md up to its dimensions and figures: what was swept and where the methods ran, how a
+    cell reads, the failed jobs, the best point, the table and the jobs' verdicts."""
+    # the keys that vary make the rows; those the same in every job are said once above the table
+    shown = [k for k in t.group if t.agg[k].nunique(dropna=False) > 1] or t.group
+    same = ", ".join(f"{k}={t.agg[k].iloc[0]}" for k in t.group if k not in shown)
+    cols = shown + ["n"] + [c for c in TABLE if c in t.agg.columns]
+    for c in (t.sort, t.objective):
+        if c is not None and c in t.agg.columns and c not in cols:
+            cols.append(c)
+    splits = _splits(t.df)
+    where = "/".join(splits) or "test"
+    md = _intro_lines(sweep_dir, t, same, splits) + _failed_lines(sweep_dir)
+    if t.on_test and t.top is None:
+        md += ["No best point is marked: these are the test worlds, and every choice is made on the validation "
+               "worlds (`--best COLUMN` marks one anyway).", ""]
+    if t.top is not None:
+        md += [f"**Best point** by `{t.objective}` on the {where} worlds: "
+               + ", ".join(f"{k}={_value(t.top[k])}" for k in shown) + f": {_cell(t.top, t.objective)}.", ""]
+    md += _table_lines(t, shown, cols)
+    for col in [c for c in t.df.columns if c.startswith("verdict.")]:
+        md += ["", f"Verdicts on {col.removeprefix('verdict.')} (per job): " +
+               ", ".join(f"{k}: {v}" for k, v in t.df[col].value_counts().items())]
+    return md
+
+
+def _intro_lines(sweep_dir: Path, t: _Sweep, same: str, splits: list[str]) -> list[str]:
+    """The page's title, what was swept (and what is the same in every job), where and on how many
+    seeds the methods ran, and how the table's cells read."""
+    name = _study_name(sweep_dir, t.df)
+    return [f"# Study `{name}` ({sweep_dir})" if name else f"# Sweep {sweep_dir}", "",
+            f"{len(t.df)} jobs; swept: {', '.join(t.keys) or 'nothing'}" + (f" (the same in every job: {same})" if same else "")
+            + f". The methods were evaluated on {_split_text(splits)}, {_seeds_text(t.df)}.", "",
+            "Rows of several jobs (n > 1, a seed swept): the mean over the jobs ± the 95 % t-interval over them. "
+            "Rows of one job (n = 1, the training seeds inside it): the methods' figures with the job's 95 % "
+            "interval `[lo, hi]` (crossed bootstrap over its training seeds and worlds), the training figures "
+            "(`ann.val_accuracy`: the supervised copy's accuracy on the table's labels; "
+            "`qlearn.validation_success`) ± the 95 % t-interval over its training seeds."
+            + (f" Rows in descending order of `{t.sort}`." if t.sort else ""), ""]
+
+
+def _failed_lines(sweep_dir: Path) -> list[str]:
+    """The jobs that failed (a failed.json and no summary.json), each with its overrides and error."""
+    failed = [f for f in sorted(sweep_dir.glob("**/failed.json"), key=lambda f: _natural(str(f)))
+              if not (f.parent / "summary.json").is_file()]
+    if not failed:
+        return []
+    return [f"{len(failed)} job(s) failed and are not in the table: " + "; ".join(
+        f"{f.parent.relative_to(sweep_dir)} ({' '.join(json.loads(f.read_text()).get('overrides', []))}): "
+        f"{json.loads(f.read_text()).get('error')}" for f in failed), ""]
+
+
+def _table_lines(t: _Sweep, shown: list[str], cols: list[str]) -> list[str]:
+    """The summary as a Markdown table, one row per row of ``t.agg``, the best point marked."""
     def cell(row, c):
-        if c in group or c == "n":
-            mark = " **(best)**" if top is not None and c == shown[0] and all(row[k] == top[k] for k in group) else ""
+        if c in t.group or c == "n":
+            mark = " **(best)**" if t.top is not None and c == shown[0] and all(row[k] == t.top[k] for k in t.group) else ""
             return _value(row[c]) + mark
         return _cell(row, c)
 
-    splits = _splits(df)
-    where = "/".join(splits) or "test"
-    name = _study_name(sweep_dir, df)
-    md = [f"# Study `{name}` ({sweep_dir})" if name else f"# Sweep {sweep_dir}", "",
-          f"{len(df)} jobs; swept: {', '.join(keys) or 'nothing'}" + (f" (the same in every job: {same})" if same else "")
-          + f". The methods were evaluated on {_split_text(splits)}, {_seeds_text(df)}.", "",
-          "Rows of several jobs (n > 1, a seed swept): the mean over the jobs ± the 95 % t-interval over them. "
-          "Rows of one job (n = 1, the training seeds inside it): the methods' figures with the job's 95 % "
-          "interval `[lo, hi]` (crossed bootstrap over its training seeds and worlds), the training figures "
-          "(`ann.val_accuracy`: the supervised copy's accuracy on the table's labels; "
-          "`qlearn.validation_success`) ± the 95 % t-interval over its training seeds."
-          + (f" Rows in descending order of `{sort}`." if sort else ""), ""]
-    failed = [f for f in sorted(sweep_dir.glob("**/failed.json"), key=lambda f: _natural(str(f)))
-              if not (f.parent / "summary.json").is_file()]
-    if failed:
-        md += [f"{len(failed)} job(s) failed and are not in the table: " + "; ".join(
-            f"{f.parent.relative_to(sweep_dir)} ({' '.join(json.loads(f.read_text()).get('overrides', []))}): "
-            f"{json.loads(f.read_text()).get('error')}" for f in failed), ""]
-    if on_test and top is None:
-        md += ["No best point is marked: these are the test worlds, and every choice is made on the validation "
-               "worlds (`--best COLUMN` marks one anyway).", ""]
-    if top is not None:
-        md += [f"**Best point** by `{objective}` on the {where} worlds: "
-               + ", ".join(f"{k}={_value(top[k])}" for k in shown) + f": {_cell(top, objective)}.", ""]
-    md += ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
-    for _, row in agg.iterrows():
-        md.append("| " + " | ".join(cell(row, c) for c in cols) + " |")
-    for col in [c for c in df.columns if c.startswith("verdict.")]:
-        md += ["", f"Verdicts on {col.removeprefix('verdict.')} (per job): " +
-               ", ".join(f"{k}: {v}" for k, v in df[col].value_counts().items())]
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    for _, row in t.agg.iterrows():
+        lines.append("| " + " | ".join(cell(row, c) for c in cols) + " |")
+    return lines
+
+
+def _swept_figures(t: _Sweep, methods: list[str], tuning: bool, where: str, out: Path) -> list[Path]:
+    """The figures of the swept keys: a tuning study's trials, or one figure per varying key (its
+    values as categories, or a numeric axis), and the heatmap of the objective over two keys."""
     figures = []
-    methods = [m for m in METHOD_NAMES if f"{m}.success_rate" in agg.columns]
-    varying = [k for k in group if agg[k].nunique() > 1]
-    tuning = (sweep_dir / "optimization_results.yaml").is_file()
+    varying = [k for k in t.group if t.agg[k].nunique() > 1]
     if tuning:  # Optuna's trials: each a point of its own, no grid to draw lines along
-        figures += _trial_figures(df, varying, objective, where, out)
+        figures += _trial_figures(t.df, varying, t.objective, where, out)
         varying = []
     for key in varying:
         others = [k for k in varying if k != key]
-        if not pd.api.types.is_numeric_dtype(agg[key]):
-            figures += _categorical_figures(agg, key, others, methods, where, out)
+        if not pd.api.types.is_numeric_dtype(t.agg[key]):
+            figures += _categorical_figures(t.agg, key, others, methods, where, out)
             continue
-        fig = Figure(figsize=(13, 3.8))
-        axes = fig.subplots(1, len(PANELS))
-        for ax, metric in zip(axes, PANELS):
-            # one colour per method, one line style per combination of the other swept keys
-            for style, (lbl, g) in zip(("-", "--", ":", "-."), agg.groupby(others) if others else [((), agg)]):
-                g = g.sort_values(key)
-                lbl = ", ".join(map(str, lbl if isinstance(lbl, tuple) else (lbl,)))
-                for m in methods:
-                    c = f"{m}.{metric}"
-                    if c not in g:
-                        continue
-                    ax.errorbar(g[key], g[c], yerr=_yerr(g, c), marker="o", capsize=3, linestyle=style,
-                                color=color(m), label=label(m) + (f" ({lbl})" if others else ""))
-            if top is not None and objective.endswith(f".{metric}"):
-                ax.plot([top[key]], [top[objective]], marker="*", markersize=15, color="gold",
-                        markeredgecolor="black", linestyle="none", label=f"best ({objective})")
-            ax.set(xlabel=key, ylabel=metric, title=f"{metric} vs {key} ({where} worlds)")
-        axes[0].legend(fontsize=6)
-        figures.append(_save_figure(fig, out / "figures" / f"sweep_{key.replace('/', '_')}.png"))
-    heat = objective if objective in agg.columns else f"{MAIN}.success_rate"
-    if len(varying) == 2 and heat in agg.columns:
-        k1, k2 = varying
-        piv = agg.pivot_table(index=k1, columns=k2, values=heat)
-        fig = Figure(figsize=(5.5, 4.2))
-        ax = fig.add_subplot()
-        im = ax.imshow(piv.to_numpy(float), cmap="viridis", vmin=0, vmax=1, aspect="auto")
-        ax.set_xticks(range(len(piv.columns)), [str(c) for c in piv.columns], rotation=40, ha="right",
-                      rotation_mode="anchor")
-        ax.set_yticks(range(len(piv.index)), [str(i) for i in piv.index])
-        ax.set(xlabel=k2, ylabel=k1, title=f"{heat} on the {where} worlds")
-        for i in range(piv.shape[0]):
-            for j in range(piv.shape[1]):
-                ax.text(j, i, f"{piv.iat[i, j]:.2f}", ha="center", va="center", color="white", fontsize=8)
-        fig.colorbar(im)
-        figures.append(_save_figure(fig, out / "figures" / "sweep_heatmap.png"))
-    dims = {} if tuning else point_dimensions(sweep_dir, df, keys)  # trials vary every key at once
-    if dims:
-        pkey = next(k for k in keys if k.startswith("point/"))
-        figures += _dimension_figures(agg, pkey, dims, methods, where, top, objective, out)
-        md += ["", "Dimensions (what each point changes from `base`, from the jobs' resolved configs): "
-               + "; ".join(f"{dim}: " + ", ".join(f"{p} ({v})" for p, v in d["rows"].items())
-                           for dim, d in dims.items())]
-    md += ["", *[f"![{f.stem}](figures/{f.name})" for f in figures], ""]
-    atomic_write_text(out / "sweep.md", "\n".join(md))
-    return {"jobs": len(df), "keys": keys, "figures": [str(f) for f in figures], "table": agg, "markdown": "\n".join(md),
-            "objective": objective, "best": None if top is None else {k: top[k] for k in [*group, objective]},
-            "dimensions": dims}
+        figures.append(_numeric_figure(t, key, others, methods, where, out))
+    heat = t.objective if t.objective in t.agg.columns else f"{MAIN}.success_rate"
+    if len(varying) == 2 and heat in t.agg.columns:
+        figures.append(_heatmap_figure(t.agg, varying, heat, where, out))
+    return figures
+
+
+def _numeric_figure(t: _Sweep, key: str, others: list[str], methods: list[str], where: str, out: Path) -> Path:
+    """A numeric key's figure: each panel's metric against ``key``, one colour per method, one line
+    style per combination of the other swept keys, the best point starred."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(13, 3.8))
+    axes = fig.subplots(1, len(PANELS))
+    for ax, metric in zip(axes, PANELS):
+        # one colour per method, one line style per combination of the other swept keys
+        for style, (lbl, g) in zip(("-", "--", ":", "-."), t.agg.groupby(others) if others else [((), t.agg)]):
+            g = g.sort_values(key)
+            lbl = ", ".join(map(str, lbl if isinstance(lbl, tuple) else (lbl,)))
+            for m in methods:
+                c = f"{m}.{metric}"
+                if c not in g:
+                    continue
+                ax.errorbar(g[key], g[c], yerr=_yerr(g, c), marker="o", capsize=3, linestyle=style,
+                            color=color(m), label=label(m) + (f" ({lbl})" if others else ""))
+        if t.top is not None and t.objective.endswith(f".{metric}"):
+            ax.plot([t.top[key]], [t.top[t.objective]], marker="*", markersize=15, color="gold",
+                    markeredgecolor="black", linestyle="none", label=f"best ({t.objective})")
+        ax.set(xlabel=key, ylabel=metric, title=f"{metric} vs {key} ({where} worlds)")
+    axes[0].legend(fontsize=6)
+    return _save_figure(fig, out / "figures" / f"sweep_{key.replace('/', '_')}.png")
+
+
+def _heatmap_figure(agg: pd.DataFrame, varying: list[str], heat: str, where: str, out: Path) -> Path:
+    """The column ``heat`` over the two varying keys, as a heatmap with its values written in."""
+    from matplotlib.figure import Figure
+
+    k1, k2 = varying
+    piv = agg.pivot_table(index=k1, columns=k2, values=heat)
+    fig = Figure(figsize=(5.5, 4.2))
+    ax = fig.add_subplot()
+    im = ax.imshow(piv.to_numpy(float), cmap="viridis", vmin=0, vmax=1, aspect="auto")
+    ax.set_xticks(range(len(piv.columns)), [str(c) for c in piv.columns], rotation=40, ha="right",
+                  rotation_mode="anchor")
+    ax.set_yticks(range(len(piv.index)), [str(i) for i in piv.index])
+    ax.set(xlabel=k2, ylabel=k1, title=f"{heat} on the {where} worlds")
+    for i in range(piv.shape[0]):
+        for j in range(piv.shape[1]):
+            ax.text(j, i, f"{piv.iat[i, j]:.2f}", ha="center", va="center", color="white", fontsize=8)
+    fig.colorbar(im)
+    return _save_figure(fig, out / "figures" / "sweep_heatmap.png")
 
 
 # -- the best point as a config file -----------------------------------------------------------
@@ -711,10 +788,24 @@ def power_analysis(job: str | Path, test_worlds: int, level: float = 0.95, power
     the pilot's own crossed bootstrap se beside the one the components predict for it
     (:func:`~qann_pipeline.evaluation.metrics.bootstrap_se`), and the chain's wall time per seed on this machine
     (its stages' timings)."""
-    from ..evaluation.claims import DELTA, max_se, plan
-    from ..evaluation.metrics import bootstrap_se, seed_world_bootstrap, variance_components
-
     job = Path(job)
+    ep_file, ep = _pilot_episodes(job)
+    seeds = sorted(int(s) for s in ep["seed"].unique() if s >= 0)
+    figures = {}
+    for key, claim, a, b, fig in PILOT_FIGURES:
+        rows = _paired_rows(ep, a, b, fig)
+        if rows is None:
+            continue
+        figures[key] = _pilot_figure(rows, f"{ep_file}: {key}", claim, a, b, fig, test_worlds, level, power)
+    times = _stage_times(job)
+    per_seed_s = sum(times.values()) / max(1, len(seeds))
+    return {"job": str(job), "seeds": seeds, "worlds": int(ep["world"].nunique()), "test_worlds": int(test_worlds),
+            "level": level, "power": power, "figures": figures, "stage_wall_s": times,
+            "wall_s_per_seed": round(per_seed_s, 2)}
+
+
+def _pilot_episodes(job: Path) -> tuple[Path, pd.DataFrame]:
+    """The pilot job's evaluated episodes (its file and its rows), of one chain."""
     ep_file = job / "reports" / "eval" / "episodes.csv"
     if not ep_file.is_file():
         raise SweepReportError(f"{job}: no reports/eval/episodes.csv: run `qann sweep -m study=pilot` first")
@@ -722,40 +813,49 @@ def power_analysis(job: str | Path, test_worlds: int, level: float = 0.95, power
     if "arm" in ep and ep["arm"].nunique() > 1:
         raise SweepReportError(f"{ep_file}: episodes of several arms ({', '.join(map(str, ep['arm'].unique()))}): "
                                "a pilot runs one chain")
-    seeds = sorted(int(s) for s in ep["seed"].unique() if s >= 0)
-    figures = {}
-    for key, claim, a, b, fig in PILOT_FIGURES:
-        rows = _paired_rows(ep, a, b, fig)
-        if rows is None:
-            continue
-        try:
-            comp = variance_components(rows, rows["value"].to_numpy())
-        except ValueError as exc:
-            raise SweepReportError(f"{ep_file}: {key}: {exc}") from None
-        delta = DELTA[fig]
-        # every seed is scored on the same test worlds: the worlds' share var_world / W stays
-        # whatever the number of seeds; the seed and residual shares shrink with the seeds
-        per_seed_var = comp["var_seed"] + comp["var_resid"] / test_worlds
-        floor = comp["var_world"] / test_worlds
-        target = max_se(delta, level, power) ** 2
-        boot = seed_world_bootstrap(rows, rows["value"].to_numpy(), n_boot=2000, seed=0)
-        s_pilot = comp["n_seeds"]
-        min_worlds = math.ceil(comp["var_world"] / target) if comp["var_world"] > 0 else 1
-        w2 = max(2 * min_worlds, test_worlds)
-        figures[key] = {
-            "claim": claim, "pair": f"{a}_vs_{b}", "figure": fig, "delta": delta, **comp,
-            "pilot_boot_se": boot["boot_se"],
-            # the pilot's own crossed bootstrap, predicted from the components (it sees (S - 1) / S
-            # of the seeds' variance, (W - 1) / W of the worlds' and the residual about three times)
-            "predicted_pilot_se": bootstrap_se(comp, s_pilot, comp["n_worlds"]),
-            "per_seed_var_test": per_seed_var,
-            "world_floor_var_test": floor,
-            "seeds_needed": plan(per_seed_var, floor, delta, level, power),
-            "min_worlds": min_worlds,
-            "worlds_planned": w2,
-            "seeds_needed_at_planned_worlds": plan(comp["var_seed"] + comp["var_resid"] / w2, comp["var_world"] / w2,
-                                                   delta, level, power),
-        }
+    return ep_file, ep
+
+
+def _pilot_figure(rows: pd.DataFrame, where: str, claim: str, a: str, b: str, fig: str, test_worlds: int,
+                  level: float, power: float) -> dict:
+    """One paired figure of the pilot (``rows``: its per-task differences): its variance components,
+    the planning variances on ``test_worlds`` worlds and the seeds (and worlds) that decide it;
+    ``where`` names it in an error."""
+    from ..evaluation.claims import DELTA, max_se, plan
+    from ..evaluation.metrics import bootstrap_se, seed_world_bootstrap, variance_components
+
+    try:
+        comp = variance_components(rows, rows["value"].to_numpy())
+    except ValueError as exc:
+        raise SweepReportError(f"{where}: {exc}") from None
+    delta = DELTA[fig]
+    # every seed is scored on the same test worlds: the worlds' share var_world / W stays
+    # whatever the number of seeds; the seed and residual shares shrink with the seeds
+    per_seed_var = comp["var_seed"] + comp["var_resid"] / test_worlds
+    floor = comp["var_world"] / test_worlds
+    target = max_se(delta, level, power) ** 2
+    boot = seed_world_bootstrap(rows, rows["value"].to_numpy(), n_boot=2000, seed=0)
+    s_pilot = comp["n_seeds"]
+    min_worlds = math.ceil(comp["var_world"] / target) if comp["var_world"] > 0 else 1
+    w2 = max(2 * min_worlds, test_worlds)
+    return {
+        "claim": claim, "pair": f"{a}_vs_{b}", "figure": fig, "delta": delta, **comp,
+        "pilot_boot_se": boot["boot_se"],
+        # the pilot's own crossed bootstrap, predicted from the components (it sees (S - 1) / S
+        # of the seeds' variance, (W - 1) / W of the worlds' and the residual about three times)
+        "predicted_pilot_se": bootstrap_se(comp, s_pilot, comp["n_worlds"]),
+        "per_seed_var_test": per_seed_var,
+        "world_floor_var_test": floor,
+        "seeds_needed": plan(per_seed_var, floor, delta, level, power),
+        "min_worlds": min_worlds,
+        "worlds_planned": w2,
+        "seeds_needed_at_planned_worlds": plan(comp["var_seed"] + comp["var_resid"] / w2, comp["var_world"] / w2,
+                                               delta, level, power),
+    }
+
+
+def _stage_times(job: Path) -> dict[str, float]:
+    """The wall time [s] of each of the chain's per-seed stages (:data:`PILOT_STAGES`) the job timed."""
     times = {}
     for stage in PILOT_STAGES:
         f = job / "reports" / "timings" / f"{stage}.json"
@@ -764,10 +864,7 @@ def power_analysis(job: str | Path, test_worlds: int, level: float = 0.95, power
                 times[stage] = float(json.loads(f.read_text())["wall_time_s"])
             except (ValueError, KeyError, TypeError) as exc:
                 raise SweepReportError(f"{f}: no wall_time_s ({exc})") from None
-    per_seed_s = sum(times.values()) / max(1, len(seeds))
-    return {"job": str(job), "seeds": seeds, "worlds": int(ep["world"].nunique()), "test_worlds": int(test_worlds),
-            "level": level, "power": power, "figures": figures, "stage_wall_s": times,
-            "wall_s_per_seed": round(per_seed_s, 2)}
+    return times
 
 
 def power_page(res: dict) -> str:

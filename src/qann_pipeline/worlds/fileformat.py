@@ -189,63 +189,79 @@ def _keys(obj: dict, fld: str, required: set[str], optional: set[str], probs: _P
     return ok
 
 
-def _obstacle(obj: Any, fld: str, probs: _Problems, limits: WorldLimits = DEFAULT_LIMITS) -> Obstacle | None:  # noqa: C901  (to split: docs/design.md, Known debt)
+def _rect(obj: dict, fld: str, probs: _Problems, limits: WorldLimits) -> Obstacle | None:
+    """A ``rect`` obstacle: center, size (each side within ``max_size``) and an optional angle."""
+    if not _keys(obj, fld, {"type", "center", "size"}, {"angle"}, probs):
+        return None
+    c = _point(obj["center"], f"{fld}.center", probs)
+    s = _point(obj["size"], f"{fld}.size", probs, positive=True)
+    a = _number(obj.get("angle", 0.0), f"{fld}.angle", probs)
+    if s is not None and max(s) > limits.max_size:
+        probs.add(f"{fld}.size", _over("side", max(s), limits.max_size, "max_size", " m"))
+        return None
+    if c is not None and _far(c, f"{fld}.center", probs, limits):
+        return None
+    if c is None or s is None or a is None:
+        return None
+    # A side of 1e-300 m at 5 m leaves corners that coincide in floating point: no shape.
+    least = _RELATIVE_SIDE * max(1.0, abs(c[0]), abs(c[1]))
+    if min(s) < least:
+        probs.add(f"{fld}.size", f"side {_num_text(min(s))} m is below {least:g} m, too small to keep "
+                                 f"the corners apart at center {_short(list(c))}")
+        return None
+    return Rect(c, s, a)
+
+
+def _circle(obj: dict, fld: str, probs: _Problems, limits: WorldLimits) -> Obstacle | None:
+    """A ``circle`` obstacle: center and radius (within ``max_size``)."""
+    if not _keys(obj, fld, {"type", "center", "radius"}, set(), probs):
+        return None
+    c = _point(obj["center"], f"{fld}.center", probs)
+    r = _number(obj["radius"], f"{fld}.radius", probs, positive=True)
+    if r is not None and r > limits.max_size:
+        probs.add(f"{fld}.radius", _over("radius", r, limits.max_size, "max_size", " m"))
+        return None
+    if c is not None and _far(c, f"{fld}.center", probs, limits):
+        return None
+    return None if c is None or r is None else Circle(c, r)
+
+
+def _polygon(obj: dict, fld: str, probs: _Problems, limits: WorldLimits) -> Obstacle | None:
+    """A ``polygon`` obstacle: at most ``max_polygon_vertices`` [x, y] vertices of a convex polygon."""
+    if not _keys(obj, fld, {"type", "vertices"}, set(), probs):
+        return None
+    verts = obj["vertices"]
+    if not isinstance(verts, list):
+        probs.add(f"{fld}.vertices", f"expected a list of [x, y] points, got {type(verts).__name__}")
+        return None
+    if len(verts) > limits.max_polygon_vertices:
+        probs.add(f"{fld}.vertices", _over("vertices", len(verts), limits.max_polygon_vertices,
+                                           "max_polygon_vertices"))
+        return None
+    pts = [_point(v, f"{fld}.vertices[{i}]", probs) for i, v in enumerate(verts)]
+    if any(p is None for p in pts):
+        return None
+    if any(_far(p, f"{fld}.vertices[{i}]", probs, limits) for i, p in enumerate(pts)):
+        return None
+    reason = geometry.convexity_problem(np.array(pts, dtype=float).reshape(-1, 2))
+    if reason:
+        probs.add(f"{fld}.vertices", f"polygon {reason}")
+        return None
+    return Polygon(tuple(pts))
+
+
+def _obstacle(obj: Any, fld: str, probs: _Problems, limits: WorldLimits = DEFAULT_LIMITS) -> Obstacle | None:
+    """An obstacle object by its ``type`` (rect, circle, polygon); None, with its problems, if invalid."""
     if not isinstance(obj, dict):
         probs.add(fld, f"expected an object, got {type(obj).__name__}")
         return None
     kind = obj.get("type")
     if kind == "rect":
-        if not _keys(obj, fld, {"type", "center", "size"}, {"angle"}, probs):
-            return None
-        c = _point(obj["center"], f"{fld}.center", probs)
-        s = _point(obj["size"], f"{fld}.size", probs, positive=True)
-        a = _number(obj.get("angle", 0.0), f"{fld}.angle", probs)
-        if s is not None and max(s) > limits.max_size:
-            probs.add(f"{fld}.size", _over("side", max(s), limits.max_size, "max_size", " m"))
-            return None
-        if c is not None and _far(c, f"{fld}.center", probs, limits):
-            return None
-        if c is None or s is None or a is None:
-            return None
-        # A side of 1e-300 m at 5 m leaves corners that coincide in floating point: no shape.
-        least = _RELATIVE_SIDE * max(1.0, abs(c[0]), abs(c[1]))
-        if min(s) < least:
-            probs.add(f"{fld}.size", f"side {_num_text(min(s))} m is below {least:g} m, too small to keep "
-                                     f"the corners apart at center {_short(list(c))}")
-            return None
-        return Rect(c, s, a)
+        return _rect(obj, fld, probs, limits)
     if kind == "circle":
-        if not _keys(obj, fld, {"type", "center", "radius"}, set(), probs):
-            return None
-        c = _point(obj["center"], f"{fld}.center", probs)
-        r = _number(obj["radius"], f"{fld}.radius", probs, positive=True)
-        if r is not None and r > limits.max_size:
-            probs.add(f"{fld}.radius", _over("radius", r, limits.max_size, "max_size", " m"))
-            return None
-        if c is not None and _far(c, f"{fld}.center", probs, limits):
-            return None
-        return None if c is None or r is None else Circle(c, r)
+        return _circle(obj, fld, probs, limits)
     if kind == "polygon":
-        if not _keys(obj, fld, {"type", "vertices"}, set(), probs):
-            return None
-        verts = obj["vertices"]
-        if not isinstance(verts, list):
-            probs.add(f"{fld}.vertices", f"expected a list of [x, y] points, got {type(verts).__name__}")
-            return None
-        if len(verts) > limits.max_polygon_vertices:
-            probs.add(f"{fld}.vertices", _over("vertices", len(verts), limits.max_polygon_vertices,
-                                               "max_polygon_vertices"))
-            return None
-        pts = [_point(v, f"{fld}.vertices[{i}]", probs) for i, v in enumerate(verts)]
-        if any(p is None for p in pts):
-            return None
-        if any(_far(p, f"{fld}.vertices[{i}]", probs, limits) for i, p in enumerate(pts)):
-            return None
-        reason = geometry.convexity_problem(np.array(pts, dtype=float).reshape(-1, 2))
-        if reason:
-            probs.add(f"{fld}.vertices", f"polygon {reason}")
-            return None
-        return Polygon(tuple(pts))
+        return _polygon(obj, fld, probs, limits)
     if "type" not in obj:
         probs.add(f"{fld}.type", "missing (one of rect, circle, polygon)")
     else:

@@ -198,7 +198,54 @@ def _unknown_keys(data: dict) -> list[tuple[str, str]]:
     return problems
 
 
-def read_map_yaml(path: str | Path) -> dict:  # noqa: C901  (to split: docs/design.md, Known debt)
+def _map_image(image: Any, path: Path, problems: list) -> Path | None:
+    """The ``image`` key: a file name, relative to the YAML's folder unless absolute."""
+    if not isinstance(image, str) or not image or "\0" in image:
+        problems.append(("image", f"expected a file name, got {_short(image)}"))
+        return None
+    return Path(image) if Path(image).is_absolute() else path.parent / image
+
+
+def _map_resolution(data: dict, problems: list) -> float | None:
+    """The ``resolution`` key: a number > 0 [m per pixel]."""
+    res = _num(data, "resolution", problems)
+    if res is not None and res <= 0:
+        problems.append(("resolution", f"must be > 0 m per pixel, got {res}"))
+    return res
+
+
+def _map_origin(origin: Any, problems: list) -> tuple[float, float] | None:
+    """The ``origin`` key: [x, y, yaw] of finite numbers with yaw 0 (the world is axis-aligned)."""
+    if (not isinstance(origin, list) or len(origin) != 3
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in origin)):
+        problems.append(("origin", f"expected [x, y, yaw] (3 numbers), got {_short(origin)}"))
+        return None
+    if abs(origin[2]) > 1e-9:
+        problems.append(("origin", f"yaw {origin[2]} rad is not supported: the world is axis-aligned (yaw 0)"))
+        return None
+    return (float(origin[0]), float(origin[1]))
+
+
+def _map_negate(negate: Any, problems: list) -> bool:
+    """The ``negate`` key: 0 or 1 (True when black is free)."""
+    if isinstance(negate, (bool, float)) or negate not in (0, 1):
+        problems.append(("negate", f"must be 0 or 1, got {_short(negate)}"))
+    return negate == 1
+
+
+def _map_thresholds(data: dict, problems: list) -> tuple[float | None, float | None]:
+    """The ``occupied_thresh`` and ``free_thresh`` keys: each in [0, 1], free <= occupied."""
+    occ = _num(data, "occupied_thresh", problems)
+    free = _num(data, "free_thresh", problems)
+    for key, v in (("occupied_thresh", occ), ("free_thresh", free)):
+        if v is not None and not 0.0 <= v <= 1.0:
+            problems.append((key, f"must be in [0, 1], got {v}"))
+    if occ is not None and free is not None and free > occ:
+        problems.append(("free_thresh", f"must be <= occupied_thresh ({occ}), got {free}"))
+    return occ, free
+
+
+def read_map_yaml(path: str | Path) -> dict:
     """The map's YAML, checked key by key; errors name the file and the key."""
     path = Path(path)
     data = _read_yaml(path)
@@ -211,35 +258,15 @@ def read_map_yaml(path: str | Path) -> dict:  # noqa: C901  (to split: docs/desi
     if problems:
         raise WorldError(str(path), problems)
     out: dict[str, Any] = {}
-    image = data["image"]
-    if not isinstance(image, str) or not image or "\0" in image:
-        problems.append(("image", f"expected a file name, got {_short(image)}"))
-    else:
-        out["image"] = Path(image) if Path(image).is_absolute() else path.parent / image
-    res = _num(data, "resolution", problems)
-    if res is not None and res <= 0:
-        problems.append(("resolution", f"must be > 0 m per pixel, got {res}"))
-    out["resolution"] = res
-    origin = data["origin"]
-    if (not isinstance(origin, list) or len(origin) != 3
-            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in origin)):
-        problems.append(("origin", f"expected [x, y, yaw] (3 numbers), got {_short(origin)}"))
-    elif abs(origin[2]) > 1e-9:
-        problems.append(("origin", f"yaw {origin[2]} rad is not supported: the world is axis-aligned (yaw 0)"))
-    else:
-        out["origin"] = (float(origin[0]), float(origin[1]))
-    negate = data["negate"]
-    if isinstance(negate, (bool, float)) or negate not in (0, 1):
-        problems.append(("negate", f"must be 0 or 1, got {_short(negate)}"))
-    out["negate"] = negate == 1
-    occ = _num(data, "occupied_thresh", problems)
-    free = _num(data, "free_thresh", problems)
-    for key, v in (("occupied_thresh", occ), ("free_thresh", free)):
-        if v is not None and not 0.0 <= v <= 1.0:
-            problems.append((key, f"must be in [0, 1], got {v}"))
-    if occ is not None and free is not None and free > occ:
-        problems.append(("free_thresh", f"must be <= occupied_thresh ({occ}), got {free}"))
-    out["occupied_thresh"], out["free_thresh"] = occ, free
+    image = _map_image(data["image"], path, problems)
+    if image is not None:
+        out["image"] = image
+    out["resolution"] = _map_resolution(data, problems)
+    origin = _map_origin(data["origin"], problems)
+    if origin is not None:
+        out["origin"] = origin
+    out["negate"] = _map_negate(data["negate"], problems)
+    out["occupied_thresh"], out["free_thresh"] = _map_thresholds(data, problems)
     mode = data.get("mode", "trinary")
     if not isinstance(mode, str) or mode not in ("trinary", "scale"):
         problems.append(("mode", f"must be trinary or scale (read as trinary), got {_short(mode)}"))
