@@ -113,8 +113,55 @@ def test_paper_trainer_learns_a_separable_toy_set():
     assert res.model.n_hidden == 8
 
 
+def _cross_entropy_adam_epoch(model, x, y, lr, batch_size, perm):
+    """The modern trainer written out: one epoch of cross-entropy on -d_m (the distances as logits)
+    by Adam on every weight, the prototypes included, over the mini-batches of ``perm``."""
+    opt = torch.optim.Adam(model.parameters(), lr=lr)
+    xt, yt = torch.as_tensor(x), torch.as_tensor(y)
+    for lo in range(0, len(y), batch_size):
+        idx = perm[lo: lo + batch_size]
+        loss = torch.nn.functional.cross_entropy(-model.distances(model.hidden_activations(xt[idx])), yt[idx])
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    return model
+
+
+def test_modern_trainer_is_cross_entropy_and_adam_on_every_weight(monkeypatch):
+    """``trainer: modern`` (the ablation) against its reference written out: one epoch from the
+    same network, in the order train_ann drew, gives the same weights; every layer moved; the
+    paper trainer from that start does not give them (the switch is read)."""
+    import copy
+
+    x, y = toy_set(n=300)
+    torch.manual_seed(1)
+    start = QANN(8, LOW, HIGH)
+    cfg = {"lr_hidden": 0.02, "epochs": 1, "batch_size": 16}  # neither lr_kohonen (0.01) nor batch_size (32)
+    perms, randperm = [], torch.randperm
+
+    def recorded(*args, **kwargs):
+        """torch.randperm, keeping each order it draws (the reference steps in the same one)."""
+        perms.append(randperm(*args, **kwargs))
+        return perms[-1]
+
+    monkeypatch.setattr(torch, "randperm", recorded)
+
+    def one_epoch(trainer):
+        return train_ann(x, y, np.arange(len(y)), parse(ANNConfig, {**cfg, "trainer": trainer}, "ann"), LOW, HIGH,
+                         validation=(x, y), init_model=copy.deepcopy(start), seed=3).model.state_dict()
+
+    got = one_epoch("modern")
+    assert len(perms) == 1 and sorted(perms[0].tolist()) == list(range(len(y)))  # the epoch's order
+    want = _cross_entropy_adam_epoch(copy.deepcopy(start), x, y, 0.02, 16, perms[0]).state_dict()
+    paper, before = one_epoch("paper"), start.state_dict()
+    for k in ("hidden.weight", "hidden.bias", "prototypes"):
+        assert torch.allclose(got[k], want[k], rtol=0, atol=1e-6), k
+        assert not torch.allclose(got[k], before[k], rtol=0, atol=1e-3), k  # trained
+    assert not all(torch.allclose(paper[k], want[k], rtol=0, atol=1e-3) for k in ("hidden.weight", "prototypes"))
+
+
 @pytest.mark.slow
-def test_modern_trainer_is_an_ablation():
+def test_modern_trainer_learns_the_separable_toy_set():
     x, y = toy_set()
     res = train_ann(x, y, np.arange(len(y)), parse(ANNConfig, {"epochs": 30, "trainer": "modern", "lr_hidden": 0.01}, "ann"), LOW, HIGH)
     assert res.val_accuracy >= 0.95

@@ -13,7 +13,7 @@ import yaml
 
 from qann_pipeline.cli import compose_params
 from qann_pipeline.core.config import ConfigError
-from qann_pipeline.pipeline.settings import SECTIONS, PipelineConfig, load_config
+from qann_pipeline.pipeline.settings import SECTIONS, PipelineConfig, load_config, section_classes
 
 ROOT = Path(__file__).resolve().parents[1]
 PKG = ROOT / "src" / "qann_pipeline"
@@ -97,16 +97,33 @@ def params():
     return yaml.safe_load(compose_params(ROOT / "conf"))
 
 
-def test_every_section_default_equals_conf(params):
-    """Each config key is defined by conf/; the dataclasses' defaults (what gymnasium.make and a
-    library call without config use) must agree with it, section by section."""
+# Sections the defaults check leaves out, each with its reason; every other section is compared.
+NOT_COMPARED = {
+    "paths": "no defaults in code (test_paths_have_no_defaults_in_code)",
+    "arms": "conf/arm/ only: the code's default is one chain",
+    "power": "the pilot's figures: conf/power/, written by `qann power`",
+}
+
+
+def _sections_unlike_conf(params) -> list[str]:
+    """The sections (but :data:`NOT_COMPARED`'s) whose value in ``params`` differs from a default in
+    code: PipelineConfig's field default, or, for a section that is a dataclass, that class's own
+    default (what gymnasium.make and a library call without config use)."""
     cfg = load_config(params)
     defaults = PipelineConfig(paths=cfg.paths)
-    assert set(params) == set(SECTIONS)
-    for name in SECTIONS:
-        if name in ("arms", "power"):  # conf/ only: the arms (conf/arm/; the code's default is one chain)
-            continue                     # and the pilot's figures (conf/power/, written by `qann power`)
-        assert getattr(cfg, name) == getattr(defaults, name), f"section {name}: code defaults differ from conf/"
+    classes = section_classes()
+    return [name for name in SECTIONS if name not in NOT_COMPARED
+            and (getattr(cfg, name) != getattr(defaults, name)
+                 or (name in classes and getattr(cfg, name) != classes[name]()))]
+
+
+def test_every_section_default_equals_conf(params):
+    """Each config key is defined by conf/; the code's defaults must agree with it, section by
+    section (:func:`_sections_unlike_conf`)."""
+    assert set(params) == set(SECTIONS) and set(NOT_COMPARED) <= set(SECTIONS)
+    assert _sections_unlike_conf(params) == [], "code defaults differ from conf/"
+    cfg = load_config(params)
+    defaults = PipelineConfig(paths=cfg.paths)
     assert list(cfg.arms) == ["paper_literal", "faithful", "beyond"] and defaults.arms == {}
     assert "C1_success_vs_q_only" in cfg.power["figures"] and defaults.power == {}
 
@@ -120,11 +137,56 @@ def test_the_worlds_default_radius_is_the_robots():
     assert DEFAULT_ROBOT_RADIUS == RobotConfig().radius
 
 
-def test_the_defaults_check_can_fail(params):
-    changed = yaml.safe_load(yaml.safe_dump(params))
-    changed["dqn"]["hyperparams"]["learning_rate"] = 0.1
-    cfg = load_config(changed)
-    assert cfg.dqn != PipelineConfig(paths=cfg.paths).dqn
+# One valid change of conf/ per compared section: the defaults check must name that section alone.
+CONF_CHANGES = [
+    ("env", "env.max_steps", 300),
+    ("reward", "reward.time_cost", 0.5),
+    ("worlds", "worlds.seed", 1),
+    ("quantization", "quantization.goal_distance_edges", [1.0, 4.0]),
+    ("qlearning", "qlearning.gamma", 0.8),
+    ("ann", "ann.a", 5.0),
+    ("retrain", "retrain.episodes", 400),
+    ("dqn", "dqn.hyperparams.learning_rate", 0.1),
+    ("evaluate", "evaluate.max_steps", 400),
+    ("seeds", "seeds", [0, 1]),
+    ("jobs", "jobs", 1),
+    ("sweep", "sweep.objective", "q_only.spl"),
+    ("primary_arm", "primary_arm", "beyond"),
+]
+
+
+def _changed(params, key: str, value):
+    """A deep copy of ``params`` with the dotted ``key`` set to ``value``."""
+    out = yaml.safe_load(yaml.safe_dump(params))
+    node = out
+    *parents, last = key.split(".")
+    for p in parents:
+        node = node[p]
+    assert last in node, key
+    node[last] = value
+    return out
+
+
+def test_the_defaults_check_covers_every_section():
+    assert sorted(s for s, _, _ in CONF_CHANGES) == sorted(set(SECTIONS) - set(NOT_COMPARED))
+
+
+@pytest.mark.parametrize("section,key,value", CONF_CHANGES, ids=[c[1] for c in CONF_CHANGES])
+def test_the_defaults_check_can_fail(params, section, key, value):
+    """conf/ changed in one section (as a stale default in code would leave it): the check of
+    :func:`test_every_section_default_equals_conf` names that section, and only it."""
+    assert _sections_unlike_conf(_changed(params, key, value)) == [section]
+
+
+def test_the_defaults_check_sees_a_section_class_unlike_the_pipelines_default(params, monkeypatch):
+    """A section class whose own default differs from conf/ (gymnasium.make() without arguments
+    unlike the pipeline), even where PipelineConfig's field default still matches conf/."""
+    from qann_pipeline.envs.config import EnvConfig
+
+    classes = section_classes()
+    monkeypatch.setitem(globals(), "section_classes",
+                        lambda: {**classes, "env": lambda: dataclasses.replace(EnvConfig(), max_steps=300)})
+    assert _sections_unlike_conf(params) == ["env"]
 
 
 def test_paths_have_no_defaults_in_code():

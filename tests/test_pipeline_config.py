@@ -1,4 +1,5 @@
-"""conf/ is the one source of truth: params.yaml, the code's defaults and dvc.yaml agree with it."""
+"""conf/ is the one source of truth: params.yaml and dvc.yaml agree with it (the code's defaults:
+tests/test_integrity.py)."""
 
 from pathlib import Path
 
@@ -9,12 +10,9 @@ from qann_pipeline.cli import compose_params
 from qann_pipeline.cli import main as qann
 from qann_pipeline.core.config import ConfigError, load_params, parse
 from qann_pipeline.core.paths import Paths
-from qann_pipeline.envs.config import EnvConfig
-from qann_pipeline.envs.reward import RewardConfig
-from qann_pipeline.learners.qlearning import QLearningConfig
-from qann_pipeline.learners.quantize import QuantizationConfig
+from qann_pipeline.envs.reward import RewardConfig, step_reward
 from qann_pipeline.stages import generate_worlds
-from qann_pipeline.worlds import WorldsConfig, load_world
+from qann_pipeline.worlds import load_world
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -37,18 +35,18 @@ def test_params_check_command(tmp_path, monkeypatch):
     assert qann(["params", "--check", "--out", str(stale)]) == 0
 
 
-def test_code_defaults_equal_conf_defaults(params):
-    # gymnasium.make() without arguments must behave like the pipeline's default config.
-    assert parse(EnvConfig, params["env"], "env") == EnvConfig()
-    assert parse(RewardConfig, params["reward"], "reward") == RewardConfig()
-    assert parse(WorldsConfig, params["worlds"], "worlds") == WorldsConfig()
-    assert parse(QuantizationConfig, params["quantization"], "quantization") == QuantizationConfig()
-    assert parse(QLearningConfig, params["qlearning"], "qlearning") == QLearningConfig()
+# The code's defaults against conf/, section by section (env, reward, worlds, quantization, qlearning
+# and the rest, each class's own default and PipelineConfig's): tests/test_integrity.py,
+# test_every_section_default_equals_conf.
 
 
-def test_paper_reward_preset_has_no_terminal_terms():
-    p = yaml.safe_load(compose_params(ROOT / "conf", ["reward=paper"]))
-    assert p["reward"]["collision"] == 0 and p["reward"]["goal"] == 0
+def test_paper_reward_preset_is_eq5_alone():
+    """``reward=paper`` as the pipeline composes it: no terminal terms and no time cost, so a step's
+    reward is the potential difference of eq. (5) alone, a collision's included."""
+    paper = parse(RewardConfig, yaml.safe_load(compose_params(ROOT / "conf", ["reward=paper"]))["reward"], "reward")
+    assert (paper.collision, paper.goal, paper.time_cost) == (0.0, 0.0, 0.0)
+    r, _ = step_reward(paper, (0.0, -5.0, 0.0), (0.0, -4.75, 0.0), collision=True, success=False, duration=0.5)
+    assert r == pytest.approx(0.25)
 
 
 def test_dvc_stage_params_exist(params):

@@ -1,6 +1,5 @@
 
 import pytest
-import yaml
 
 from qann_pipeline.core.config import ConfigError, parse
 from qann_pipeline.envs import PioneerNavEnv
@@ -43,11 +42,8 @@ def test_step_towards_wall_is_negative():
     assert r < 0
 
 
-def test_paper_preset_has_no_extra_terms():
-    paper = parse(RewardConfig, yaml.safe_load(open("conf/reward/paper.yaml")), "reward")
-    assert paper.collision == 0 and paper.goal == 0 and paper.time_cost == 0
-    r, terms = step_reward(paper, (0.0, -5.0, 0.0), (0.0, -4.75, 0.0), collision=True, success=False, duration=0.5)
-    assert r == pytest.approx(0.25)
+# The paper preset (conf/reward/paper.yaml: eq. 5 alone) is checked as the pipeline composes it:
+# tests/test_pipeline_config.py, test_paper_reward_preset_is_eq5_alone.
 
 
 @pytest.mark.parametrize("data,pattern", [

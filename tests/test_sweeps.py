@@ -1,27 +1,45 @@
-"""The named studies of conf/study/ (issue 12): every point composes and validates, the sweeper
-settings are as documented, the stage cache reuses what points share, a study run again skips
-what finished, and sweep-report makes a study's page."""
+"""Sweeps and studies (sweeps/): the study group and its points, the stage cache, a job's summary
+and intervals over its training seeds, sweep and study pages (sweep_report), sweep-best, Optuna
+tuning, a 2-job joblib sweep, and failures that stay with their job."""
 
+import contextlib
+import io
 import json
+import math
+import os
+import shutil
+import subprocess
+import sys
 from pathlib import Path
 
+import pandas as pd
 import pytest
 import yaml
+from scipy import stats
 
 from qann_pipeline.cli import compose_params
+from qann_pipeline.cli import main as qann
 from qann_pipeline.core.config import ConfigError
 from qann_pipeline.pipeline.settings import load_config
+from qann_pipeline.sweeps.sweep import job_summary, run_pipeline
+from qann_pipeline.sweeps.sweep_report import SweepReportError, sweep_report
 
 ROOT = Path(__file__).resolve().parents[1]
+
+
+
 POINT_STUDIES = ("quantization", "reward", "rates")
+
 
 
 def _cfg(overrides):
     return yaml.safe_load(compose_params(ROOT / "conf", overrides))
 
 
+
 def _points(study):
     return sorted(f.stem for f in (ROOT / "conf" / "point" / study).glob("*.yaml"))
+
 
 
 @pytest.mark.slow
@@ -37,6 +55,7 @@ def test_every_point_of_a_study_composes_validates_and_changes_something(study):
         if point != "base":
             changed = [k for k in ("quantization", "reward", "qlearning", "ann", "retrain") if cfg[k] != base[k]]
             assert changed, f"point {study}/{point} changes nothing"
+
 
 
 @pytest.mark.slow
@@ -62,11 +81,13 @@ def test_the_study_files_sweep_their_points_on_the_validation_worlds():
         assert trials["tune_qann"] == trials["tune_dqn"]  # equal budgets
 
 
+
 def test_a_bad_objective_is_named():
     with pytest.raises(ConfigError, match=r"sweep\.objective: must be <method>\.<metric>"):
         load_config(_cfg(["sweep.objective=q_ann.speed"]))
     with pytest.raises(ConfigError, match=r"sweep\.objective: 'dqn\.spl' names dqn, which is not in evaluate\.methods"):
         load_config(_cfg(["study=qann", "sweep.objective=dqn.spl"]))
+
 
 
 def _run(cfg, root, cache=None):
@@ -81,9 +102,11 @@ def _run(cfg, root, cache=None):
     return summary, out.getvalue()
 
 
+
 def _tree(root: Path, rel: str) -> dict[str, bytes]:
     base = root / rel
     return {str(f.relative_to(base)): f.read_bytes() for f in sorted(base.rglob("*")) if f.is_file()}
+
 
 
 @pytest.mark.slow
@@ -115,6 +138,7 @@ def test_the_stage_cache_copies_shared_stages_and_a_rerun_skips_a_finished_job(t
     assert "generate_worlds: the same inputs ran before" in out4  # the worlds do not read gamma
 
 
+
 @pytest.mark.slow
 def test_stage_keys_follow_dvc_yaml_params_and_upstream():
     from qann_pipeline.sweeps.stagecache import stage_keys
@@ -129,6 +153,7 @@ def test_stage_keys_follow_dvc_yaml_params_and_upstream():
     assert all(base[s] != gamma[s] for s in stages[1:])  # qlearn reads gamma; the rest read its outputs
     assert stage_keys(_cfg(["experiment=debug", "jobs=1", "sweep.cache=/x"]), stages) == base
     assert stage_keys(_cfg(["experiment=debug", "ann.a=4"]), stages) == base  # Optuna's int 4 is conf/'s 4.0
+
 
 
 def test_the_methods_stage_map_agrees_with_dvc_yaml():
@@ -146,13 +171,13 @@ def test_the_methods_stage_map_agrees_with_dvc_yaml():
             assert upstream <= set(stages), f"{method}: {stage} reads {upstream - set(stages)}"
 
 
+
 def test_sweep_best_writes_a_config_that_composes(tmp_path):
     from hydra import compose, initialize_config_dir
 
     from qann_pipeline.sweeps.sweep_report import write_point
 
     conf = tmp_path / "conf"
-    import shutil
 
     shutil.copytree(ROOT / "conf", conf)
     write_point(["ann.a=3", "retrain.lr=0.002", "+point/reward=w9_0", "+point/net=128x128"],
@@ -164,13 +189,13 @@ def test_sweep_best_writes_a_config_that_composes(tmp_path):
     load_config(yaml.safe_load(compose_params(conf, ["+tuned=probe"])))
 
 
+
 @pytest.mark.slow
 def test_the_page_of_a_point_study_has_its_dimensions_and_best_point(tmp_path):
     """Fake jobs of a reward study: the dimensions come from the resolved configs (the sonar
     weights' scale as one dimension reward.w.0-7), the best point is the highest SPL."""
     from qann_pipeline.sweeps.sweep import job_summary
     from qann_pipeline.sweeps.sweep_report import sweep_report
-    from test_study import _metrics
 
     sweep = tmp_path / "multirun"
     points = {"base": 0.5, "sonar_scale_0": 0.3, "sonar_scale_2": 0.7, "w9_0": 0.4}
@@ -191,6 +216,7 @@ def test_the_page_of_a_point_study_has_its_dimensions_and_best_point(tmp_path):
     assert "**Best point** by `q_ann_retrained.spl`" in md and "sonar_scale_2 **(best)**" in md
     for f in ("dim_reward.w.0-7.png", "dim_reward.w.9.png"):
         assert (tmp_path / "page" / "figures" / f).read_bytes()[:4] == b"\x89PNG" and f"](figures/{f})" in md
+
 
 
 @pytest.mark.slow
@@ -228,6 +254,7 @@ def test_an_optuna_study_on_the_debug_budgets(tmp_path):
     assert page["jobs"] == 2 and page["objective"] == "q_ann_retrained.spl"
 
 
+
 @pytest.mark.slow
 def test_a_bad_job_fails_alone_with_one_line(tmp_path):
     """`qann sweep -m experiment=debug ann.a=20,4`: job 0 stops at the config check with one line
@@ -257,6 +284,7 @@ def test_a_bad_job_fails_alone_with_one_line(tmp_path):
     assert "1 job(s) failed and are not in the table: 0 (experiment=debug ann.a=20): ann.a: must be in [1, 10]" in md
 
 
+
 def test_the_tuned_study_runs_both_tuned_configs_on_fresh_seeds_and_the_test_worlds():
     default = _cfg(["study=tuned", "+point/tuned=default"])
     tuned = _cfg(["study=tuned", "+point/tuned=tuned"])
@@ -280,6 +308,7 @@ def test_the_tuned_study_runs_both_tuned_configs_on_fresh_seeds_and_the_test_wor
     assert tuned["dqn"] != default["dqn"]  # tune_dqn found a better point than the defaults
 
 
+
 def test_the_warm_start_must_be_the_defaults():
     """sweep.warm_start names each tuned key's default: a value that is not the config's own is
     refused (the first trial would not be the defaults), as is a key the study does not tune."""
@@ -300,6 +329,7 @@ def test_the_warm_start_must_be_the_defaults():
             warm_start_params(c)
 
 
+
 def test_every_study_the_report_lists_has_its_committed_page_and_file():
     from qann_pipeline.reporting.report import STUDIES
 
@@ -313,6 +343,7 @@ def test_every_study_the_report_lists_has_its_committed_page_and_file():
         assert (ROOT / "reports" / "studies" / name / "README.md").is_file(), name
     md = (ROOT / "reports" / "report.md").read_text()
     assert "## Studies" in md and all(f"(studies/{name}/)" in md for name, _ in STUDIES + PAGES)
+
 
 
 @pytest.mark.slow
@@ -337,6 +368,7 @@ def test_a_point_study_runs_with_its_file_and_makes_its_page(tmp_path):
     assert res["dimensions"] == {"quantization.sonar_edges.0": {
         "key": "quantization.sonar_edges.0", "rows": {"sonar_edge_1.0": 1.0}, "base": 0.75, "pure": True}}
     assert (tmp_path / "page" / "figures" / "dim_quantization.sonar_edges.0.png").is_file()
+
 
 
 def test_a_failed_trial_does_not_end_a_tuning_study():
@@ -365,6 +397,7 @@ def test_a_failed_trial_does_not_end_a_tuning_study():
     assert [s.state.name for s in study.trials] == ["FAIL", "COMPLETE"] and study.best_value == 0.5
 
 
+
 def test_sweep_best_names_the_folder_without_this_machines_path(tmp_path, monkeypatch):
     """The point file is committed (conf/tuned/): its comment names the multirun folder relative to
     where `qann sweep-best` ran, never as an absolute path of this machine; a folder outside the
@@ -378,3 +411,192 @@ def test_sweep_best_names_the_folder_without_this_machines_path(tmp_path, monkey
     assert _shown("/elsewhere/studies/x") == "/elsewhere/studies/x"
     for f in (ROOT / "conf" / "tuned").glob("*.yaml"):
         assert str(ROOT) not in f.read_text() and "/work/" not in f.read_text(), f
+
+
+
+STUDY = ["experiment=debug", "study=qann", "variant=base"]
+
+
+
+def test_the_study_group_and_the_default_split():
+    default = _cfg([])
+    assert load_config(default).evaluate.split == "test"
+    assert _cfg(["variant=base"]) == default  # the base variant changes nothing
+    s = _cfg(STUDY)
+    assert s["seeds"] == [0, 1, 2] and s["jobs"] == 2
+    assert s["evaluate"]["split"] == "validation" and s["evaluate"]["perturbations"] == []
+    assert s["evaluate"]["methods"] == ["q_only", "q_ann", "q_ann_retrained"] and s["evaluate"]["trajectory_worlds"] == 0
+    assert s["worlds"] == _cfg(["experiment=debug"])["worlds"]  # after the experiment: its budgets stay
+
+
+
+@pytest.fixture(scope="module")
+def study_job(tmp_path_factory):
+    """One study job on the debug budgets, one seed in-process (a few seconds)."""
+    root = tmp_path_factory.mktemp("study") / "job"
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        summary = run_pipeline(_cfg([*STUDY, "seeds=[0]", "jobs=1"]), root)
+    return root, summary, out.getvalue()
+
+
+
+def test_a_study_job_skips_what_nobody_reads_and_evaluates_on_validation(study_job):
+    root, summary, stdout = study_job
+    assert "ann_only skipped: ann_only is not in evaluate.methods" in stdout
+    assert "train_dqn skipped: dqn is not in evaluate.methods" in stdout
+    assert "report skipped: evaluate.split is validation" in stdout
+    assert "evaluate ..." in stdout and "retrain_ann ..." in stdout
+    assert not (root / "data/models/ann_only").exists() and not (root / "data/models/dqn").exists()
+    assert not (root / "reports/report.md").exists()
+    assert set(json.loads((root / "timings.json").read_text())) == {
+        "generate_worlds", "qlearn", "export_qtable", "train_ann", "retrain_ann", "evaluate"}
+    ev = json.loads((root / "reports/metrics/evaluate.json").read_text())
+    assert ev["split"] == "validation" and set(ev["methods"]) == {"q_only", "q_ann", "q_ann_retrained"}
+    n_validation = len(list((root / "data/worlds/validation").glob("*.json")))
+    assert ev["worlds"] == n_validation != len(list((root / "data/worlds/test").glob("*.json")))
+    assert summary == json.loads((root / "summary.json").read_text())
+    assert summary["evaluate.split"] == "validation" and summary["seeds"] == 1
+    for m in ("q_only", "q_ann", "q_ann_retrained"):
+        assert summary[f"{m}.success_rate_lo"] <= summary[f"{m}.success_rate"] <= summary[f"{m}.success_rate_hi"]
+        assert f"{m}.spl_lo" in summary and f"{m}.spl_hi" in summary
+        assert summary[f"{m}.success_rate_seed_ci95"] is None  # one seed: no t-interval
+    assert summary["ann.val_accuracy_n"] == 1 and summary["ann.val_accuracy_ci95"] is None
+    assert "dqn.success_rate" not in summary and not any(k.startswith("verdict.") for k in summary)
+
+
+
+@pytest.mark.parametrize("value", ["train", "Validation"])
+def test_a_bad_split_is_named(tmp_path, value):
+    cfg = _cfg(["experiment=debug", f"++evaluate.split={value}"])
+    with pytest.raises(ConfigError, match=rf"evaluate\.split: must be test or validation, got '{value}'"):
+        run_pipeline(cfg, tmp_path / "job")
+    assert not (tmp_path / "job").exists()
+
+
+
+def _metric(value, lo, hi, per_seed):
+    return {"value": value, "ci95": [lo, hi], "per_seed": per_seed}
+
+
+
+def _metrics(acc, success, split="validation"):
+    """A job's stage metrics as run_pipeline gathers them, one training seed per value."""
+    seeds = {str(s): {"val_accuracy": a, "hidden_size": 8} for s, a in enumerate(acc)}
+    per = {str(s): x for s, x in enumerate(success)}
+    mean = sum(success) / len(success)
+    methods = {m: {"success_rate": _metric(mean, mean - 0.05, mean + 0.04, per),
+                   "collision_rate": _metric(0.1, 0.0, 0.2, {}), "spl": _metric(mean / 2, mean / 2 - 0.03, mean / 2 + 0.03, per),
+                   "path_ratio": _metric(1.2, 1.1, 1.3, {}), "n_seeds": len(success)}
+               for m in ("q_only", "q_ann", "q_ann_retrained")}
+    return {"qlearn": {"seeds": {"0": {"greedy_success_rate": 0.5}, "1": {"greedy_success_rate": 0.7},
+                                 "2": {"greedy_success_rate": 0.6}}},
+            "train_ann": {"seeds": seeds}, "evaluate": {"seeds": list(range(len(success))), "split": split, "methods": methods}}
+
+
+
+def test_job_summary_has_the_intervals_over_training_seeds():
+    s = job_summary(_metrics([0.6, 0.62, 0.7], [0.5, 0.6, 0.7]))
+    half = stats.t.ppf(0.975, 2) * 0.1 / math.sqrt(3)  # sd of (0.5, 0.6, 0.7) is 0.1
+    assert s["ann.val_accuracy"] == pytest.approx(0.64) and s["ann.val_accuracy_n"] == 3
+    assert s["q_ann_retrained.success_rate_seed_ci95"] == pytest.approx(half)
+    assert s["qlearn.validation_success_ci95"] == pytest.approx(half)
+    assert s["q_ann_retrained.success_rate_lo"] == pytest.approx(0.55) and s["q_ann_retrained.spl_hi"] == pytest.approx(0.33)
+    assert s["evaluate.split"] == "validation" and s["q_only.n_seeds"] == 3
+    json.dumps(s, allow_nan=False)  # summary.json takes it as it is
+
+
+
+def _job(root: Path, name: str, overrides: list[str], summary: dict) -> None:
+    (root / name / ".hydra").mkdir(parents=True)
+    (root / name / ".hydra/overrides.yaml").write_text(yaml.safe_dump(overrides))
+    (root / name / "summary.json").write_text(json.dumps(summary))
+
+
+
+def test_sweep_report_of_a_study_intervals_order_and_figures(tmp_path):
+    sweep = tmp_path / "multirun"
+    # variant names of strings, the seeds inside each job (n = 1 per row)
+    for k, (v, acc, success) in enumerate([("base", [0.6, 0.62, 0.7], [0.5, 0.6, 0.7]),
+                                           ("wide_hidden", [0.8, 0.8, 0.8], [0.1, 0.2, 0.3]),
+                                           ("modern_trainer", [0.7, 0.75, 0.7], [0.8, 0.8, 0.9])]):
+        _job(sweep, str(k), ["study=qann", f"variant={v}"], job_summary(_metrics(acc, success)))
+    out = tmp_path / "page"
+    res = sweep_report(sweep, out, sort="q_ann_retrained.success_rate")
+    md = (out / "sweep.md").read_text()
+    assert "the **validation** worlds (`evaluate.split`), 3 training seeds per job" in md
+    assert "(the same in every job: study=qann)" in md
+    rows = [line for line in md.splitlines() if line.startswith("| ") and "variant" not in line]
+    # the best point (the highest q_ann_retrained.spl, the default objective) is marked
+    assert [r.split(" | ")[0].strip("| ") for r in rows] == ["modern_trainer **(best)**", "base", "wide_hidden"]
+    header = next(line for line in md.splitlines() if line.startswith("| variant"))
+    for col in ("q_ann_retrained.spl", "ann.val_accuracy", "qlearn.validation_success"):
+        assert col in header
+    base = rows[1]
+    assert "0.600 [0.55, 0.64]" in base  # the job's bootstrap bounds of evaluate
+    half = stats.t.ppf(0.975, 2) * math.sqrt(((0.6 - 0.64) ** 2 + (0.62 - 0.64) ** 2 + (0.7 - 0.64) ** 2) / 2) / math.sqrt(3)
+    assert f"0.640 ± {half:.3f}" in base  # the copy's accuracy ± the t-interval over its seeds
+    assert list(res["table"]["variant"]) == ["modern_trainer", "base", "wide_hidden"]
+    for f in ("sweep_variant.png", "sweep_variant_copy_accuracy.png"):
+        assert (out / "figures" / f).read_bytes()[:4] == b"\x89PNG" and f"](figures/{f})" in md
+    with pytest.raises(SweepReportError, match=r"--sort nope: not a column"):
+        sweep_report(sweep, out, sort="nope")
+    assert qann(["sweep-report", str(sweep), "--out", str(out), "--sort", "nope"]) == 1
+    with contextlib.redirect_stdout(io.StringIO()):
+        assert qann(["sweep-report", str(sweep), "--out", str(out), "--sort", "ann.val_accuracy"]) == 0
+    assert list(pd.read_csv(out / "sweep_summary.csv")["variant"]) == ["wide_hidden", "modern_trainer", "base"]
+
+
+
+@pytest.mark.slow
+def test_sweep_report_over_swept_seeds_and_a_second_categorical_key(tmp_path):
+    sweep = tmp_path / "multirun"
+    k = 0
+    for v in ("base", "wide_hidden"):
+        for reward in ("default", "paper"):
+            for seed in (0, 1):
+                x = 0.3 + 0.2 * (v == "base") + 0.1 * seed
+                _job(sweep, str(k), [f"variant={v}", f"reward={reward}", f"seeds=[{seed}]"],
+                     job_summary(_metrics([x], [x], split="test")))
+                k += 1
+    res = sweep_report(sweep, tmp_path / "page")
+    t = res["table"]
+    assert list(t["n"]) == [2, 2, 2, 2]
+    half = stats.t.ppf(0.975, 1) * math.sqrt(0.005) / math.sqrt(2)  # sd of (x, x + 0.1)
+    assert t["q_ann_retrained.success_rate_ci95"].iloc[0] == pytest.approx(half)
+    assert t["q_ann_retrained.success_rate_lo"].isna().all()  # a job's own bounds: rows of one job only
+    md = res["markdown"]
+    assert "the **test** worlds" in md and "1 training seed per job" in md
+    rows = [line for line in md.splitlines() if line.startswith("| ") and "variant" not in line]
+    assert len(rows) == 4 and f"0.550 ± {half:.3f}" in rows[0] and not any(" [" in r for r in rows)
+    names = {Path(f).name for f in res["figures"]}
+    assert {"sweep_variant.png", "sweep_reward.png", "sweep_heatmap.png"} <= names
+
+
+
+def _shell(cmd, cwd, timeout=600):
+    env = dict(os.environ, GIT_AUTHOR_NAME="t", GIT_AUTHOR_EMAIL="t@t", GIT_COMMITTER_NAME="t",
+               GIT_COMMITTER_EMAIL="t@t", DVC_NO_ANALYTICS="1")
+    bindir = str(Path(sys.executable).parent)
+    env["PATH"] = bindir + os.pathsep + env.get("PATH", "")
+    return subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
+
+
+
+@pytest.mark.slow
+def test_two_job_joblib_sweep_and_sweep_report(tmp_path):
+    sweep_dir = tmp_path / "multirun"
+    r = _shell([sys.executable, "-m", "qann_pipeline.cli", "sweep", "-m", "experiment=debug", "ann.a=1,4",
+              f"hydra.sweep.dir={sweep_dir}"], ROOT)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    assert "Launching 2 jobs locally" in r.stdout + r.stderr or "Joblib" in r.stdout + r.stderr
+    metrics = sorted(sweep_dir.glob("*/reports/metrics/evaluate.json"))
+    assert len(metrics) == 2
+    hidden = sorted(json.loads(p.read_text())["seeds"]["0"]["hidden_size"]
+                    for p in sweep_dir.glob("*/reports/metrics/train_ann.json"))
+    assert hidden == [5, 8]
+    r = _shell([sys.executable, "-m", "qann_pipeline.cli", "sweep-report", str(sweep_dir)], ROOT)
+    assert r.returncode == 0, r.stderr
+    table = pd.read_csv(sweep_dir / "sweep.csv")
+    assert sorted(table["ann.a"]) == [1, 4] and "q_ann_retrained.success_rate" in table
+    assert (sweep_dir / "sweep.md").is_file() and (sweep_dir / "figures" / "sweep_ann.a.png").is_file()
