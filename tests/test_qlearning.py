@@ -1,3 +1,4 @@
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -71,7 +72,18 @@ def test_learning_in_an_open_world_reaches_90_percent():
                 QuantizationConfig())
     m = summary(res)
     assert m["greedy_success_rate"] >= 0.9
-    assert res.greedy_curve[0]["success_rate"] < 0.9  # it learned: not solved from the start
+    # it learned: the untrained table (all Q equal, the greedy action forward everywhere) does not solve it
+    from qann_pipeline.envs.observation import max_goal_distance
+    from qann_pipeline.learners.qlearning import GreedyEvaluator
+    from qann_pipeline.learners.quantize import Quantizer
+
+    env = EnvConfig()
+    quantizer = Quantizer(QuantizationConfig(), (env.sonar.min_range, env.sonar.max_range),
+                          max_goal_distance([open_world()]))
+    untrained = np.zeros((quantizer.n_states, 4))
+    eval_env = replace(env, max_steps=QLearningConfig().eval_max_steps)  # as train() evaluates
+    start = GreedyEvaluator([open_world()], eval_env, RewardConfig(), quantizer)(untrained, untrained)
+    assert start["success_rate"] < 0.9
     assert m["states_visited"] > 0 and m["n_states"] == 2304
 
 

@@ -139,3 +139,33 @@ def test_forked_workers_run_closures_raise_errors_and_do_not_nest():
     nested = per_seed(lambda s: per_seed(lambda t: (t, os.getpid()), [s, s + 1], jobs=2), [0, 5], jobs=2)
     for (a, pa), (b, pb) in nested:
         assert pa == pb != parent and b == a + 1  # both inner seeds in the same worker
+
+
+def test_named_streams_are_distinct_fixed_and_refuse_unknown_names():
+    """One seeding helper (core/seeds.py): every stream has its own tag; the world streams keep
+    the tags the committed worlds were generated with (their files must not change); two keys or
+    two streams draw different numbers; an unknown name is an error naming it."""
+    from qann_pipeline.core.seeds import STREAMS, int_seed, rng, seed_sequence
+
+    assert len(set(STREAMS.values())) == len(STREAMS)
+    from qann_pipeline.worlds.splits import SPLITS
+
+    assert [STREAMS[f"worlds.{s}"] for s in (*SPLITS, "structured")] == [0, 1, 2, 3]  # the committed worlds' streams
+    assert rng(5, "worlds.test", 7).random() == np.random.default_rng([5, SPLITS.index("test"), 7]).random()
+    draws = {(name, k): int_seed(0, name, k) for name in STREAMS for k in range(3)}
+    assert len(set(draws.values())) == len(draws)
+    assert seed_sequence(3, "ann.init").entropy == [3, STREAMS["ann.init"]]
+    with pytest.raises(KeyError, match="ann.initial"):
+        int_seed(0, "ann.initial")
+
+
+def test_one_seed_feeds_no_two_learners_the_same_draws():
+    """The Q-table's exploration and the retraining's, and the ANN's initial weights and its
+    epoch order, come from different streams of one training seed (they once shared it)."""
+    import random
+
+    from qann_pipeline.core.seeds import int_seed
+
+    assert random.Random(int_seed(4, "qlearn.explore")).random() != random.Random(int_seed(4, "retrain.explore")).random()
+    assert int_seed(4, "ann.init") != int_seed(4, "ann.epochs", 0)
+    assert int_seed(4, "ann.epochs", 0) != int_seed(4, "ann.epochs", 1)  # a DAgger round reorders afresh

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from qann_pipeline.core.config import ConfigError, from_mapping
+from qann_pipeline.core.seeds import rng
 from qann_pipeline.worlds import CLEARANCE_MARGIN, GenerationError, Rect, world_problems
 from qann_pipeline.worlds.planners import VisibilityGraphPlanner
 from qann_pipeline.worlds.structured import (
@@ -56,7 +57,7 @@ def test_world_i_comes_from_its_own_stream(worlds):
     name, world = worlds[5]
     kind = SMALL.kinds[5 % len(SMALL.kinds)]
     assert name == f"{kind}_005"
-    assert structured_world(np.random.default_rng([7, STREAM, 5]), kind, SMALL, R) == world
+    assert structured_world(rng(7, STREAM, 5), kind, SMALL, R) == world
 
 
 def test_names_follow_the_kinds_in_turn(worlds):

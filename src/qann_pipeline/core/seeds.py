@@ -12,6 +12,8 @@ import dataclasses
 from collections.abc import Callable, Sequence
 from typing import Any
 
+import numpy as np
+
 from .config import ConfigError
 
 
@@ -104,3 +106,65 @@ def _forked(fn: Callable[[int], Any], seeds: list[int], n: int, desc: str, progr
         return out
     finally:
         _FORKED.update(fn=None, parent=None, threads=None)
+
+
+# --- Named random streams ---------------------------------------------------------------------------
+#
+# Every random generator of the pipeline is drawn from one base seed (a training seed, the
+# worlds' seed, the evaluation's seed) and a named stream: ``numpy.random.SeedSequence([seed, tag,
+# *keys])`` with the stream's fixed integer tag and the keys that tell its draws apart (world,
+# task, evaluation number, restart). Two streams never share a tag, so no two uses of one seed draw
+# the same numbers (the Q-table's exploration and the retraining's, the ANN's initial weights and
+# its epoch order), and no stream is a shifted copy of another (``seed + 1``, ``seed * 1000 + k``).
+# The tags are part of the outputs: changing one changes every result drawn from it. Within a
+# stream every use passes the same number of keys: SeedSequence pads short entropy with zeros, so
+# keys (k,) and (k, 0) would draw the same numbers.
+
+STREAMS: dict[str, int] = {
+    # worlds (worlds/splits.py, worlds/structured.py): the splits in SPLITS order, then the family
+    "worlds.train": 0,
+    "worlds.test": 1,
+    "worlds.validation": 2,
+    "worlds.structured": 3,
+    "worlds.map_tasks": 4,  # the start/goal draws of an imported map of the structured family
+    # noise of the selection evaluations (evaluation number, world, task)
+    "qlearn.eval_noise": 7,
+    "retrain.eval_noise": 11,
+    "dqn.eval_noise": 13,
+    # learners
+    "qlearn.explore": 20,  # epsilon-greedy draws (python's random.Random)
+    "qlearn.envs": 21,  # the gymnasium envs' reset seeds, per training world
+    "qlearn.training_eval_noise": 22,  # the kept table scored on the training tasks
+    "ann.init": 23,  # torch's initial weights (per DAgger round)
+    "ann.epochs": 24,  # the epochs' sample order (per DAgger round)
+    "ann.validation_split": 25,  # the held-out states when no validation samples are given
+    "retrain.explore": 26,  # the retraining rule's exploration
+    "retrain.envs": 27,  # the gymnasium envs' reset seeds, per training world
+    "ann_only.init": 28,  # the ANN-only arm's random start
+    "references.eval_noise": 29,  # the no-learning references the ANN-only arm is measured against
+    "dqn.train": 30,  # SB3's seed (its numpy, torch and python generators)
+    # evaluation
+    "evaluate.episode": 40,  # an evaluated episode's sonar noise (world, task)
+    "bootstrap": 41,  # the confidence intervals' resamples (one key per figure)
+    "bootstrap.ann_only_status": 42,  # the ANN-only arm's learned-or-degenerate test (per seed; pooled)
+    "evaluate.random_policy": 43,  # the random reference policy's actions
+}
+
+
+def seed_sequence(seed: int, stream: str, *keys: int) -> np.random.SeedSequence:
+    """The :class:`numpy.random.SeedSequence` of ``stream`` (a name in :data:`STREAMS`) for
+    ``seed`` and ``keys``."""
+    if stream not in STREAMS:
+        raise KeyError(f"unknown random stream {stream!r}; one of {', '.join(STREAMS)}")
+    return np.random.SeedSequence([int(seed), STREAMS[stream], *(int(k) for k in keys)])
+
+
+def rng(seed: int, stream: str, *keys: int) -> np.random.Generator:
+    """A numpy generator on ``stream`` for ``seed`` and ``keys``."""
+    return np.random.default_rng(seed_sequence(seed, stream, *keys))
+
+
+def int_seed(seed: int, stream: str, *keys: int) -> int:
+    """A 32-bit integer seed on ``stream``, for an API that takes an int (an env's reset, torch,
+    python's random, SB3)."""
+    return int(seed_sequence(seed, stream, *keys).generate_state(1)[0])

@@ -19,6 +19,7 @@ import pandas as pd
 
 from ..core.config import require
 from ..core.errors import QannError
+from ..core.seeds import int_seed
 from .methods import (
     BASELINE,
     BY_NAME,
@@ -279,7 +280,7 @@ def evaluate_worlds(worlds: list[tuple[str, object]], controllers: dict, env_cfg
     ws = [w for _, w in worlds]
     # Every method starts a task from the same seed (sonar noise, if any), so results do not
     # depend on which other methods ran before.
-    jobs = [(k, t, int(np.random.SeedSequence([cfg.seed, k, t]).generate_state(1)[0]))
+    jobs = [(k, t, int_seed(cfg.seed, "evaluate.episode", k, t))
             for k, w in enumerate(ws) for t in range(len(w.tasks))]
     keep = [k < cfg.trajectory_worlds for k, _, _ in jobs]
     bank = WorldBank.from_worlds(ws, env_cfg.robot.radius + env_cfg.sonar.max_range)

@@ -11,6 +11,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..core.seeds import int_seed
+
 
 def _q_only(path: Path, env_cfg, eval_cfg):
     from ..learners.controllers import QTableController
@@ -57,7 +59,7 @@ def _bug2(path, env_cfg, eval_cfg):
 def _random(path, env_cfg, eval_cfg):
     from ..learners.controllers import RandomController
 
-    return RandomController(env_cfg.goal_radius, seed=eval_cfg.seed)
+    return RandomController(env_cfg.goal_radius, seed=int_seed(eval_cfg.seed, "evaluate.random_policy"))
 
 
 @dataclass(frozen=True)

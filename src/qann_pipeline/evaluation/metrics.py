@@ -252,18 +252,33 @@ def _fill_intervals(out: dict, stats: np.ndarray, levels: tuple[float, ...]) -> 
         out["ci_levels"][level_key(lv)] = [float(lo), float(hi)]
 
 
+# Each figure's bootstrap draws from its own key of the ``bootstrap`` stream
+# (:mod:`qann_pipeline.core.seeds`): one figure's resamples are never another's.
+BOOTSTRAP_KEYS = {"success_rate": 0, "collision_rate": 1, "timeout_rate": 2, "spl": 3, "path_ratio": 4,
+                  "path_length_diff_m": 5, "path_length_ratio": 6, "a_shorter_share": 7, "success_rate_diff": 8,
+                  "spl_diff": 9}
+
+
+def _boot(seed: int, figure: str) -> np.random.SeedSequence:
+    """The bootstrap stream of ``figure`` for the evaluation's ``seed``."""
+    from ..core.seeds import seed_sequence
+
+    return seed_sequence(seed, "bootstrap", BOOTSTRAP_KEYS[figure])
+
+
 def method_metrics_over_seeds(df: pd.DataFrame, n_boot: int = 2000, seed: int = 0) -> dict:
     """``method_metrics`` over training seeds: success_rate, collision_rate, timeout_rate, spl,
     path_ratio (on successes, with its "n"), each the mean over seeds of the per-seed figure with
     the interval of ``seed_world_bootstrap``; n_episodes, n_worlds, n_seeds."""
     out = {}
-    for k, col in enumerate(("success", "collision", "timeout")):
-        out[f"{col}_rate"] = seed_world_bootstrap(df, df[col].astype(float), n_boot=n_boot, seed=seed + k)
+    for col in ("success", "collision", "timeout"):
+        out[f"{col}_rate"] = seed_world_bootstrap(df, df[col].astype(float), n_boot=n_boot,
+                                                  seed=_boot(seed, f"{col}_rate"))
     out["spl"] = seed_world_bootstrap(df, _spl_or_zero(df["success"], df["path_length"], df["optimal_length"]),
-                                      n_boot=n_boot, seed=seed + 3)
+                                      n_boot=n_boot, seed=_boot(seed, "spl"))
     ratio = df["path_length"].to_numpy(float) / df["optimal_length"].to_numpy(float)
     out["path_ratio"] = seed_world_bootstrap(df, ratio, weights=df["success"].astype(float), n_boot=n_boot,
-                                             seed=seed + 4)
+                                             seed=_boot(seed, "path_ratio"))
     out["path_ratio"]["n"] = int(df["success"].sum())
     out["n_episodes"] = len(df)
     out["n_worlds"] = int(df["world"].nunique())
@@ -306,12 +321,16 @@ def paired_over_seeds(df: pd.DataFrame, a: str, b: str, n_boot: int = 2000, seed
         "both_solved": int(both.sum()),
         "tasks": len(j),
         "n_seeds": int(j["seed"].nunique()),
-        "path_length_diff_m": seed_world_bootstrap(j, diff, weights=both, n_boot=n_boot, seed=seed),
-        "path_length_ratio": seed_world_bootstrap(j, rel, weights=both, n_boot=n_boot, seed=seed + 1, levels=levels),
+        "path_length_diff_m": seed_world_bootstrap(j, diff, weights=both, n_boot=n_boot,
+                                                   seed=_boot(seed, "path_length_diff_m")),
+        "path_length_ratio": seed_world_bootstrap(j, rel, weights=both, n_boot=n_boot,
+                                                  seed=_boot(seed, "path_length_ratio"), levels=levels),
         "a_shorter_share": seed_world_bootstrap(j, (diff < 0).astype(float), weights=both, n_boot=n_boot,
-                                                seed=seed + 2),
-        "success_rate_diff": seed_world_bootstrap(j, sa_ - sb_, n_boot=n_boot, seed=seed + 3, levels=levels),
-        "spl_diff": seed_world_bootstrap(j, spl_a - spl_b, n_boot=n_boot, seed=seed + 4, levels=levels),
+                                                seed=_boot(seed, "a_shorter_share")),
+        "success_rate_diff": seed_world_bootstrap(j, sa_ - sb_, n_boot=n_boot, seed=_boot(seed, "success_rate_diff"),
+                                                  levels=levels),
+        "spl_diff": seed_world_bootstrap(j, spl_a - spl_b, n_boot=n_boot, seed=_boot(seed, "spl_diff"),
+                                         levels=levels),
     }
 
 

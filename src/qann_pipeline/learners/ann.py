@@ -81,6 +81,7 @@ from ..core.errors import MissingInputError, QannError
 from ..core.io import atomic_torch_save
 from ..core.reproducible import deterministic_torch
 from ..core.safezip import UNPICKLE_ERRORS, ZIP_ERRORS, ZipLimits, open_model_zip, reason, short
+from ..core.seeds import int_seed, rng
 from ..core.selection import BestKeeper
 from ..envs.observation import N_OBS, transform
 
@@ -324,14 +325,16 @@ class TrainResult:
 def split_by_state(state_ids: np.ndarray, val_share: float, seed: int) -> np.ndarray:
     """Boolean mask of validation rows: all samples of a random ``val_share`` of the states."""
     states = np.unique(state_ids)
-    rng = np.random.default_rng([seed, 11])
+    draw = rng(seed, "ann.validation_split")
     n_val = min(int(round(val_share * len(states))), len(states) - 1)  # keep one state for training
-    val_states = rng.choice(states, size=n_val, replace=False) if n_val else np.array([], dtype=states.dtype)
+    val_states = draw.choice(states, size=n_val, replace=False) if n_val else np.array([], dtype=states.dtype)
     return np.isin(state_ids, val_states)
 
 
 def _init_model(cfg: ANNConfig, x: np.ndarray, y: np.ndarray, input_low, input_high, seed: int) -> QANN:
-    torch.manual_seed(seed)
+    """The network as training starts it: torch's initial weights (stream ``ann.init``), the input map of
+    ``cfg.input_scaling``, each output row at its action's mean hidden activation."""
+    torch.manual_seed(int_seed(seed, "ann.init"))
     low, high, log_mask, clip = input_map(cfg.input_scaling, input_low, input_high, x)
     model = QANN(hidden_size(cfg.a), low, high, cfg.score_scale, input_log=log_mask, input_clip=clip)
     # LVQ initialisation: each row starts at the mean hidden activation of its action's samples
@@ -506,7 +509,8 @@ def _recall(model: QANN, d: _Samples, action_names) -> dict[str, float | None]:
 
 def train_ann(x: np.ndarray, y: np.ndarray, state_ids: np.ndarray, cfg: ANNConfig, input_low, input_high,
               action_names=None, progress: bool = False, validation=None, seed: int = 0, weights=None,
-              targets=None, init_model: QANN | None = None, epochs: int | None = None) -> TrainResult:
+              targets=None, init_model: QANN | None = None, epochs: int | None = None,
+              dagger_round: int = 0) -> TrainResult:
     """Supervised training of the Q-ANN (eq. 6-7, or the `modern` ablation), early-stopped on
     the accuracy over ``validation`` = (x, y) (the pipeline: the teacher's labels on the
     validation worlds), or, when None, over the held-out ``cfg.val_share`` of the states.
@@ -515,12 +519,13 @@ def train_ann(x: np.ndarray, y: np.ndarray, state_ids: np.ndarray, cfg: ANNConfi
     LVQ sign use). ``init_model`` continues training that network (DAgger) for ``epochs``
     (default ``cfg.epochs``). The paper trainer steps per ``cfg.steps``: on mini-batches of the
     epoch's permutation (``batch``) or after every sample in it (``sample``: the weights enter
-    relative to their mean over the training rows). Deterministic for ``seed``."""
+    relative to their mean over the training rows). Deterministic for ``seed``: the initial weights
+    on stream ``ann.init``, the epochs' order on ``ann.epochs`` (per ``dagger_round``)."""
     deterministic_torch()
     d = _samples(x, y, state_ids, cfg, validation, seed, weights, targets)
     model = init_model if init_model is not None else _init_model(cfg, d.xt, d.yt, input_low, input_high, seed)
     tt_t = torch.as_tensor(d.tt) if d.tt is not None else nn.functional.one_hot(torch.as_tensor(d.yt), N_OUTPUTS).float()
-    gen = torch.Generator().manual_seed(seed)
+    gen = torch.Generator().manual_seed(int_seed(seed, "ann.epochs", dagger_round))
     trainer = (_PaperTrainer if cfg.trainer == "paper" else _ModernTrainer)(model, cfg, d, tt_t)
     best = BestKeeper(ties="earlier", score=-1.0, step=0)  # the first of equal validation accuracies
     curve = []

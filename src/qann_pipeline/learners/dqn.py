@@ -34,6 +34,8 @@ from ..core.config import require
 from ..core.errors import MissingInputError, QannError
 from ..core.reproducible import deterministic_torch
 from ..core.safezip import UNPICKLE_ERRORS, ZIP_ERRORS, ZipLimits, open_model_zip, read_member, reason, short
+from ..core.seeds import int_seed
+from ..core.selection import BestKeeper
 from ..envs.config import N_MOTION_ACTIONS
 from ..envs.observation import N_OBS, obs_bounds, scale
 from ..worlds import task_cycle
@@ -107,10 +109,11 @@ def train_dqn(worlds, env_cfg, reward_cfg, cfg: DQNConfig, progress: bool = Fals
     every = max(1, cfg.eval_freq // cfg.n_envs)  # callback calls are vector steps of n_envs env steps
     hp = dict(cfg.hyperparams)
     hp["policy_kwargs"] = {"net_arch": net_arch(cfg), "optimizer_kwargs": {"foreach": True}}
-    model = DQN("MlpPolicy", env, device="cpu", seed=seed, verbose=0, **hp)
+    model = DQN("MlpPolicy", env, device="cpu", seed=int_seed(seed, "dqn.train"), verbose=0, **hp)
     _lean_policy_calls(model.policy)
     undo = _lean_training(model)
-    kept = {"success": -1.0, "timestep": cfg.total_timesteps, "state": None}  # no evaluation: the final weights
+    # the best validation evaluation (ties: the later); with no evaluation, the final weights
+    kept = BestKeeper(ties="later", score=-1.0, step=cfg.total_timesteps, value=None)
     curve: list[dict] = []
 
     class EngineEval(BaseCallback):
@@ -121,10 +124,8 @@ def train_dqn(worlds, env_cfg, reward_cfg, cfg: DQNConfig, progress: bool = Fals
                 return True
             row = evals.evaluate(self.model.policy, len(curve), int(self.num_timesteps))
             curve.append(row)
-            rate = row["success_rate"]
-            if rate >= kept["success"]:
-                kept.update(success=rate, timestep=int(self.num_timesteps),
-                            state=copy.deepcopy(self.model.policy.state_dict()))
+            kept.offer(int(self.num_timesteps), row["success_rate"],
+                       lambda: copy.deepcopy(self.model.policy.state_dict()))
             return True
 
     start = time.perf_counter()
@@ -133,9 +134,9 @@ def train_dqn(worlds, env_cfg, reward_cfg, cfg: DQNConfig, progress: bool = Fals
     finally:
         undo()
     wall = time.perf_counter() - start
-    if kept["state"] is not None:
-        model.policy.load_state_dict(kept["state"])
-    return model, curve, kept["timestep"], wall
+    if kept.value is not None:
+        model.policy.load_state_dict(kept.value)
+    return model, curve, kept.step, wall
 
 
 @dataclass(frozen=True)
@@ -169,7 +170,7 @@ class _Validation:
         from .controllers import run_episodes
 
         ctl = DQNController(policy, self.goal_radius, self.low, self.high)
-        seeds = [int(np.random.SeedSequence([self.seed, 13, index, w, t]).generate_state(1)[0]) if self.noisy else None
+        seeds = [int_seed(self.seed, "dqn.eval_noise", index, w, t) if self.noisy else None
                  for w, t in self.tasks]
         res = run_episodes(self.engine, ctl, [(w, t, sd) for (w, t), sd in zip(self.tasks, seeds)])
         rate = float(np.mean([r.success for r in res]))

@@ -26,6 +26,7 @@ import numpy as np
 
 from ..core.config import require, to_dict
 from ..core.progress import progress_bar
+from ..core.seeds import int_seed
 from ..core.selection import BestKeeper
 from ..envs.config import N_MOTION_ACTIONS, STOP, EnvConfig
 from ..envs.observation import max_goal_distance
@@ -167,9 +168,10 @@ def schedule(cfg: QLearningConfig, n_tasks: list[int]) -> list[tuple[int, int]]:
 class GreedyEvaluator:
     """Greedy rollouts (eq. 3) of the current table on every task of ``worlds``, all at once on
     the batched rollout engine: success, collision and time-out rates. With sonar noise each
-    episode draws from its own seed (``seed``, the evaluation's number, world, task)."""
+    episode draws from its own seed (``seed`` on ``stream``: the evaluation's number, world, task)."""
 
-    def __init__(self, worlds: list, env_cfg, reward_cfg, quantizer: Quantizer, seed: int = 0):
+    def __init__(self, worlds: list, env_cfg, reward_cfg, quantizer: Quantizer, seed: int = 0,
+                 stream: str = "qlearn.eval_noise"):
         from ..envs.engine import RolloutEngine
 
         self.jobs = [(w, t) for w, world in enumerate(worlds) for t in range(len(world.tasks))]
@@ -178,7 +180,7 @@ class GreedyEvaluator:
         self.noisy = s.noise_std > 0 or s.dropout > 0
         self.quantizer = quantizer
         self.goal_radius = env_cfg.goal_radius
-        self.seed = seed
+        self.seed, self.stream = seed, stream
         self.count = 0
         self.seconds = 0.0  # time spent evaluating
 
@@ -188,8 +190,7 @@ class GreedyEvaluator:
         t0 = time.perf_counter()
         # One controller for the whole evaluation: it snapshots which states were visited once.
         controller = QTableController(q, visits, self.quantizer, self.goal_radius)
-        seeds = [int(np.random.SeedSequence([self.seed, 7, self.count, w, t]).generate_state(1)[0]) if self.noisy
-                 else None for w, t in self.jobs]
+        seeds = [int_seed(self.seed, self.stream, self.count, w, t) if self.noisy else None for w, t in self.jobs]
         self.count += 1
         res = run_episodes(self.engine, controller, [(w, t, sd) for (w, t), sd in zip(self.jobs, seeds)])
         n = len(res)
@@ -353,7 +354,7 @@ class _Training:
         self.worlds, self.reward_cfg, self.q_cfg, self.quant_cfg, self.seed = worlds, reward_cfg, q_cfg, quant_cfg, seed
         self.train_env_cfg = replace(env_cfg, max_steps=q_cfg.max_steps)
         self.eval_env_cfg = replace(env_cfg, max_steps=q_cfg.eval_max_steps)
-        self.rnd = random.Random(seed)
+        self.rnd = random.Random(int_seed(seed, "qlearn.explore"))
         self.quantizer = Quantizer(quant_cfg, (env_cfg.sonar.min_range, env_cfg.sonar.max_range),
                                    max_goal_distance(worlds))
         self.q = np.full((self.quantizer.n_states, N_MOTION_ACTIONS), float(q_cfg.init_q))
@@ -396,8 +397,8 @@ class _Training:
         from ..envs import PioneerNavEnv
 
         envs = [PioneerNavEnv(world=w, config=self.train_env_cfg, reward=self.reward_cfg) for w in self.worlds]
-        for env, child in zip(envs, np.random.SeedSequence([self.seed, 7]).spawn(len(envs))):
-            env.reset(seed=int(child.generate_state(1)[0]))
+        for w, env in enumerate(envs):
+            env.reset(seed=int_seed(self.seed, "qlearn.envs", w))
         q_cfg = self.q_cfg
         for episode, (w, task) in enumerate(self.episodes):
             yield learning_episode(envs[w], task, self.q, self.visits, self.quantizer.state_id, self.rnd,
@@ -454,8 +455,8 @@ class _Training:
         recent_obs, recent_meta, recent_labels = self.recorder.arrays()
         table = QTable(np.array(kept_q, dtype=np.float64), np.array(kept_visits, dtype=np.int64), self.quant_cfg,
                        recent_obs, recent_meta, recent_labels, self.obs_sum, np.array(self.obs_count, dtype=np.int64))
-        on_training = GreedyEvaluator(self.worlds, self.eval_env_cfg, self.reward_cfg, self.quantizer,
-                                      self.seed + 1)(kept_q, kept_visits)
+        on_training = GreedyEvaluator(self.worlds, self.eval_env_cfg, self.reward_cfg, self.quantizer, self.seed,
+                                      "qlearn.training_eval_noise")(kept_q, kept_visits)
         return QLearningRun(table, self.curve, self.greedy_curve, len(self.curve), self.converged_at, self.total_steps,
                             self.keeper.step, time.perf_counter() - wall_start, self.evaluate.seconds, on_training)
 

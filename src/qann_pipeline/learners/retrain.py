@@ -35,6 +35,7 @@ import numpy as np
 
 from ..core.config import require
 from ..core.progress import progress_bar
+from ..core.seeds import int_seed
 from ..core.selection import BestKeeper
 from ..envs.config import N_MOTION_ACTIONS
 from ..envs.reward import potential
@@ -121,7 +122,7 @@ class RetrainingController(ANNController):
         super().__init__(model, goal_radius)
         self.cfg = cfg
         self.signal = signal or (lambda obs, action, reward, next_obs, done: reward)
-        self.rnd = random.Random(seed)
+        self.rnd = random.Random(int_seed(seed, "retrain.explore"))
         self.updates = 0
 
     def motion_action(self, obs) -> int:
@@ -166,8 +167,8 @@ class TaskEvaluator:
     def __call__(self, controller) -> dict:
         from .controllers import run_episodes
 
-        seeds = [int(np.random.SeedSequence([self.seed, 11, self.count, w, t]).generate_state(1)[0]) if self.noisy
-                 else None for w, t in self.jobs]
+        seeds = [int_seed(self.seed, "retrain.eval_noise", self.count, w, t) if self.noisy else None
+                 for w, t in self.jobs]
         self.count += 1
         res = run_episodes(self.engine, controller, [(w, t, sd) for (w, t), sd in zip(self.jobs, seeds)])
         ok = [r for r in res if r.success]
@@ -185,7 +186,7 @@ def _envs(worlds, env_cfg, reward_cfg, seed: int) -> list:
 
     envs = [PioneerNavEnv(world=w, config=env_cfg, reward=reward_cfg) for w in worlds]
     for k, env in enumerate(envs):
-        env.reset(seed=seed * 1000 + k)
+        env.reset(seed=int_seed(seed, "retrain.envs", k))
     return envs
 
 
@@ -333,10 +334,10 @@ def random_qann(n_hidden: int, input_low, input_high, score_scale: float, seed: 
 
     if start not in ANN_ONLY_STARTS:
         raise ValueError(f"unknown ANN-only start {start!r}: one of {', '.join(ANN_ONLY_STARTS)}")
-    torch.manual_seed(seed)
+    torch.manual_seed(int_seed(seed, "ann_only.init", 0))  # W_ij and b
     low, high, log_mask, clip = input_map(input_scaling, input_low, input_high)
     model = QANN(n_hidden, low, high, score_scale, input_log=log_mask, input_clip=clip)
-    gen = torch.Generator().manual_seed(seed)
+    gen = torch.Generator().manual_seed(int_seed(seed, "ann_only.init", 1))  # the rows
     with torch.no_grad():
         if start == "uniform":
             model.prototypes.copy_(torch.rand(model.prototypes.shape, generator=gen))
@@ -428,7 +429,7 @@ class StatusTasks:
         """(success per task (n_tasks,) 0/1, counts of each action over all steps (5,))."""
         from .controllers import run_episodes
 
-        seeds = [int(np.random.SeedSequence([seed, 13, w, t]).generate_state(1)[0]) if self.noisy else None
+        seeds = [int_seed(seed, "references.eval_noise", w, t) if self.noisy else None
                  for w, t in self.jobs]
         counted = _Counting(controller)
         res = run_episodes(self.engine, counted, [(w, t, sd) for (w, t), sd in zip(self.jobs, seeds)])
@@ -476,7 +477,8 @@ def status_test(learner: np.ndarray, references: dict[str, np.ndarray], world_of
     task: the pooled test); ``world_of``: each task's world. The margin: the learner's success
     minus the best reference's; its 95 % percentile interval from ``n_boot`` two-level
     resamples (worlds, then tasks within; the best reference taken afresh in each resample) of
-    a generator seeded by ``seed`` (an int or a sequence of ints). ``learned`` when the interval
+    a generator seeded by ``seed`` (an int, a sequence of ints or a SeedSequence: the pipeline's
+    stream ``bootstrap.ann_only_status``). ``learned`` when the interval
     lies wholly above 0, else ``degenerate``."""
     world_of = np.asarray(world_of)
     names = list(references)
@@ -486,7 +488,7 @@ def status_test(learner: np.ndarray, references: dict[str, np.ndarray], world_of
         raise ValueError(f"{rows.shape[1]} tasks of success against {len(world_of)} world labels")
     means = rows.mean(axis=1)
     best = int(np.argmax(means[1:]))  # ties: the first in order
-    m = _resampled_means(rows, world_of, n_boot, np.random.default_rng(np.random.SeedSequence(seed)))
+    m = _resampled_means(rows, world_of, n_boot, np.random.default_rng(seed))
     stats = m[:, 0] - m[:, 1:].max(axis=1)
     lo, hi = np.percentile(stats, [2.5, 97.5])
     value = float(means[0] - means[1:].max())

@@ -32,7 +32,7 @@ from ..core.config import section, to_dict
 from ..core.errors import MissingInputError
 from ..core.io import atomic_write_json
 from ..core.paths import Paths
-from ..core.seeds import seeds_of
+from ..core.seeds import seed_sequence, seeds_of
 from ..envs.config import EnvConfig
 from ..envs.observation import obs_bounds
 from ..envs.reward import RewardConfig
@@ -114,12 +114,12 @@ def with_status(metrics: dict, validation, env, reward, r_cfg: RetrainConfig, se
         learner.append(success)
         refs.append(ref)
         counts.append(c)
-        st = status_test(success, ref, tasks.world_of, n_boot, seed=[17, s])
+        st = status_test(success, ref, tasks.world_of, n_boot, seed=seed_sequence(s, "bootstrap.ann_only_status"))
         st["action_share"], st["validation_steps"] = action_share(c), int(c.sum())
         st["curve"] = curve
         out["seeds"][str(s)] = {**metrics["seeds"][str(s)], "status": st}
     pooled = status_test(np.array(learner), {n: np.array([r[n] for r in refs]) for n in refs[0]}, tasks.world_of,
-                         n_boot, seed=[17, *seeds])
+                         n_boot, seed=seed_sequence(seeds[0], "bootstrap.ann_only_status", len(seeds), *seeds))
     total = np.sum(counts, axis=0)
     pooled["action_share"], pooled["validation_steps"] = action_share(total), int(total.sum())
     pooled["seeds"] = {str(s): out["seeds"][str(s)]["status"]["status"] for s in seeds}

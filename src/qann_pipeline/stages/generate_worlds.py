@@ -17,6 +17,7 @@ from typing import Any
 from ..core.config import ConfigError, section
 from ..core.io import atomic_write_dir, atomic_write_json
 from ..core.paths import Paths
+from ..core.seeds import int_seed
 from ..envs.config import EnvConfig
 from ..worlds import SPLITS, WorldsConfig, family_kind, generate_split, save_world, split_summary
 from .common import Timer, stage_main, write_timings
@@ -41,11 +42,9 @@ def _write_named(named):
 def structured_family(wcfg: WorldsConfig, radius: float, progress: bool = False) -> list[tuple[str, object]]:
     """The structured test family: the generated worlds, then each ROS map of
     ``wcfg.structured.maps`` (a path relative to the working folder) with
-    ``wcfg.structured.map_tasks`` tasks sampled from the family's seed stream."""
-    import numpy as np
-
+    ``wcfg.structured.map_tasks`` tasks sampled from the stream ``worlds.map_tasks`` (key: the map's index)."""
     from ..worlds.rosmap import import_map
-    from ..worlds.structured import STREAM, generate_structured
+    from ..worlds.structured import generate_structured
 
     sc = wcfg.structured
     named = list(generate_structured(sc, wcfg.seed, radius, progress=progress))
@@ -53,7 +52,7 @@ def structured_family(wcfg: WorldsConfig, radius: float, progress: bool = False)
         if not Path(m).is_file():
             raise ConfigError(f"worlds.structured.maps[{j}]: {m}: no such file (a relative path is read from the "
                               f"working folder, {Path.cwd()})")
-        seed = int(np.random.default_rng([wcfg.seed, STREAM, 1_000_000 + j]).integers(2**31 - 1))
+        seed = int_seed(wcfg.seed, "worlds.map_tasks", j)
         world, _ = import_map(m, tasks=sc.map_tasks, seed=seed, robot_radius=radius,
                               min_distance=sc.min_start_goal_distance, clearance=sc.start_clearance,
                               max_attempts=sc.max_attempts, limits=wcfg.limits)

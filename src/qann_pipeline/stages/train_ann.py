@@ -61,8 +61,9 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
                 ids, y = label_observations(obs, table.q, quantizer, env.goal_radius)
                 data = data.extended(obs, y, ids, table.q[ids])
                 res = train_ann(data.x, data.y, data.state_ids, a_cfg, low, high, action_names=ACTION_NAMES,
-                                progress=bars, validation=validation, seed=seed + 1000 * r, weights=data.weights,
-                                targets=data.targets, init_model=res.model, epochs=a_cfg.dagger.epochs)
+                                progress=bars, validation=validation, seed=seed, weights=data.weights,
+                                targets=data.targets, init_model=res.model, epochs=a_cfg.dagger.epochs,
+                                dagger_round=r)
                 curve += [{"round": r, **c} for c in res.curve]
                 rounds.append({"round": r, "rows": len(data), "rows_added": int(len(y)),
                                "labels_added": {n: int(np.sum(y == k)) for k, n in enumerate(ACTION_NAMES)},

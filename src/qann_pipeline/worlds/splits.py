@@ -1,7 +1,7 @@
 """The pipeline's world splits: how many worlds and tasks each has, from which seed stream.
 
-Split k's world i is generated from ``numpy.random.default_rng([seed, k, i])``, so the streams of
-two splits never meet.
+World i of a split is generated from the split's named stream (``worlds.train``, ``worlds.validation``,
+``worlds.test``: :func:`qann_pipeline.core.seeds.rng`), so the streams of two splits never meet.
 """
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ import numpy as np
 
 from ..core.config import require
 from ..core.errors import MissingInputError
+from ..core.seeds import rng
 from .fileformat import WorldError, WorldLimits, load_world, world_files
 from .generator import GeneratorConfig, generate_world
 from .model import World
@@ -34,13 +35,13 @@ class SplitConfig:
 class WorldsConfig:
     """The ``worlds`` section: the seed, the two splits and the generator."""
 
-    seed: int = 0  # base seed; split k, world i uses default_rng([seed, k, i])
+    seed: int = 0  # base seed; world i of a split draws from the stream worlds.<split>, key i
     train: SplitConfig = SplitConfig(5, 1, 10)
     test: SplitConfig = SplitConfig(100, 5, 1)  # the unseen worlds: read by evaluate and report only
     validation: SplitConfig = SplitConfig(20, 5, 1)  # every selection: kept tables, early stopping, checkpoints
     generator: GeneratorConfig = GeneratorConfig()
     # the structured test family (rooms, corridors, U-traps, walls; ROS maps): scored beside the test
-    # split, never trained or selected on; its own seed stream (worlds.structured.STREAM)
+    # split, never trained or selected on; its own seed stream (worlds.structured)
     structured: StructuredConfig = StructuredConfig()
     limits: WorldLimits = WorldLimits()  # the largest world file accepted (qann world validate, evaluate --worlds)
 
@@ -48,7 +49,7 @@ class WorldsConfig:
         require(self.seed >= 0, f"{prefix}.seed", "must be >= 0")
 
 
-SPLITS = ("train", "test", "validation")  # k = 0, 1, 2 in the seed stream
+SPLITS = ("train", "test", "validation")  # their streams' tags 0, 1, 2 (core/seeds.py STREAMS)
 FAMILIES = ("test", "structured")  # the test families: the random-box test split, the structured worlds
 
 
@@ -64,7 +65,7 @@ def family_kind(name: str) -> str:
 
 def split_rng(seed: int, split: str, index: int) -> np.random.Generator:
     """The generator of world ``index`` of ``split``: streams of the two splits never meet."""
-    return np.random.default_rng([seed, SPLITS.index(split), index])
+    return rng(seed, f"worlds.{split}", index)
 
 
 def generate_split(cfg: WorldsConfig, split: str, robot_radius: float, progress: bool = False) -> list[World]:

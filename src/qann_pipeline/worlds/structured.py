@@ -27,8 +27,8 @@ the straight line), so no task of these families is solved by driving straight. 
 no such tasks are found is redrawn, up to ``max_attempts`` times, then
 :class:`~.generator.GenerationError` says which settings would help.
 
-World ``i`` of :func:`generate_structured` comes from ``numpy.random.default_rng([seed, STREAM,
-i])``: the random-box splits use streams 0, 1 and 2 (:data:`~.splits.SPLITS`), so the streams
+World ``i`` of :func:`generate_structured` comes from the named stream ``worlds.structured`` (key
+``i``; :func:`qann_pipeline.core.seeds.rng`), apart from the random-box splits' streams, so they
 never meet, and the same seed gives identical worlds.
 """
 
@@ -41,11 +41,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.config import check_range, require
+from ..core.seeds import rng
 from .generator import GenerationError
 from .model import CLEARANCE_MARGIN, Rect, Task, World
 
 KINDS = ("rooms", "corridor", "u_trap", "wall")
-STREAM = 3  # world i uses numpy.random.default_rng([seed, STREAM, i]); the random-box splits use 0, 1, 2
+STREAM = "worlds.structured"  # world i: qann_pipeline.core.seeds.rng(seed, STREAM, i)
 
 _DOOR_MARGIN = 0.25  # [m] a door keeps this far from the wall it meets (and from the border)
 _MIN_PIECE = 0.1  # [m] a wall piece shorter than this is left out: its gap reaches the border
@@ -376,7 +377,7 @@ def structured_world(rng: np.random.Generator, kind: str, cfg: StructuredConfig,
 def generate_structured(cfg: StructuredConfig, seed: int, robot_radius: float,
                         progress: bool = False) -> list[tuple[str, World]]:
     """[(name, World)]: world i is of kind cfg.kinds[i % len(cfg.kinds)], named f"{kind}_{i:03d}", from
-    default_rng([seed, STREAM, i])."""
+    the stream ``worlds.structured`` with key i."""
     it = range(cfg.n_worlds)
     if progress:
         from tqdm import tqdm
@@ -385,6 +386,5 @@ def generate_structured(cfg: StructuredConfig, seed: int, robot_radius: float,
     out = []
     for i in it:
         kind = cfg.kinds[i % len(cfg.kinds)]
-        rng = np.random.default_rng([seed, STREAM, i])
-        out.append((f"{kind}_{i:03d}", structured_world(rng, kind, cfg, robot_radius)))
+        out.append((f"{kind}_{i:03d}", structured_world(rng(seed, STREAM, i), kind, cfg, robot_radius)))
     return out
