@@ -276,7 +276,14 @@ def cmd_evaluate(args) -> int:
     check_writable(args.out)  # before any work, not after the whole evaluation
     e_data = dict(params.get("evaluate") or {})
     if args.methods:
-        e_data["methods"] = [m.strip() for m in args.methods.split(",") if m.strip()]
+        from .evaluation.methods import MethodError, register_factory
+
+        try:  # module:function names a factory of the user's own code: imported here, on the user's word
+            e_data["methods"] = [register_factory(m) if ":" in m else m
+                                 for m in (t.strip() for t in args.methods.split(",")) if m]
+        except MethodError as exc:
+            print(f"error: --methods: {exc}", file=sys.stderr)
+            return 2
     if args.on_invalid:
         e_data["on_invalid_world"] = args.on_invalid
     e_cfg = parse(EvaluateConfig, e_data, "evaluate")
@@ -612,7 +619,10 @@ def _evaluate_parser(sub) -> None:
     """``qann evaluate``: every method on any world files."""
     ev = sub.add_parser("evaluate", help="evaluate the methods on any world files")
     ev.add_argument("--worlds", nargs="+", required=True, help="world files or folders of *.json")
-    ev.add_argument("--methods", help="comma-separated subset (default: evaluate.methods)")
+    ev.add_argument("--methods", help="comma-separated methods (default: evaluate.methods): built-in names, "
+                                      "installed plug-ins' names (entry point group qann_pipeline.methods), or "
+                                      "module:function, a factory (env_cfg, eval_cfg) -> Controller of your own "
+                                      "code, imported on this command's word (docs/methods.md)")
     ev.add_argument("--models", help="folder with the learned methods' files, named as in conf/paths "
                                      "(default: the pipeline's own)")
     ev.add_argument("--out", required=True, help="folder for the episodes, trajectories and summary files")

@@ -22,13 +22,16 @@ from ..core.errors import QannError
 from ..core.seeds import int_seed
 from .methods import (
     BASELINE,
-    BY_NAME,
     MAIN,
     METHOD_NAMES,
     METHODS,
     OPTIMAL,
     PAIRS,
     REFERENCE_SEED,
+    MethodError,
+    known,
+    method,
+    ordered,
 )
 
 
@@ -137,7 +140,7 @@ class EvaluateConfig:
         require(len(set(self.families)) == len(self.families), f"{prefix}.families", "repeats a family")
         require(len(self.methods) >= 1, f"{prefix}.methods", "needs at least one method")
         for m in self.methods:
-            require(m in METHOD_NAMES, f"{prefix}.methods", f"unknown method {m!r} (known: {', '.join(METHOD_NAMES)})")
+            require(m in known(), f"{prefix}.methods", f"unknown method {m!r} (known: {', '.join(known())})")
         require(len(set(self.methods)) == len(self.methods), f"{prefix}.methods", "repeats a method")
         require(self.max_steps >= 1, f"{prefix}.max_steps", "must be >= 1")
         require(self.bootstrap_samples >= 100, f"{prefix}.bootstrap_samples", "must be >= 100")
@@ -163,7 +166,7 @@ class EvaluationError(QannError, ValueError):
 
 
 def check_files(methods, files: dict[str, Path]) -> None:
-    missing = [str(files[m]) for m in methods if BY_NAME[m].artefact is not None and not files[m].is_file()]
+    missing = [str(files[m]) for m in methods if method(m).artefact is not None and not files[m].is_file()]
     if missing:
         names = ", ".join(sorted({f.name for f in files.values()}))
         raise EvaluationError(f"model files not found: {', '.join(missing)} (a models folder holds {names}; "
@@ -174,8 +177,8 @@ def load_controllers(methods, files: dict[str, Path], env_cfg, cfg: EvaluateConf
     """Every requested controller, or an :class:`EvaluationError` before any episode runs."""
     check_files(methods, files)
     try:
-        return {m: BY_NAME[m].load(files.get(m), env_cfg, cfg) for m in methods}
-    except QannError as exc:
+        return {m: method(m).load(files.get(m), env_cfg, cfg) for m in methods}
+    except (QannError, MethodError) as exc:
         raise EvaluationError(str(exc)) from None
 
 
@@ -183,7 +186,7 @@ def check_models(files_by_seed: dict[int, dict[str, Path]], env_cfg, cfg: Evalua
     """Load every learned method's file of every seed once, so that a bad model file is one line
     before the worlds are read and planned (the files are small: loading them again per seed's
     evaluation costs milliseconds)."""
-    learned = [m for m in cfg.methods if BY_NAME[m].artefact is not None]
+    learned = [m for m in cfg.methods if method(m).artefact is not None]
     for files in files_by_seed.values():
         load_controllers(learned, files, env_cfg, cfg)
 
@@ -342,9 +345,9 @@ def _method_groups(cfg: EvaluateConfig, arm_files: dict | None) -> _MethodGroups
     arm's folder, only with ``arm_files``)."""
     from ..core.paths import ARM_DATA
 
-    learned = [m for m in cfg.methods if BY_NAME[m].artefact is not None]
-    refs = [m for m in cfg.methods if BY_NAME[m].artefact is None]
-    arm_scoped = [m for m in learned if BY_NAME[m].artefact in ARM_DATA] if arm_files else []
+    learned = [m for m in cfg.methods if method(m).artefact is not None]
+    refs = [m for m in cfg.methods if method(m).artefact is None]
+    arm_scoped = [m for m in learned if method(m).artefact in ARM_DATA] if arm_files else []
     shared = [m for m in learned if m not in arm_scoped]
     return _MethodGroups(refs, shared, arm_scoped)
 
@@ -466,7 +469,7 @@ def summarize(episodes: pd.DataFrame, cfg: EvaluateConfig) -> dict:
 
     out = {"methods": {}, "paired": {}, "unvisited_tasks": {}}
     present = set(episodes["method"])
-    for m in [m for m in METHOD_NAMES if m in present]:
+    for m in ordered(sorted(present)):
         d = episodes[episodes["method"] == m]
         out["methods"][m] = method_metrics_over_seeds(d, cfg.bootstrap_samples, cfg.seed)
         if m == BASELINE:  # share of all its steps (not a mean of per-episode shares)
@@ -494,7 +497,7 @@ def robustness(episodes: pd.DataFrame, perturbed: pd.DataFrame, cfg: EvaluateCon
     frames = [(NOMINAL, episodes)] + [(p.name, perturbed[perturbed["perturbation"] == p.name]) for p in cfg.perturbations]
     for cname, df in frames:
         out[cname] = {}
-        for m in [m for m in METHOD_NAMES if m in set(df["method"])]:
+        for m in ordered(sorted(set(df["method"]))):
             mm = method_metrics_over_seeds(df[df["method"] == m], cfg.bootstrap_samples, cfg.seed)
             out[cname][m] = {k: mm[k] for k in ("success_rate", "collision_rate", "spl")}
     return out

@@ -3,11 +3,26 @@ each is loaded, used by the evaluation, the report and the sweep report alike.
 
 A learned method names the ``paths`` key of the file it loads (``artefact``); its ``load``
 turns that file into a :class:`~qann_pipeline.learners.controllers.Controller`. References need no file.
+
+Methods from outside the project (docs/methods.md, "Evaluate your own method") come from two
+places, and never from a config file or a model folder:
+
+- an installed package's entry point in the group ``qann_pipeline.methods``: its name is the
+  method's name, its object a factory ``(env_cfg, eval_cfg) -> Controller`` (imported only when
+  the method is run); such a name may then appear in ``evaluate.methods`` like a built-in one;
+- a factory named on the command line, ``qann evaluate --methods mypkg.nav:make_controller``: the
+  user's explicit act, like running a script (:func:`register_factory`).
+
+Either runs as a reference does: once, not per training seed, paired with every seed of the
+learned methods. A factory's optional ``label`` and ``color`` attributes name it in tables and
+figures.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import functools
+import importlib
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -93,9 +108,95 @@ MAIN = "q_ann_retrained"  # the paper's method: the verdict's subject and a swee
 LEARNED = tuple(m.name for m in METHODS if m.artefact is not None)
 
 
+ENTRY_POINT_GROUP = "qann_pipeline.methods"
+# colours of the outside methods, in the order they are met (none of the built-ins')
+OUTSIDE_COLORS = ("#bcbd22", "#393b79", "#637939", "#8c6d31", "#843c39", "#7b4173", "#3182bd", "#e6550d")
+_REGISTERED: dict[str, Method] = {}  # the factories named on this process's command line
+
+
+class MethodError(ValueError):
+    """A method that cannot be found or built: an unknown name, a factory that does not import or
+    does not return a controller."""
+
+
+def _outside_method(name: str, get_factory: Callable[[], Callable], label: str, color: str) -> Method:
+    """A :class:`Method` for an outside factory; ``get_factory`` imports it when it is run."""
+
+    def load(path, env_cfg, eval_cfg):
+        from ..learners.controllers import Controller
+
+        fn = get_factory()
+        controller = fn(env_cfg, eval_cfg)
+        if not isinstance(controller, Controller):
+            raise MethodError(f"method {name!r}: its factory returned {type(controller).__name__}, not a "
+                              "qann_pipeline.learners.controllers.Controller")
+        return controller
+
+    return Method(name, label, color, None, load)
+
+
+@functools.cache
+def installed() -> dict[str, Method]:
+    """The methods of installed packages' entry points (group ``qann_pipeline.methods``), by name;
+    nothing is imported until a method is run. A name that is a built-in's is left out."""
+    from importlib.metadata import entry_points
+
+    out: dict[str, Method] = {}
+    for i, ep in enumerate(sorted(entry_points(group=ENTRY_POINT_GROUP), key=lambda e: e.name)):
+        if ep.name in BY_NAME or ep.name in out:
+            continue
+        out[ep.name] = _outside_method(ep.name, ep.load, ep.name, OUTSIDE_COLORS[i % len(OUTSIDE_COLORS)])
+    return out
+
+
+def register_factory(spec: str) -> str:
+    """Import ``module:function`` (the command line's ``--methods`` entry) and register it as a
+    method; returns its name (the factory's ``name`` attribute, else ``spec`` itself)."""
+    module, sep, attr = spec.partition(":")
+    if not sep or not module or not attr:
+        raise MethodError(f"{spec!r}: a factory is named module:function")
+    try:
+        factory = getattr(importlib.import_module(module), attr)
+    except (ImportError, AttributeError) as exc:
+        raise MethodError(f"{spec!r}: cannot import it ({exc})") from None
+    if not callable(factory):
+        raise MethodError(f"{spec!r} is not callable")
+    name = str(getattr(factory, "name", spec))
+    if name in BY_NAME or name in installed():
+        raise MethodError(f"{spec!r}: its name {name!r} is already a method's")
+    k = len(installed()) + len(_REGISTERED)
+    _REGISTERED[name] = _outside_method(name, lambda: factory, str(getattr(factory, "label", name)),
+                                        str(getattr(factory, "color", OUTSIDE_COLORS[k % len(OUTSIDE_COLORS)])))
+    return name
+
+
+def known() -> dict[str, Method]:
+    """Every method this process can run: the built-ins, the installed ones, the registered ones."""
+    return {m.name: m for m in METHODS} | installed() | _REGISTERED
+
+
+def method(name: str) -> Method:
+    """The method called ``name``, built-in or outside."""
+    if name in BY_NAME:
+        return BY_NAME[name]
+    found = known().get(name)
+    if found is None:
+        raise MethodError(f"unknown method {name!r} (known: {', '.join(known())})")
+    return found
+
+
+def ordered(names: Iterable[str]) -> list[str]:
+    """``names`` in the tables' order: the built-ins in :data:`METHODS`' order, then the outside
+    methods in the order given."""
+    names = list(dict.fromkeys(names))
+    return [m for m in METHOD_NAMES if m in names] + [m for m in names if m not in BY_NAME]
+
+
 def label(name: str) -> str:
-    return BY_NAME[name].label if name in BY_NAME else name
+    m = BY_NAME.get(name) or known().get(name)
+    return m.label if m is not None else name
 
 
 def color(name: str) -> str:
-    return BY_NAME[name].color if name in BY_NAME else "#000000"
+    m = BY_NAME.get(name) or known().get(name)
+    return m.color if m is not None else "#000000"

@@ -16,7 +16,7 @@ import pandas as pd
 
 from ..core.errors import MissingInputError, QannError
 from ..core.paths import STAGES
-from ..evaluation.methods import BASELINE, BY_NAME, METHOD_NAMES, OPTIMAL, color, label
+from ..evaluation.methods import BASELINE, BY_NAME, OPTIMAL, color, label, ordered
 
 PACKAGES = ("numpy", "pymunk", "gymnasium", "torch", "stable-baselines3", "hydra-core", "dvc", "pandas", "matplotlib")
 HEADLINE = {"success": "success_rate", "spl": "spl", "path_ratio": "path_ratio"}  # headline key: metric
@@ -102,7 +102,7 @@ def trajectory_figure(world, traj: pd.DataFrame, task: int, title: str, path: Pa
     ax = fig.add_axes([0.08, 0.08, 0.62, 0.84])
     draw_world(ax, world, show_tasks=False)
     t = world.tasks[task]
-    for m in (OPTIMAL.name, *METHOD_NAMES):
+    for m in (OPTIMAL.name, *ordered(sorted(set(traj["method"]) - {OPTIMAL.name}))):
         d = traj[(traj["method"] == m) & (traj["task"] == task)].sort_values("step")
         if d.empty:
             continue
@@ -598,7 +598,7 @@ def kind_table(ep: pd.DataFrame) -> str:
     ep = ep.assign(kind=[family_kind(w) for w in ep["world"]])
     kinds = sorted(ep["kind"].unique())
     lines = ["| method | " + " | ".join(kinds) + " |", "|---|" + "---|" * len(kinds)]
-    for m in [m for m in METHOD_NAMES if m in set(ep["method"])]:
+    for m in ordered(sorted(set(ep["method"]))):
         d = ep[ep["method"] == m]
         cells = []
         for k in kinds:

@@ -22,7 +22,7 @@ import pandas as pd
 from ..core.errors import QannError
 from ..core.io import atomic_write_text
 from ..evaluation.claims import PILOT_FIGURES
-from ..evaluation.methods import BASELINE, LEARNED, MAIN, METHOD_NAMES, color, label
+from ..evaluation.methods import BASELINE, LEARNED, MAIN, color, label, ordered
 
 # -- gathering a multirun ------------------------------------------------------------------------
 
@@ -507,7 +507,7 @@ def sweep_report(sweep_dir: str | Path, out_dir: str | Path | None = None, sort:
     md = _page_lines(sweep_dir, t)
     splits = _splits(t.df)
     where = "/".join(splits) or "test"
-    methods = [m for m in METHOD_NAMES if f"{m}.success_rate" in t.agg.columns]
+    methods = ordered(sorted(c[: -len(".success_rate")] for c in t.agg.columns if str(c).endswith(".success_rate")))
     tuning = (sweep_dir / "optimization_results.yaml").is_file()
     figures = _swept_figures(t, methods, tuning, where, out)
     dims = {} if tuning else point_dimensions(sweep_dir, t.df, t.keys)  # trials vary every key at once
