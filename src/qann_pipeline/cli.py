@@ -254,10 +254,26 @@ def cmd_bench_planner(args) -> int:
     return 0
 
 
+def _evaluate_methods(args, e_data: dict) -> None:
+    """``--methods`` and ``--sb3`` into ``e_data["methods"]``: a ``module:function`` entry names a
+    factory of the user's own code, imported on the user's word; each ``--sb3`` zip is a method
+    beside the others (evaluation/methods.py)."""
+    from .evaluation.evaluation import EvaluateConfig
+    from .evaluation.methods import register_factory, register_sb3
+
+    if args.methods:
+        e_data["methods"] = [register_factory(m) if ":" in m else m
+                             for m in (t.strip() for t in args.methods.split(",")) if m]
+    sb3 = [register_sb3(p, args.algo, args.activation) for p in args.sb3 or ()]
+    if sb3:
+        e_data["methods"] = [*(e_data.get("methods") or EvaluateConfig().methods), *sb3]
+
+
 def cmd_evaluate(args) -> int:
     from dataclasses import replace
 
     from .core.config import parse
+    from .core.errors import QannError
     from .core.io import check_writable
     from .core.paths import Paths
     from .evaluation.evaluation import (
@@ -275,15 +291,11 @@ def cmd_evaluate(args) -> int:
     cfg = _config_of(params)
     check_writable(args.out)  # before any work, not after the whole evaluation
     e_data = dict(params.get("evaluate") or {})
-    if args.methods:
-        from .evaluation.methods import MethodError, register_factory
-
-        try:  # module:function names a factory of the user's own code: imported here, on the user's word
-            e_data["methods"] = [register_factory(m) if ":" in m else m
-                                 for m in (t.strip() for t in args.methods.split(",")) if m]
-        except MethodError as exc:
-            print(f"error: --methods: {exc}", file=sys.stderr)
-            return 2
+    try:
+        _evaluate_methods(args, e_data)
+    except QannError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     if args.on_invalid:
         e_data["on_invalid_world"] = args.on_invalid
     e_cfg = parse(EvaluateConfig, e_data, "evaluate")
@@ -625,6 +637,14 @@ def _evaluate_parser(sub) -> None:
                                       "code, imported on this command's word (docs/methods.md)")
     ev.add_argument("--models", help="folder with the learned methods' files, named as in conf/paths "
                                      "(default: the pipeline's own)")
+    ev.add_argument("--sb3", action="append", metavar="ZIP",
+                    help="an SB3 MlpPolicy model saved elsewhere (model.save), trained on qann/PioneerNav-v0's "
+                         "observations; read without unpickling; repeat for several")
+    ev.add_argument("--algo", choices=["ppo", "a2c", "dqn"], default="ppo",
+                    help="the --sb3 models' algorithm (default ppo)")
+    ev.add_argument("--activation", choices=["tanh", "relu"],
+                    help="the --sb3 policies' activation (default: SB3's for --algo: tanh for ppo and a2c, relu "
+                         "for dqn)")
     ev.add_argument("--out", required=True, help="folder for the episodes, trajectories and summary files")
     ev.add_argument("--on-invalid", choices=["skip", "refuse"], help="invalid world files: skip them (default) "
                                                                       "or refuse to run")

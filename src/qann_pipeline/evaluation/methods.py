@@ -26,6 +26,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..core.errors import QannError
 from ..core.seeds import int_seed
 
 
@@ -114,7 +115,7 @@ OUTSIDE_COLORS = ("#bcbd22", "#393b79", "#637939", "#8c6d31", "#843c39", "#7b417
 _REGISTERED: dict[str, Method] = {}  # the factories named on this process's command line
 
 
-class MethodError(ValueError):
+class MethodError(QannError, ValueError):
     """A method that cannot be found or built: an unknown name, a factory that does not import or
     does not return a controller."""
 
@@ -167,6 +168,28 @@ def register_factory(spec: str) -> str:
     k = len(installed()) + len(_REGISTERED)
     _REGISTERED[name] = _outside_method(name, lambda: factory, str(getattr(factory, "label", name)),
                                         str(getattr(factory, "color", OUTSIDE_COLORS[k % len(OUTSIDE_COLORS)])))
+    return name
+
+
+def register_sb3(path: str | Path, algo: str, activation: str | None = None, name: str | None = None) -> str:
+    """Register an SB3 ``MlpPolicy`` zip trained elsewhere (``qann evaluate --sb3``) as a method,
+    read without unpickling (:mod:`qann_pipeline.learners.sb3_models`); the zip is read here
+    once, so a bad file is one line before any world is planned. Returns the method's name
+    (``name``, else ``<algo>_<file stem>``)."""
+    from ..learners.sb3_models import SB3PolicyController, load_sb3_policy
+
+    path = Path(path)
+    load_sb3_policy(path, algo, activation)
+    name = name or f"{algo}_{path.stem}"
+    if name in known():
+        raise MethodError(f"--sb3 {path}: its name {name!r} is already a method's")
+
+    def factory(env_cfg, eval_cfg):
+        return SB3PolicyController(env_cfg.goal_radius, *load_sb3_policy(path, algo, activation))
+
+    k = len(installed()) + len(_REGISTERED)
+    _REGISTERED[name] = _outside_method(name, lambda: factory, f"{algo.upper()} ({path.name})",
+                                        OUTSIDE_COLORS[k % len(OUTSIDE_COLORS)])
     return name
 
 

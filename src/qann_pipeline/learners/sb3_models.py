@@ -1,0 +1,162 @@
+"""Stable-Baselines3 models trained elsewhere, evaluated without unpickling anything.
+
+``qann evaluate --sb3 model.zip --algo ppo`` reads only the zip's ``policy.pth`` (a torch state
+dict) with ``weights_only=True``, after the zip's directory and every member's declared size are
+within :data:`SB3_LIMITS` and ``policy.pth``'s own records are within bounds and pass their CRCs.
+SB3's ``PPO.load`` would unpickle the zip's ``data`` (the spaces, the schedules, the policy's
+class): nothing of it is read here.
+
+The architecture comes from the weights: SB3's ``MlpPolicy`` stores its actor as Linear layers at
+the even indices of an ``nn.Sequential`` (``mlp_extractor.policy_net.0``, ``.2``, ... then
+``action_net`` for PPO and A2C; ``q_net.q_net.0``, ... for DQN), so their shapes give the layer
+sizes. The activation is the algorithm's default in SB3 (tanh for PPO and A2C, ReLU for DQN)
+unless ``--activation`` says otherwise: it is not in the weights.
+
+Conventions (docs/methods.md, "Evaluate your own method"): the policy sees the observation as the
+registered env ``qann/PioneerNav-v0`` gives it (10 floats in env units, no scaling), and its
+discrete actions are the env's (0 forward, 1 left, 2 right, 3 rotate, 4 stop when it has 5). The
+deterministic action is the argmax of the logits (PPO, A2C) or of the Q values (DQN). The stop rule is the host's, as for every method: a policy's own stop outside
+the goal disk is replaced by its best motion action.
+"""
+
+from __future__ import annotations
+
+import io
+import pickle
+from pathlib import Path
+
+import numpy as np
+
+from ..core.errors import MissingInputError, QannError
+from ..core.safezip import UNPICKLE_ERRORS, ZIP_ERRORS, ZipLimits, open_model_zip, read_member, reason
+from ..envs.config import N_MOTION_ACTIONS
+from ..envs.observation import N_OBS
+from .controllers import BatchPolicy, Controller
+
+ALGOS = ("ppo", "a2c", "dqn")
+# where each algorithm's MlpPolicy keeps the layers of its greedy action
+ACTOR_PREFIX = {"ppo": "mlp_extractor.policy_net.", "a2c": "mlp_extractor.policy_net.", "dqn": "q_net.q_net."}
+HEAD = {"ppo": "action_net.", "a2c": "action_net."}  # the actor's last layer, apart from the extractor
+DEFAULT_ACTIVATION = {"ppo": "tanh", "a2c": "tanh", "dqn": "relu"}
+ACTIVATIONS = ("tanh", "relu")
+MAX_POLICY_BYTES = 64 << 20  # policy.pth: an MlpPolicy of millions of weights fits
+SB3_LIMITS = ZipLimits(members=32, member=MAX_POLICY_BYTES, total=4 * MAX_POLICY_BYTES,
+                       why=" (an SB3 MlpPolicy model zip)")
+MAX_LAYERS = 16
+
+
+class SB3ModelError(QannError, ValueError):
+    """An SB3 model zip this reader cannot use: its file, member and reason in one line."""
+
+
+def _state(path: Path) -> dict:
+    """``policy.pth``'s tensors, read with ``weights_only=True`` once every size is within bounds."""
+    import torch
+
+    where = str(path)
+    try:
+        with open_model_zip(path, where, SB3_LIMITS, SB3ModelError) as zf:
+            blob = read_member(zf, "policy.pth", MAX_POLICY_BYTES, where, SB3ModelError)
+    except KeyError:
+        raise SB3ModelError(f"{where}: no policy.pth in the zip: not a model saved by SB3's save()") from None
+    except ZIP_ERRORS as exc:
+        raise SB3ModelError(f"{where}: unreadable model zip, truncated or altered ({reason(exc)})") from None
+    if blob[:2] != b"PK":
+        raise SB3ModelError(f"{where}: policy.pth is not a zip archive (torch's format), so it is never unpickled")
+    try:
+        with open_model_zip(blob, f"{where}: policy.pth", ZipLimits(4 * MAX_LAYERS + 64, MAX_POLICY_BYTES,
+                                                                       MAX_POLICY_BYTES), SB3ModelError) as zf:
+            for info in zf.infolist():  # torch's reader does not check the CRCs: zipfile does, on reading
+                zf.read(info)
+        return torch.load(io.BytesIO(blob), map_location="cpu", weights_only=True)
+    except pickle.UnpicklingError:
+        raise SB3ModelError(f"{where}: policy.pth holds pickled objects other than weights, which are never "
+                            "unpickled") from None
+    except ZIP_ERRORS as exc:
+        raise SB3ModelError(f"{where}: policy.pth unreadable, truncated or altered ({reason(exc)})") from None
+    except UNPICKLE_ERRORS as exc:
+        raise SB3ModelError(f"{where}: policy.pth unreadable, truncated or altered ({reason(exc)})") from None
+
+
+def _layers(path: Path, state: dict, algo: str) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The actor's (weight, bias) pairs in order, their shapes chained from the 10 inputs."""
+    prefix = ACTOR_PREFIX[algo]
+    if not isinstance(state, dict):
+        raise SB3ModelError(f"{path}: policy.pth is not a state dict")
+    idx = sorted({int(k[len(prefix):].split(".")[0]) for k in state if k.startswith(prefix)
+                  and k[len(prefix):].split(".")[0].isdigit()})
+    names = [f"{prefix}{i}." for i in idx] + ([HEAD[algo]] if algo in HEAD else [])
+    if not idx and algo not in HEAD or len(names) > MAX_LAYERS:
+        raise SB3ModelError(f"{path}: no {prefix}* layers in policy.pth (is --algo {algo} the model's algorithm?)"
+                            if not idx else f"{path}: more than {MAX_LAYERS} layers")
+    out, n_in = [], N_OBS
+    for name in names:
+        w, b = state.get(name + "weight"), state.get(name + "bias")
+        if w is None or b is None:
+            raise SB3ModelError(f"{path}: policy.pth has no {name}weight/bias (is --algo {algo} the model's algorithm?)")
+        w, b = w.detach().double().numpy(), b.detach().double().numpy()
+        if w.ndim != 2 or b.shape != (w.shape[0],) or w.shape[1] != n_in:
+            raise SB3ModelError(f"{path}: {name}weight has shape {tuple(w.shape)}, expected (n, {n_in}) "
+                                f"(a policy on the env's {N_OBS} observations)")
+        if not (np.isfinite(w).all() and np.isfinite(b).all()):
+            raise SB3ModelError(f"{path}: {name} holds non-finite weights")
+        out.append((w, b))
+        n_in = w.shape[0]
+    return out
+
+
+def load_sb3_policy(path: str | Path, algo: str, activation: str | None = None):
+    """The actor of an SB3 ``MlpPolicy`` zip as numpy layers: (layers, activation, number of actions)."""
+    path = Path(path)
+    if algo not in ALGOS:
+        raise SB3ModelError(f"--algo: one of {', '.join(ALGOS)}, got {algo!r}")
+    act = activation or DEFAULT_ACTIVATION[algo]
+    if act not in ACTIVATIONS:
+        raise SB3ModelError(f"--activation: one of {', '.join(ACTIVATIONS)}, got {act!r}")
+    if not path.is_file():
+        raise MissingInputError(path, "no such SB3 model file")
+    layers = _layers(path, _state(path), algo)
+    n_actions = layers[-1][0].shape[0]
+    if n_actions not in (4, 5):
+        raise SB3ModelError(f"{path}: the policy has {n_actions} actions; the env has 4 motion actions and stop")
+    return layers, act, n_actions
+
+
+def sb3_scores(layers, activation: str, n_actions: int, obs: np.ndarray) -> np.ndarray:
+    """Each action's score (logit or Q value) for observations ``obs`` (n, 10)."""
+    h = np.asarray(obs, dtype=np.float64)
+    f = np.tanh if activation == "tanh" else (lambda z: np.maximum(z, 0.0))
+    for k, (w, b) in enumerate(layers):
+        h = h @ w.T + b
+        if k < len(layers) - 1:
+            h = f(h)
+    return h
+
+
+class SB3PolicyController(Controller):
+    """An SB3 policy's greedy motion action: the best of the first 4 scores (its stop, when it
+    has one, is the host's rule)."""
+
+    name = "sb3"
+
+    def __init__(self, goal_radius: float, layers, activation: str, n_actions: int):
+        super().__init__(goal_radius)
+        self.layers, self.activation, self.n_actions = layers, activation, n_actions
+
+    def motion_actions(self, obs: np.ndarray) -> np.ndarray:
+        scores = sb3_scores(self.layers, self.activation, self.n_actions, obs)
+        return scores[:, :N_MOTION_ACTIONS].argmax(axis=1)
+
+    def motion_action(self, obs) -> int:
+        return int(self.motion_actions(np.asarray(obs, dtype=np.float64)[None, :])[0])
+
+    def batch(self, n_slots: int) -> BatchPolicy:
+        return _SB3Batch(self)
+
+
+class _SB3Batch(BatchPolicy):
+    def __init__(self, c: SB3PolicyController):
+        self.c = c
+
+    def motion_actions(self, obs, slots):
+        return self.c.motion_actions(obs)
