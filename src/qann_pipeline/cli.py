@@ -254,17 +254,32 @@ def cmd_bench_planner(args) -> int:
     return 0
 
 
+def _register_sb3(path: Path, algo: str, activation: str | None) -> str:
+    """An SB3 ``MlpPolicy`` zip trained elsewhere as a method named ``<algo>_<file stem>``, read
+    without unpickling (learners/sb3_models.py); read here once, so a bad zip is one line before
+    any world is planned."""
+    from .evaluation.methods import register
+    from .learners.sb3_models import SB3PolicyController, load_sb3_policy
+
+    load_sb3_policy(path, algo, activation)
+
+    def factory(env_cfg, eval_cfg):
+        return SB3PolicyController(env_cfg.goal_radius, *load_sb3_policy(path, algo, activation))
+
+    return register(f"{algo}_{path.stem}", factory, f"{algo.upper()} ({path.name})")
+
+
 def _evaluate_methods(args, e_data: dict) -> None:
     """``--methods`` and ``--sb3`` into ``e_data["methods"]``: a ``module:function`` entry names a
     factory of the user's own code, imported on the user's word; each ``--sb3`` zip is a method
     beside the others (evaluation/methods.py)."""
     from .evaluation.evaluation import EvaluateConfig
-    from .evaluation.methods import register_factory, register_sb3
+    from .evaluation.methods import register_factory
 
     if args.methods:
         e_data["methods"] = [register_factory(m) if ":" in m else m
                              for m in (t.strip() for t in args.methods.split(",")) if m]
-    sb3 = [register_sb3(p, args.algo, args.activation) for p in args.sb3 or ()]
+    sb3 = [_register_sb3(Path(p), args.algo, args.activation) for p in args.sb3 or ()]
     if sb3:
         e_data["methods"] = [*(e_data.get("methods") or EvaluateConfig().methods), *sb3]
 

@@ -163,33 +163,20 @@ def register_factory(spec: str) -> str:
     if not callable(factory):
         raise MethodError(f"{spec!r} is not callable")
     name = str(getattr(factory, "name", spec))
-    if name in BY_NAME or name in installed():
-        raise MethodError(f"{spec!r}: its name {name!r} is already a method's")
-    k = len(installed()) + len(_REGISTERED)
-    _REGISTERED[name] = _outside_method(name, lambda: factory, str(getattr(factory, "label", name)),
-                                        str(getattr(factory, "color", OUTSIDE_COLORS[k % len(OUTSIDE_COLORS)])))
-    return name
-
-
-def register_sb3(path: str | Path, algo: str, activation: str | None = None, name: str | None = None) -> str:
-    """Register an SB3 ``MlpPolicy`` zip trained elsewhere (``qann evaluate --sb3``) as a method,
-    read without unpickling (:mod:`qann_pipeline.learners.sb3_models`); the zip is read here
-    once, so a bad file is one line before any world is planned. Returns the method's name
-    (``name``, else ``<algo>_<file stem>``)."""
-    from ..learners.sb3_models import SB3PolicyController, load_sb3_policy
-
-    path = Path(path)
-    load_sb3_policy(path, algo, activation)
-    name = name or f"{algo}_{path.stem}"
     if name in known():
-        raise MethodError(f"--sb3 {path}: its name {name!r} is already a method's")
+        raise MethodError(f"{spec!r}: its name {name!r} is already a method's")
+    color = getattr(factory, "color", None)
+    return register(name, factory, str(getattr(factory, "label", name)), None if color is None else str(color))
 
-    def factory(env_cfg, eval_cfg):
-        return SB3PolicyController(env_cfg.goal_radius, *load_sb3_policy(path, algo, activation))
 
+def register(name: str, factory: Callable, label: str | None = None, color: str | None = None) -> str:
+    """Register ``factory`` ``(env_cfg, eval_cfg) -> Controller`` as the method ``name`` for this
+    process (what the command line's ``module:function`` and ``--sb3`` do); returns ``name``."""
+    if name in known():
+        raise MethodError(f"{name!r} is already a method's name")
     k = len(installed()) + len(_REGISTERED)
-    _REGISTERED[name] = _outside_method(name, lambda: factory, f"{algo.upper()} ({path.name})",
-                                        OUTSIDE_COLORS[k % len(OUTSIDE_COLORS)])
+    _REGISTERED[name] = _outside_method(name, lambda: factory, label or name,
+                                        color or OUTSIDE_COLORS[k % len(OUTSIDE_COLORS)])
     return name
 
 
