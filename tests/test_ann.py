@@ -264,6 +264,7 @@ def test_bad_model_files(tmp_path):
         load_model(tmp_path / "nan.pt")
 
 
+@pytest.mark.slow  # a second debug chain of its own (ann.a=1): 41 s on 2 cores
 def test_train_and_retrain_stages(tmp_path):
     cfg = yaml.safe_load(compose_params(ROOT / "conf", ["experiment=debug", "ann.a=1"]))
     paths = Paths(cfg, tmp_path)

@@ -14,6 +14,7 @@ import random
 import numpy as np
 import pytest
 
+from qann_pipeline.core.seeds import int_seed
 from qann_pipeline.envs import PioneerNavEnv
 from qann_pipeline.envs.cone import ConeWorld
 from qann_pipeline.envs.config import N_MOTION_ACTIONS, EnvConfig
@@ -219,7 +220,8 @@ def test_random_batch_keeps_its_distribution(validation_worlds):
     ctl = BY_NAME["random"].load(None, EnvConfig(), EvaluateConfig(seed=3))
     policy = ctl.batch(50)
     draws = np.concatenate([policy.motion_actions(np.zeros((50, 10)), np.arange(50)) for _ in range(800)])
-    assert np.array_equal(draws, np.random.default_rng(3).integers(N_MOTION_ACTIONS, size=draws.size))
+    stream = np.random.default_rng(int_seed(3, "evaluate.random_policy"))  # its named stream (core/seeds.py)
+    assert np.array_equal(draws, stream.integers(N_MOTION_ACTIONS, size=draws.size))
     assert np.allclose(np.bincount(draws, minlength=4) / draws.size, 0.25, atol=0.01)
     engine = RolloutEngine(validation_worlds, EnvConfig(max_steps=50), n_slots=50)
     res = run_episodes(engine, BY_NAME["random"].load(None, EnvConfig(), EvaluateConfig(seed=3)),
