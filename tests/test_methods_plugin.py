@@ -117,8 +117,12 @@ def test_the_tables_order_puts_built_ins_first():
 def test_an_installed_plugin_package_is_found_by_its_entry_point(tmp_path, params):
     """examples/potential_field installed (pip, into a folder put on the path): `qann evaluate
     --methods potential_field` finds it by its entry point, with no import path anywhere."""
+    import importlib.util
+
     target = tmp_path / "site"
-    r = subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--no-build-isolation",
+    # the venv's own setuptools builds it where there is one (no download); else pip's isolated build
+    isolation = ["--no-build-isolation"] if importlib.util.find_spec("setuptools") else []
+    r = subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", *isolation,
                         "--target", str(target), str(ROOT / "examples" / "potential_field")],
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
