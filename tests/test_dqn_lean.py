@@ -27,7 +27,7 @@ def _train(world, n_envs: int, lean: bool, monkeypatch):
     return model, curve, kept, np.random.get_state()
 
 
-@pytest.mark.parametrize("n_envs", [1, 3])
+@pytest.mark.parametrize("n_envs", [pytest.param(1, marks=pytest.mark.slow), 3])  # 1 env: 4 s, the slow set
 def test_lean_dqn_training_is_sb3s_bit_for_bit(cluttered_world, n_envs, monkeypatch):
     ref, ref_curve, ref_kept, ref_rng = _train(cluttered_world, n_envs, False, monkeypatch)
     new, curve, kept, rng = _train(cluttered_world, n_envs, True, monkeypatch)

@@ -121,7 +121,9 @@ def _lockstep(worlds, env_cfg, rc, actions_of, seed: int = 0):
     return counts
 
 
-@pytest.mark.parametrize("perturb", ["", "noise=0.05", "dropout=0.1", "noise=0.02,dropout=0.1"])
+# the nominal sensor in the default set; the perturbed ones (3 s each on 2 cores) in the slow set
+@pytest.mark.parametrize("perturb", ["", *(pytest.param(p, marks=pytest.mark.slow)
+                                          for p in ("noise=0.05", "dropout=0.1", "noise=0.02,dropout=0.1"))])
 def test_engine_steps_as_the_env(validation_worlds, perturb):
     """Random motion actions (many collisions) on every validation task: the same states."""
     env_cfg = EnvConfig(max_steps=120)

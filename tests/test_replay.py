@@ -101,6 +101,7 @@ def _controllers(worlds):
     }
 
 
+@pytest.mark.slow  # 4 s on 2 cores
 def test_replay_gives_the_same_episodes(worlds, spy):
     engine = RolloutEngine(worlds, CFG, RewardConfig(), n_slots=37)  # fewer slots than episodes: slots are reused
     jobs = [(w, t, None) for w, world in enumerate(worlds) for t in range(len(world.tasks))]
