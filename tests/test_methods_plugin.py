@@ -109,6 +109,35 @@ def test_a_config_names_no_code():
         parse(EvaluateConfig, {"methods": ["q_only", "os:system"]}, "evaluate")
 
 
+def test_a_users_method_is_paired_with_q_only_and_named_in_the_context_line(monkeypatch):
+    """summarize pairs an outside method with Q-learning only by task (its one run against every
+    seed), and the claims' context line names it beside the references."""
+    import numpy as np
+    import pandas as pd
+
+    from qann_pipeline.evaluation.claims import context_lines
+    from qann_pipeline.evaluation.evaluation import EvaluateConfig, summarize
+
+    rng = np.random.default_rng(0)
+    rows = []
+    for method, seeds in (("q_only", (0, 1)), ("mine", (-1,)), ("bug2", (-1,))):
+        for s in seeds:
+            for w in range(4):
+                for t in range(3):
+                    ok = int(rng.random() < 0.6)
+                    rows.append({"world": f"world_{w:03d}", "task": t, "method": method, "success": ok,
+                                 "collision": 1 - ok, "timeout": 0, "steps": 50, "path_length": 8.0 + rng.random(),
+                                 "optimal_length": 7.5, "unvisited_share": 0.1 if method == "q_only" else np.nan,
+                                 "seed": s})
+    ev = summarize(pd.DataFrame(rows), EvaluateConfig(bootstrap_samples=200))
+    assert list(ev["methods"]) == ["q_only", "bug2", "mine"]
+    pair = ev["paired"]["mine_vs_q_only"]
+    assert pair["tasks"] == 24 and pair["n_seeds"] == 2  # its 12 tasks against each of the 2 seeds
+    assert pair["success_rate_diff"]["ci95"][0] is not None
+    line = context_lines(ev)[0]
+    assert "Bug2, with no learning, reaches" in line and "; mine " in line
+
+
 def test_the_tables_order_puts_built_ins_first():
     assert methods.ordered(["zeta", "bug2", "q_only", "alpha"]) == ["q_only", "bug2", "zeta", "alpha"]
 

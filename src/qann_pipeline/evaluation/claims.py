@@ -42,7 +42,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from .methods import BASELINE, MAIN, label
+from .methods import BASELINE, MAIN, METHOD_NAMES, label
 from .metrics import ALPHA, decision_power, level_key
 
 # The equivalence band of each paired figure: (line, delta). Fixed by the verdict's design (issue
@@ -526,7 +526,8 @@ def _needed_text(c: dict) -> str:
 def context_lines(ev: dict) -> list[str]:
     """What the learned methods' figures are to be read against: the references that need no
     learning (Bug2, the textbook sensor-based planner for this robot's situation, and
-    straight-to-goal) beside DQN, on the same test tasks."""
+    straight-to-goal) beside DQN and any method of the user's own (evaluation/methods.py), on the
+    same test tasks."""
     m = ev.get("methods", {})
 
     def rate(name: str) -> str:
@@ -542,4 +543,5 @@ def context_lines(ev: dict) -> list[str]:
         parts.append(f"straight-to-goal {rate('straight_to_goal')}")
     if "dqn" in m:
         parts.append(f"DQN {rate('dqn')}")
+    parts += [f"{label(name)} {rate(name)}" for name in m if name not in METHOD_NAMES]  # a user's own methods
     return [f"- Context: {'; '.join(parts)}."] if parts else []

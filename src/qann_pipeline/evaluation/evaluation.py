@@ -475,7 +475,8 @@ def summarize(episodes: pd.DataFrame, cfg: EvaluateConfig) -> dict:
         if m == BASELINE:  # share of all its steps (not a mean of per-episode shares)
             unvisited = (d["unvisited_share"].astype(float) * d["steps"]).sum()
             out["methods"][m]["unvisited_share"] = float(unvisited / d["steps"].sum())
-    for a, b in PAIRS:
+    outside = [m for m in ordered(sorted(present)) if m not in METHOD_NAMES]  # a user's methods: vs Q-only too
+    for a, b in (*PAIRS, *((m, BASELINE) for m in outside)):
         if a in present and b in present:
             out["paired"][f"{a}_vs_{b}"] = paired_over_seeds(episodes, a, b, cfg.bootstrap_samples, cfg.seed)
     if BASELINE in present:
