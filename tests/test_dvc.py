@@ -5,7 +5,6 @@ And the tiny end-to-end `dvc repro` with a remote round trip."""
 from __future__ import annotations
 
 import ast
-import os
 import shutil
 import subprocess
 import sys
@@ -14,6 +13,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 import yaml
+
+from shell import run as shell
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -150,12 +151,6 @@ def _copy_repo(dst: Path) -> None:
 
 
 
-def _run(cmd, cwd, timeout=600):
-    env = dict(os.environ, GIT_AUTHOR_NAME="t", GIT_AUTHOR_EMAIL="t@t", GIT_COMMITTER_NAME="t",
-               GIT_COMMITTER_EMAIL="t@t", DVC_NO_ANALYTICS="1")
-    bindir = str(Path(sys.executable).parent)
-    env["PATH"] = bindir + os.pathsep + env.get("PATH", "")
-    return subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
 
 
 
@@ -166,12 +161,12 @@ def test_tiny_dvc_repro_end_to_end_and_a_remote_round_trip(tmp_path):
     for d in ("data", "reports"):
         shutil.rmtree(repo / d, ignore_errors=True)
     (repo / "dvc.lock").unlink(missing_ok=True)
-    assert _run(["git", "init", "-q"], repo).returncode == 0
-    r = _run([sys.executable, "-m", "qann_pipeline.cli", "params", "experiment=debug"], repo)
+    assert shell(["git", "init", "-q"], repo).returncode == 0
+    r = shell([sys.executable, "-m", "qann_pipeline.cli", "params", "experiment=debug"], repo)
     assert r.returncode == 0, r.stderr
-    assert _run(["git", "add", "-A"], repo).returncode == 0
-    assert _run(["git", "commit", "-qm", "tiny"], repo).returncode == 0
-    r = _run(["dvc", "repro"], repo)
+    assert shell(["git", "add", "-A"], repo).returncode == 0
+    assert shell(["git", "commit", "-qm", "tiny"], repo).returncode == 0
+    r = shell(["dvc", "repro"], repo)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     report = (repo / "reports" / "report.md").read_text()
     assert "| Q-ANN (retrained) |" in report and "| DQN (SB3) |" in report
@@ -181,32 +176,32 @@ def test_tiny_dvc_repro_end_to_end_and_a_remote_round_trip(tmp_path):
     assert set(ep.loc[ep["method"] == "q_only", "arm"]) == {"paper_literal", "faithful", "beyond"}
     assert set(ep.loc[ep["method"].isin(["dqn", "bug2"]), "arm"]) == {"all"}
     assert "## Arm `faithful` (primary)" in report and "## Arm `paper_literal`" in report
-    r = _run(["dvc", "status"], repo)
+    r = shell(["dvc", "status"], repo)
     assert r.returncode == 0 and "up to date" in r.stdout, r.stdout
     # a collaborator's round trip through a DVC remote (a local folder here; README "Sharing results")
     remote = tmp_path / "remote"
     for cmd in (["dvc", "remote", "add", "-d", "shared", str(remote)], ["dvc", "push"], ["git", "add", "-A"],
                 ["git", "commit", "-qm", "results and the remote"]):
-        r = _run(cmd, repo)
+        r = shell(cmd, repo)
         assert r.returncode == 0, (cmd, r.stdout[-2000:], r.stderr[-2000:])
     clone = tmp_path / "clone"
-    assert _run(["git", "clone", "-q", str(repo), str(clone)], tmp_path).returncode == 0
+    assert shell(["git", "clone", "-q", str(repo), str(clone)], tmp_path).returncode == 0
     assert not (clone / "data" / "arms").exists()  # the data are not in git
-    r = _run(["dvc", "pull"], clone)
+    r = shell(["dvc", "pull"], clone)
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
     for arm in ("paper_literal", "faithful", "beyond"):  # every arm's chain in its own folder
         table = Path("data") / "arms" / arm / "qtable" / "seed_0" / "qtable.npz"
         assert (clone / table).read_bytes() == (repo / table).read_bytes()
-    r = _run(["dvc", "status"], clone)
+    r = shell(["dvc", "status"], clone)
     assert r.returncode == 0 and "up to date" in r.stdout, r.stdout  # nothing to rerun
-    r = _run(["dvc", "repro", "--dry"], clone)
+    r = shell(["dvc", "repro", "--dry"], clone)
     assert "Running stage" not in r.stdout, r.stdout
     # A value out of range for a late stage (train_ann's ann.a) stops dvc repro at its first stage,
     # check_config, with one line naming the key and its range: no world is generated, no table trained.
-    r = _run([sys.executable, "-m", "qann_pipeline.cli", "params", "experiment=debug", "ann.a=20", "qlearning.episodes=7"],
+    r = shell([sys.executable, "-m", "qann_pipeline.cli", "params", "experiment=debug", "ann.a=20", "qlearning.episodes=7"],
              clone)
     assert r.returncode == 0, r.stderr
-    r = _run(["dvc", "repro"], clone)
+    r = shell(["dvc", "repro"], clone)
     out = r.stdout + r.stderr
     assert r.returncode != 0
     assert "config error: ann.a: must be in [1, 10] (eq. 1), got 20.0" in out, out[-3000:]

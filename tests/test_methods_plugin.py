@@ -147,12 +147,15 @@ def test_an_installed_plugin_package_is_found_by_its_entry_point(tmp_path, param
     """examples/potential_field installed (pip, into a folder put on the path): `qann evaluate
     --methods potential_field` finds it by its entry point, with no import path anywhere."""
     import importlib.util
+    import shutil
 
+    package = shutil.copytree(ROOT / "examples" / "potential_field", tmp_path / "potential_field",
+                              ignore=shutil.ignore_patterns("build", "*.egg-info"))  # its build dirs stay out of the repo
     target = tmp_path / "site"
     # the venv's own setuptools builds it where there is one (no download); else pip's isolated build
     isolation = ["--no-build-isolation"] if importlib.util.find_spec("setuptools") else []
     r = subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", *isolation,
-                        "--target", str(target), str(ROOT / "examples" / "potential_field")],
+                        "--target", str(target), str(package)],
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(target), os.environ.get("PYTHONPATH", "")]))

@@ -6,7 +6,6 @@ import contextlib
 import io
 import json
 import math
-import os
 import shutil
 import subprocess
 import sys
@@ -23,6 +22,7 @@ from qann_pipeline.core.config import ConfigError
 from qann_pipeline.pipeline.settings import load_config
 from qann_pipeline.sweeps.sweep import job_summary, run_pipeline
 from qann_pipeline.sweeps.sweep_report import SweepReportError, sweep_report
+from shell import run as shell
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -224,7 +224,6 @@ def test_an_optuna_study_on_the_debug_budgets(tmp_path):
     """`hydra/sweeper=optuna` as tune_qann sets it: two trials, each a job that returns the
     validation SPL; Optuna's optimization_results.yaml names the best, sweep-best turns it into a
     config, sweep-report makes the page."""
-    import subprocess
     import sys
 
     sweep = tmp_path / "tune"
@@ -260,7 +259,6 @@ def test_a_bad_job_fails_alone_with_one_line(tmp_path):
     """`qann sweep -m experiment=debug ann.a=20,4`: job 0 stops at the config check with one line
     naming the key (no traceback), job 1 completes, the sweep exits 1 and names the failure, and
     sweep-report says which job failed."""
-    import subprocess
     import sys
 
     sweep = tmp_path / "bad"
@@ -350,7 +348,6 @@ def test_every_study_the_report_lists_has_its_committed_page_and_file():
 def test_a_point_study_runs_with_its_file_and_makes_its_page(tmp_path):
     """The quantization study's own file on the debug budgets, two of its points: the glob of
     points becomes jobs, the page draws the changed dimension with the defaults ringed."""
-    import subprocess
     import sys
 
     from qann_pipeline.sweeps.sweep_report import sweep_report
@@ -574,19 +571,13 @@ def test_sweep_report_over_swept_seeds_and_a_second_categorical_key(tmp_path):
 
 
 
-def _shell(cmd, cwd, timeout=600):
-    env = dict(os.environ, GIT_AUTHOR_NAME="t", GIT_AUTHOR_EMAIL="t@t", GIT_COMMITTER_NAME="t",
-               GIT_COMMITTER_EMAIL="t@t", DVC_NO_ANALYTICS="1")
-    bindir = str(Path(sys.executable).parent)
-    env["PATH"] = bindir + os.pathsep + env.get("PATH", "")
-    return subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
 
 
 
 @pytest.mark.slow
 def test_two_job_joblib_sweep_and_sweep_report(tmp_path):
     sweep_dir = tmp_path / "multirun"
-    r = _shell([sys.executable, "-m", "qann_pipeline.cli", "sweep", "-m", "experiment=debug", "ann.a=1,4",
+    r = shell([sys.executable, "-m", "qann_pipeline.cli", "sweep", "-m", "experiment=debug", "ann.a=1,4",
               f"hydra.sweep.dir={sweep_dir}"], ROOT)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     assert "Launching 2 jobs locally" in r.stdout + r.stderr or "Joblib" in r.stdout + r.stderr
@@ -595,7 +586,7 @@ def test_two_job_joblib_sweep_and_sweep_report(tmp_path):
     hidden = sorted(json.loads(p.read_text())["seeds"]["0"]["hidden_size"]
                     for p in sweep_dir.glob("*/reports/metrics/train_ann.json"))
     assert hidden == [5, 8]
-    r = _shell([sys.executable, "-m", "qann_pipeline.cli", "sweep-report", str(sweep_dir)], ROOT)
+    r = shell([sys.executable, "-m", "qann_pipeline.cli", "sweep-report", str(sweep_dir)], ROOT)
     assert r.returncode == 0, r.stderr
     table = pd.read_csv(sweep_dir / "sweep.csv")
     assert sorted(table["ann.a"]) == [1, 4] and "q_ann_retrained.success_rate" in table

@@ -130,3 +130,15 @@ def read_member(zf: zipfile.ZipFile, name: str, limit: int, where: str, error: t
     """Member ``name``'s bytes (zipfile checks their CRC), once :func:`check_member` passes."""
     check_member(zf, name, limit, where, error, why)
     return zf.read(name)
+
+
+def check_torch_zip(blob: bytes, where: str, limits: ZipLimits, error: type[QannError]) -> None:
+    """``blob`` is torch's zip format with its declared sizes within ``limits`` and every record's
+    CRC good, before ``torch.load(..., weights_only=True)`` reads it (torch's reader checks no CRC;
+    zipfile does, on reading); else an ``error`` naming ``where``. Torch's legacy format, or any
+    other file, is refused: only a zip's sizes can be checked first."""
+    if blob[:2] != b"PK":
+        raise error(f"{where}: not a zip archive (torch's format), so it is never unpickled")
+    with open_model_zip(blob, where, limits, error) as zf:
+        for info in zf.infolist():
+            zf.read(info)

@@ -33,7 +33,16 @@ from gymnasium import spaces
 from ..core.config import require
 from ..core.errors import MissingInputError, QannError
 from ..core.reproducible import deterministic_torch
-from ..core.safezip import UNPICKLE_ERRORS, ZIP_ERRORS, ZipLimits, open_model_zip, read_member, reason, short
+from ..core.safezip import (
+    UNPICKLE_ERRORS,
+    ZIP_ERRORS,
+    ZipLimits,
+    check_torch_zip,
+    open_model_zip,
+    read_member,
+    reason,
+    short,
+)
 from ..core.seeds import int_seed
 from ..core.selection import BestKeeper
 from ..envs.config import N_MOTION_ACTIONS
@@ -808,11 +817,7 @@ def _read_state(path: Path, blob: bytes, limit: int) -> dict:
     import torch
 
     where = f"{path}: policy.pth"
-    if blob[:2] != b"PK":  # torch's legacy format or another file: only a zip's sizes can be checked first
-        raise DQNFileError(f"{where}: not a zip archive (torch's format), so it is never unpickled")
-    with open_model_zip(blob, where, ZipLimits(POLICY_MEMBERS, limit, limit), DQNFileError) as zf:
-        for info in zf.infolist():  # torch's reader does not check the CRCs: zipfile does, on reading
-            zf.read(info)
+    check_torch_zip(blob, where, ZipLimits(POLICY_MEMBERS, limit, limit), DQNFileError)
     try:
         return torch.load(io.BytesIO(blob), map_location="cpu", weights_only=True)
     except pickle.UnpicklingError:

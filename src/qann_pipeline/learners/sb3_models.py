@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.errors import MissingInputError, QannError
-from ..core.safezip import UNPICKLE_ERRORS, ZIP_ERRORS, ZipLimits, open_model_zip, read_member, reason
+from ..core.safezip import UNPICKLE_ERRORS, ZIP_ERRORS, ZipLimits, check_torch_zip, open_model_zip, read_member, reason
 from ..envs.config import N_MOTION_ACTIONS
 from ..envs.observation import N_OBS
 from .controllers import BatchPolicy, Controller
@@ -61,20 +61,17 @@ def _state(path: Path) -> dict:
         raise SB3ModelError(f"{where}: no policy.pth in the zip: not a model saved by SB3's save()") from None
     except ZIP_ERRORS as exc:
         raise SB3ModelError(f"{where}: unreadable model zip, truncated or altered ({reason(exc)})") from None
-    if blob[:2] != b"PK":
-        raise SB3ModelError(f"{where}: policy.pth is not a zip archive (torch's format), so it is never unpickled")
+    try:  # its own error (a ValueError) raised outside the handlers below, which would rewrap it
+        check_torch_zip(blob, f"{where}: policy.pth", ZipLimits(4 * MAX_LAYERS + 64, MAX_POLICY_BYTES, MAX_POLICY_BYTES),
+                        SB3ModelError)
+    except ZIP_ERRORS as exc:
+        raise SB3ModelError(f"{where}: policy.pth unreadable, truncated or altered ({reason(exc)})") from None
     try:
-        with open_model_zip(blob, f"{where}: policy.pth", ZipLimits(4 * MAX_LAYERS + 64, MAX_POLICY_BYTES,
-                                                                       MAX_POLICY_BYTES), SB3ModelError) as zf:
-            for info in zf.infolist():  # torch's reader does not check the CRCs: zipfile does, on reading
-                zf.read(info)
         return torch.load(io.BytesIO(blob), map_location="cpu", weights_only=True)
     except pickle.UnpicklingError:
         raise SB3ModelError(f"{where}: policy.pth holds pickled objects other than weights, which are never "
                             "unpickled") from None
-    except ZIP_ERRORS as exc:
-        raise SB3ModelError(f"{where}: policy.pth unreadable, truncated or altered ({reason(exc)})") from None
-    except UNPICKLE_ERRORS as exc:
+    except ZIP_ERRORS + UNPICKLE_ERRORS as exc:
         raise SB3ModelError(f"{where}: policy.pth unreadable, truncated or altered ({reason(exc)})") from None
 
 
