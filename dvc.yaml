@@ -22,6 +22,7 @@ stages:
       - ann
       - retrain
       - dqn
+      - baselines
       - evaluate
       - seeds
       - jobs
@@ -325,6 +326,45 @@ stages:
           x: timestep
           y: success_rate
 
+  train_baseline:
+    foreach: ${baselines}  # once per further SB3 baseline (conf/baseline/; none by default: experiment=baselines)
+    do:
+      cmd: python -m qann_pipeline.stages.train_baseline --baseline ${key}
+      deps:
+        - src/qann_pipeline/stages/train_baseline.py
+        - src/qann_pipeline/__init__.py
+        - src/qann_pipeline/core
+        - src/qann_pipeline/envs
+        - src/qann_pipeline/learners/__init__.py
+        - src/qann_pipeline/learners/ann_forward.py
+        - src/qann_pipeline/learners/baselines.py
+        - src/qann_pipeline/learners/controllers.py
+        - src/qann_pipeline/learners/dqn.py
+        - src/qann_pipeline/learners/sb3_env.py
+        - src/qann_pipeline/learners/sb3_models.py
+        - src/qann_pipeline/worlds
+        - src/qann_pipeline/stages/__init__.py
+        - src/qann_pipeline/stages/common.py
+        - ${paths.train_worlds}
+        - ${paths.validation_worlds}
+      params:
+        - baselines.${key}
+        - seeds
+        - env
+        - reward
+        - paths
+      outs:
+        - ${paths.models}/${key}
+        - ${paths.baseline_reports}/${key}/metrics/train_baseline.json:
+            cache: false
+        - ${paths.baseline_reports}/${key}/timings/train_baseline.json:
+            cache: false
+      plots:
+        - ${paths.baseline_reports}/${key}/plots/train_baseline_curve.csv:
+            cache: false
+            x: timestep
+            y: success_rate
+
   evaluate:
     cmd: python -m qann_pipeline.stages.evaluate
     deps:
@@ -340,20 +380,23 @@ stages:
       - src/qann_pipeline/learners/ann.py
       - src/qann_pipeline/learners/ann_forward.py
       - src/qann_pipeline/learners/ann_rules.py
+      - src/qann_pipeline/learners/baselines.py
       - src/qann_pipeline/learners/controllers.py
       - src/qann_pipeline/learners/dqn.py
       - src/qann_pipeline/learners/qtable.py
       - src/qann_pipeline/learners/quantize.py
       - src/qann_pipeline/learners/sb3_env.py
+      - src/qann_pipeline/learners/sb3_models.py
       - src/qann_pipeline/worlds
       - src/qann_pipeline/stages/__init__.py
       - src/qann_pipeline/stages/common.py
       - ${paths.test_worlds}
       - ${paths.structured_worlds}
       - ${paths.arms}
-      - ${paths.dqn_dir}
+      - ${paths.models}  # the DQN (paths.dqn_dir) and every further baseline
     params:
       - arms
+      - baselines
       - primary_arm
       - seeds
       - env
@@ -390,6 +433,7 @@ stages:
       - src/qann_pipeline/learners/ann.py
       - src/qann_pipeline/learners/ann_forward.py
       - src/qann_pipeline/learners/ann_rules.py
+      - src/qann_pipeline/learners/baselines.py
       - src/qann_pipeline/learners/controllers.py
       - src/qann_pipeline/learners/dqn.py
       - src/qann_pipeline/learners/qlearning.py
@@ -399,6 +443,7 @@ stages:
       - src/qann_pipeline/learners/retrain.py
       - src/qann_pipeline/learners/retrain_loop.py
       - src/qann_pipeline/learners/sb3_env.py
+      - src/qann_pipeline/learners/sb3_models.py
       - src/qann_pipeline/pipeline/__init__.py
       - src/qann_pipeline/pipeline/settings.py
       - src/qann_pipeline/reporting/__init__.py
@@ -417,6 +462,7 @@ stages:
       - ${paths.structured_worlds}
     params:
       - arms
+      - baselines
       - primary_arm
       - power
       - seeds

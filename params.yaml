@@ -9,6 +9,7 @@ paths:
   qann_retrained_dir: data/models/qann_retrained
   ann_only_dir: data/models/ann_only
   dqn_dir: data/models/dqn
+  models: data/models
   arms: data/arms
   reports: reports
   metrics: reports/metrics
@@ -18,6 +19,7 @@ paths:
   eval: reports/eval
   families: reports/eval/families
   arm_reports: reports/arms
+  baseline_reports: reports/baselines
   figures: reports/figures
   qtable: data/qtable/qtable.npz
   tables: data/export/tables.parquet
@@ -37,6 +39,7 @@ paths:
   retrain_ann_curve: reports/plots/retrain_ann_curve.csv
   retrain_ann_evals: reports/plots/retrain_ann_evals.csv
   train_dqn_curve: reports/plots/train_dqn_curve.csv
+  train_baseline_curve: reports/plots/train_baseline_curve.csv
   ann_only_evals: reports/plots/ann_only_evals.csv
   learning_speed: reports/plots/learning_speed.csv
 env:
@@ -425,6 +428,7 @@ seeds:
 - 3
 - 4
 primary_arm: faithful
+baselines: {}
 jobs: 2
 sweep:
   name: null

@@ -29,6 +29,10 @@ defaults:
 # keeps 5 seeds (DQN's spread is not what limits any claim) and the report says what deciding would take.
 seeds: [0, 1, 2, 3, 4]
 primary_arm: faithful   # the arm whose claims the report's headline judges
+# Further SB3 baselines beside the DQN (conf/baseline/: ppo, a2c, dqn), name -> its config; each is trained
+# per seed by dvc.yaml's train_baseline@<name> and evaluated as a method of that name. None by default:
+# PPO does not fit the 10-minute budget; `experiment=baselines` adds PPO and A2C (docs/methods.md).
+baselines: {}
 jobs: 2                 # seeds trained in parallel within a stage (joblib processes); 1: in-process
 sweep:                  # a Hydra multirun job's settings (`qann sweep`); no stage reads them, dvc repro ignores them
   name: null            # the study the job belongs to (conf/study/<name>.yaml)

@@ -87,7 +87,8 @@ def test_dvc_yaml_arm_outs_are_where_the_stages_write(params):
     from qann_pipeline.core.paths import PathsConfig
 
     stages = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
-    assert {n for n, s in stages.items() if "foreach" in s} == set(ARM_STAGES)
+    # (train_baseline's foreach is over the further baselines: tests/test_baselines.py)
+    assert {n for n, s in stages.items() if "foreach" in s} == {*ARM_STAGES, "train_baseline"}
     pc = params["paths"]
     for arm in params["arms"]:
         p = Paths(params).arm(arm)

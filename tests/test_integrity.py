@@ -152,6 +152,7 @@ CONF_CHANGES = [
     ("jobs", "jobs", 1),
     ("sweep", "sweep.objective", "q_only.spl"),
     ("primary_arm", "primary_arm", "beyond"),
+    ("baselines", "baselines", {"ppo": {"algo": "ppo"}}),
 ]
 
 

@@ -54,10 +54,11 @@ def test_dvc_stage_params_exist(params):
     for name, st in stages.items():
         stage = st.get("do", st)
         assert f"src/qann_pipeline/stages/{name}.py" in stage["deps"], name
+        over = "baselines" if st.get("foreach") == "${baselines}" else "arms"
         keys = [k.replace("${key}", arm) for k in stage.get("params", []) for arm in
-                (params["arms"] if "${key}" in k else [""])]
-        if "foreach" in st:
-            assert st["foreach"] == "${arms}" and "arms.${key}" in stage["params"], name  # each arm's overlay
+                (params[over] if "${key}" in k else [""])]
+        if "foreach" in st:  # each arm's overlay; each further baseline's own entry
+            assert st["foreach"] == f"${{{over}}}" and f"{over}.${{key}}" in stage["params"], name
         for key in keys:
             node = params
             for part in key.split("."):

@@ -14,6 +14,8 @@ qann_dir: data/models/qann
 qann_retrained_dir: data/models/qann_retrained
 ann_only_dir: data/models/ann_only
 dqn_dir: data/models/dqn
+models: data/models            # dqn_dir's folder, and each further baseline's (conf/baseline/):
+                              # data/models/<name>/seed_<s>/<name>.zip
 arms: data/arms                # the paper's arms: each arm's Q-ANN chain in <arm>/, laid out as data/ is
                               # (data/arms/faithful/qtable/seed_0/qtable.npz)
 reports: reports
@@ -25,6 +27,7 @@ eval: reports/eval
 families: reports/eval/families   # evaluate on the structured family (structured/episodes.csv) and the
                                   # difficulty metrics of every test task (difficulty.csv)
 arm_reports: reports/arms        # each arm's stage metrics, timings and curves: <arm>/metrics, <arm>/timings, <arm>/plots
+baseline_reports: reports/baselines  # each further baseline's: <name>/metrics, <name>/timings, <name>/plots
 figures: ${.reports}/figures
 # Files. A training seed's file lives in its folder's seed_<s>/ (data/qtable/seed_0/qtable.npz);
 # a user's folder of models (qann evaluate --models DIR) holds them under these names.
@@ -46,5 +49,6 @@ train_ann_curve: ${.plots}/train_ann_curve.csv
 retrain_ann_curve: ${.plots}/retrain_ann_curve.csv
 retrain_ann_evals: ${.plots}/retrain_ann_evals.csv
 train_dqn_curve: ${.plots}/train_dqn_curve.csv
+train_baseline_curve: ${.plots}/train_baseline_curve.csv   # each baseline's, in its own plots folder
 ann_only_evals: ${.plots}/ann_only_evals.csv
 learning_speed: ${.plots}/learning_speed.csv

@@ -15,7 +15,7 @@ from .config import ConfigError, from_mapping
 
 # The pipeline's stages in run order; dvc.yaml lists them in this order (a test checks it).
 STAGES = ("check_config", "generate_worlds", "qlearn", "export_qtable", "train_ann", "retrain_ann", "ann_only",
-          "train_dqn", "evaluate", "report")
+          "train_dqn", "train_baseline", "evaluate", "report")
 # The artefacts of one training seed: each in its folder's seed_<s>/
 PER_SEED = ("qtable", "tables", "samples", "validation_samples", "qann", "qann_retrained", "ann_only", "dqn")
 # The stages trained once per arm (qann_pipeline.core.arms; dvc.yaml's foreach stages), and what each
@@ -43,8 +43,10 @@ class PathsConfig:
     qann_retrained_dir: str  # retrain_ann: the retrained Q-ANNs
     ann_only_dir: str  # ann_only: the ANN-only arm
     dqn_dir: str  # train_dqn: SB3's DQN zips
+    models: str  # the folder of dqn_dir and of every further baseline's (<name>/seed_<s>/<name>.zip)
     arms: str  # each arm's Q-ANN chain (<arm>/ holds what the data folder holds for one chain)
     arm_reports: str  # each arm's stage metrics, timings and curves (<arm>/metrics, <arm>/timings, <arm>/plots)
+    baseline_reports: str  # each further baseline's metrics, timings and curve (<name>/metrics, ...)
     reports: str  # report.md and figures/ (committed)
     metrics: str  # one JSON per stage (committed)
     headline: str  # one small JSON per method: what `dvc metrics show` shows
@@ -71,6 +73,7 @@ class PathsConfig:
     retrain_ann_curve: str  # retraining: one row per episode
     retrain_ann_evals: str  # retraining: one row per greedy evaluation
     train_dqn_curve: str  # DQN: one row per validation evaluation (on the rollout engine)
+    train_baseline_curve: str  # a further baseline: one row per validation evaluation (in its own plots folder)
     ann_only_evals: str  # ANN-only: one row per validation evaluation
     learning_speed: str  # every learner's validation success against env steps, per seed
 
@@ -85,6 +88,7 @@ class Paths:
         self.cfg: PathsConfig = data if isinstance(data, PathsConfig) else from_mapping(PathsConfig, data, "paths")
         self.root = Path(root)
         self.arm_name: str | None = None
+        self.seed_number: int | None = None
         for f in fields(PathsConfig):
             setattr(self, f.name, self.root / getattr(self.cfg, f.name))
 
@@ -99,7 +103,27 @@ class Paths:
         for key in PER_SEED:
             p = getattr(self, key)
             setattr(out, key, p.parent / f"seed_{s}" / p.name)
+        out.seed_number = s
         return out
+
+    def baseline(self, name: str) -> "Paths":
+        """The paths of the further baseline ``name`` (conf/baseline/): its stage's metrics,
+        timings and curve under ``baseline_reports``/<name>/; its models in
+        :meth:`baseline_file`."""
+        out = self._copy()
+        reports = self.root / self.cfg.baseline_reports / name
+        for key in ARM_FOLDERS:
+            setattr(out, key, reports / Path(getattr(self.cfg, key)).name)
+        out.train_baseline_curve = out.plots / Path(self.cfg.train_baseline_curve).relative_to(self.cfg.plots)
+        return out
+
+    def baseline_file(self, name: str, seed: int | None = None) -> Path:
+        """The baseline ``name``'s model of a training seed: ``models``/<name>/seed_<s>/<name>.zip
+        (``seed`` defaults to the one of :meth:`seed`)."""
+        s = self.seed_number if seed is None else seed
+        if s is None:
+            raise ValueError("baseline_file needs a seed: call it on paths.seed(s) or pass one")
+        return self.models / name / f"seed_{s}" / f"{name}.zip"
 
     def arm(self, name: str) -> "Paths":
         """The paths of arm ``name``'s chain: its data under ``arms``/<name>/ (``data/qtable``

@@ -131,6 +131,7 @@ STREAMS: dict[str, int] = {
     "qlearn.eval_noise": 7,
     "retrain.eval_noise": 11,
     "dqn.eval_noise": 13,
+    "baselines.eval_noise": 14,  # a further SB3 baseline's (conf/baseline/)
     # learners
     "qlearn.explore": 20,  # epsilon-greedy draws (python's random.Random)
     "qlearn.envs": 21,  # the gymnasium envs' reset seeds, per training world
@@ -143,6 +144,7 @@ STREAMS: dict[str, int] = {
     "ann_only.init": 28,  # the ANN-only arm's random start
     "references.eval_noise": 29,  # the no-learning references the ANN-only arm is measured against
     "dqn.train": 30,  # SB3's seed (its numpy, torch and python generators)
+    "baselines.train": 31,  # a further baseline's SB3 seed (PPO, A2C; algo dqn keeps dqn.train)
     # evaluation
     "evaluate.episode": 40,  # an evaluated episode's sonar noise (world, task)
     "bootstrap": 41,  # the confidence intervals' resamples (one key per figure)

@@ -154,10 +154,14 @@ class EvaluateConfig:
 def model_files(paths, models_dir: str | Path | None = None) -> dict[str, Path]:
     """The file of every learned method: the pipeline's (``paths``), or those of the same names
     in a user's folder ``models_dir``."""
+    from .methods import baseline_names
+
     out = {}
     for m in METHODS:
         if m.artefact is not None:
             out[m.name] = getattr(paths, m.artefact) if models_dir is None else Path(models_dir) / paths.file_name(m.artefact)
+    for name in baseline_names():  # the config's further baselines: <models>/<name>/seed_<s>/<name>.zip
+        out[name] = paths.baseline_file(name) if models_dir is None else Path(models_dir) / f"{name}.zip"
     return out
 
 

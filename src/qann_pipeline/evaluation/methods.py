@@ -55,6 +55,12 @@ def _dqn(path: Path, env_cfg, eval_cfg):
     return DQNController(policy, env_cfg.goal_radius, low, high)
 
 
+def _baseline(path: Path, env_cfg, eval_cfg):
+    from ..learners.baselines import load_baseline
+
+    return load_baseline(path, env_cfg.goal_radius)
+
+
 def _straight(path, env_cfg, eval_cfg):
     from ..learners.controllers import StraightToGoalController
 
@@ -113,6 +119,10 @@ ENTRY_POINT_GROUP = "qann_pipeline.methods"
 # colours of the outside methods, in the order they are met (none of the built-ins')
 OUTSIDE_COLORS = ("#bcbd22", "#393b79", "#637939", "#8c6d31", "#843c39", "#7b4173", "#3182bd", "#e6550d")
 _REGISTERED: dict[str, Method] = {}  # the factories named on this process's command line
+# the further SB3 baselines of this process's config (conf/baseline/): learned, one file per seed
+BASELINE_COLORS = ("#aec7e8", "#ffbb78", "#98df8a", "#c5b0d5", "#c49c94", "#f7b6d2")
+BASELINE_ARTEFACT = "baseline"  # their artefact: paths.baseline_file(name) of each seed
+_BASELINES: dict[str, Method] = {}
 
 
 class MethodError(QannError, ValueError):
@@ -180,9 +190,28 @@ def register(name: str, factory: Callable, label: str | None = None, color: str 
     return name
 
 
+def register_baselines(algos: dict[str, str]) -> list[str]:
+    """Register the config's further baselines (name -> algo, :mod:`..learners.baselines`) as
+    learned methods of those names, each loading ``paths.baseline_file(name)`` of a seed; returns
+    their names. Registering the same set again is a no-op."""
+    from ..learners.baselines import LABELS
+
+    for k, (name, algo) in enumerate(algos.items()):
+        if name in BY_NAME or name in _REGISTERED or name in installed():
+            raise MethodError(f"baselines.{name}: the name is already a method's")
+        _BASELINES[name] = Method(name, f"{LABELS[algo]} (SB3)" if name == algo else f"{LABELS[algo]} (SB3, {name})",
+                                  BASELINE_COLORS[k % len(BASELINE_COLORS)], BASELINE_ARTEFACT, _baseline)
+    return list(algos)
+
+
+def baseline_names() -> list[str]:
+    """The further baselines registered in this process, in their config's order."""
+    return list(_BASELINES)
+
+
 def known() -> dict[str, Method]:
-    """Every method this process can run: the built-ins, the installed ones, the registered ones."""
-    return {m.name: m for m in METHODS} | installed() | _REGISTERED
+    """Every method this process can run: the built-ins, the baselines, the installed ones, the registered ones."""
+    return {m.name: m for m in METHODS} | _BASELINES | installed() | _REGISTERED
 
 
 def method(name: str) -> Method:
@@ -199,7 +228,8 @@ def ordered(names: Iterable[str]) -> list[str]:
     """``names`` in the tables' order: the built-ins in :data:`METHODS`' order, then the outside
     methods in the order given."""
     names = list(dict.fromkeys(names))
-    return [m for m in METHOD_NAMES if m in names] + [m for m in names if m not in BY_NAME]
+    return ([m for m in METHOD_NAMES if m in names] + [m for m in _BASELINES if m in names]
+            + [m for m in names if m not in BY_NAME and m not in _BASELINES])
 
 
 def label(name: str) -> str:

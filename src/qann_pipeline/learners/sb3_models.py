@@ -49,7 +49,7 @@ class SB3ModelError(QannError, ValueError):
     """An SB3 model zip this reader cannot use: its file, member and reason in one line."""
 
 
-def _state(path: Path) -> dict:
+def policy_state(path: Path) -> dict:
     """``policy.pth``'s tensors, read with ``weights_only=True`` once every size is within bounds."""
     import torch
 
@@ -75,7 +75,7 @@ def _state(path: Path) -> dict:
         raise SB3ModelError(f"{where}: policy.pth unreadable, truncated or altered ({reason(exc)})") from None
 
 
-def _layers(path: Path, state: dict, algo: str) -> list[tuple[np.ndarray, np.ndarray]]:
+def actor_layers(path: Path, state: dict, algo: str) -> list[tuple[np.ndarray, np.ndarray]]:
     """The actor's (weight, bias) pairs in order, their shapes chained from the 10 inputs."""
     prefix = ACTOR_PREFIX[algo]
     if not isinstance(state, dict):
@@ -112,7 +112,7 @@ def load_sb3_policy(path: str | Path, algo: str, activation: str | None = None):
         raise SB3ModelError(f"--activation: one of {', '.join(ACTIVATIONS)}, got {act!r}")
     if not path.is_file():
         raise MissingInputError(path, "no such SB3 model file")
-    layers = _layers(path, _state(path), algo)
+    layers = actor_layers(path, policy_state(path), algo)
     n_actions = layers[-1][0].shape[0]
     if n_actions not in (4, 5):
         raise SB3ModelError(f"{path}: the policy has {n_actions} actions; the env has 4 motion actions and stop")

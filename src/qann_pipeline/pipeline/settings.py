@@ -22,6 +22,7 @@ from ..envs.config import EnvConfig
 from ..envs.reward import RewardConfig
 from ..evaluation.evaluation import EvaluateConfig
 from ..learners.ann import ANNConfig
+from ..learners.baselines import check_baselines
 from ..learners.dqn import DQNConfig
 from ..learners.qlearning import QLearningConfig
 from ..learners.quantize import QuantizationConfig
@@ -74,6 +75,9 @@ class PipelineConfig:
     # the power analysis's pilot (conf/power/, written by `qann power`): the variance components and
     # seeds needed of each claim figure, which the report prints beside the verdicts. {}: none
     power: dict[str, Any] = field(default_factory=dict)
+    # further SB3 baselines (conf/baseline/, qann_pipeline.learners.baselines): name -> algo, budget,
+    # hyperparameters; each trained per seed (dvc.yaml's train_baseline@<name>) and evaluated as a method
+    baselines: dict[str, Any] = field(default_factory=dict)
 
     def check(self, prefix: str) -> None:
         from ..core.arms import _merge, check_arms
@@ -86,6 +90,7 @@ class PipelineConfig:
         for name, over in self.arms.items():
             for sec, value in (over or {}).items():
                 from_mapping(classes[sec], _merge(to_dict(getattr(self, sec)), value), f"arms.{name}.{sec}")
+        check_baselines(self.baselines, taken_names())
         method = self.sweep.objective.rpartition(".")[0]
         if method not in self.evaluate.methods:
             raise ConfigError(f"sweep.objective: {self.sweep.objective!r} names {method}, which is not in "
@@ -93,6 +98,14 @@ class PipelineConfig:
 
 
 SECTIONS = tuple(f.name for f in fields(PipelineConfig))
+
+
+def taken_names() -> set[str]:
+    """Names a baseline may not take: every built-in method's and every model file's."""
+    from ..core.paths import PER_SEED
+    from ..evaluation.methods import BY_NAME
+
+    return set(BY_NAME) | set(PER_SEED)
 
 
 def section_classes() -> dict[str, type]:

@@ -38,7 +38,7 @@ from .common import Timer, stage_main, write_timings
 def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, Any]:
     env = section(cfg, "env", EnvConfig)
     reward = section(cfg, "reward", RewardConfig)
-    evaluate = section(cfg, "evaluate", EvaluateConfig)
+    evaluate = with_baselines(section(cfg, "evaluate", EvaluateConfig), cfg)
     folder = paths.validation_worlds if evaluate.split == "validation" else paths.test_worlds
     worlds, _ = load_worlds_for_eval([folder], env.robot.radius, "refuse")
     # the other test families (the structured worlds): on the test split only
@@ -65,6 +65,16 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
                                  if families else None)
     write_timings(paths, "evaluate", t.seconds)
     return summary
+
+
+def with_baselines(evaluate: EvaluateConfig, cfg: dict[str, Any]) -> EvaluateConfig:
+    """``evaluate`` with the config's further baselines (``baselines``, conf/baseline/) registered
+    as methods and appended to its methods (each once)."""
+    from ..evaluation.methods import register_baselines
+    from ..learners.baselines import baselines_section, check_baselines
+
+    names = register_baselines({n: b.algo for n, b in check_baselines(baselines_section(cfg), ()).items()})
+    return replace(evaluate, methods=(*evaluate.methods, *[n for n in names if n not in evaluate.methods]))
 
 
 def difficulty_table(families: dict[str, list], radius: float, max_range: float, progress: bool = False):

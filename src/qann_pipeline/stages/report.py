@@ -13,7 +13,11 @@ from .common import Timer, stage_main, write_timings
 
 
 def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, Any]:
-    with Timer() as t:
+    from ..evaluation.methods import register_baselines
+    from ..learners.baselines import baselines_section, check_baselines
+
+    with Timer() as t:  # the further baselines' labels and colours
+        register_baselines({n: b.algo for n, b in check_baselines(baselines_section(cfg), ()).items()})
         out = build_report(cfg, paths)
     write_timings(paths, "report", t.seconds)
     return out

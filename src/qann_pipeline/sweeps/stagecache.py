@@ -55,6 +55,10 @@ def stage_specs(dvc_yaml: Path = DVC_YAML) -> dict[str, dict[str, list[str]]]:
     # deps on the arms' folders as deps on what those stages write.
     specs, arm_data, arm_reports = {}, [], []
     for name, st in stages.items():
+        if name == "train_baseline":
+            # the further baselines (a foreach over ``baselines``, not over the arms): never cached;
+            # evaluate's key holds the whole ``baselines`` section and evaluate's sources load them
+            continue
         body = st.get("do", st)
         outs = names(body.get("outs")) + names(body.get("plots")) + names(body.get("metrics"))
         specs[name] = {"params": [p for p in names(body.get("params")) if "${key}" not in p],
@@ -64,7 +68,8 @@ def stage_specs(dvc_yaml: Path = DVC_YAML) -> dict[str, dict[str, list[str]]]:
             arm_reports += [o for o in outs if o.startswith(ARM_REPORTS_REF)]
     for spec in specs.values():
         spec["deps"] = [x for d in spec["deps"] for x in
-                        (arm_data if d == "${paths.arms}" else arm_reports if d == "${paths.arm_reports}" else [d])]
+                        (arm_data if d == "${paths.arms}" else arm_reports if d == "${paths.arm_reports}"
+                         else ["${paths.dqn_dir}"] if d == "${paths.models}" else [d])]
     return specs
 
 

@@ -62,9 +62,11 @@ def skipped_stages(cfg) -> dict[str, str]:
     evaluation and the report read their outputs, and the report does without them), the
     Q-learning stages when no evaluated method needs them and no report reads their metrics
     (a DQN-only study), ``report`` when ``evaluate.split`` is not ``test`` (the report is about
-    the unseen test worlds)."""
+    the unseen test worlds), ``train_baseline`` when no further baseline is configured."""
     e = cfg.evaluate
     out = {}
+    if not cfg.baselines:
+        out["train_baseline"] = "no baselines configured (conf/baseline/)"
     if "ann_only" not in e.methods:
         out["ann_only"] = "ann_only is not in evaluate.methods"
     if "dqn" not in e.methods:
