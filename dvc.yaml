@@ -4,7 +4,9 @@
 # tests/test_dvc_deps.py, derives them from the code and fails on a missing one), and only the
 # params it reads. Every learner is trained once per training seed (`seeds`), the seeds of a stage
 # on `jobs` joblib processes, each seed in its own seed_<s>/ of the stage's folder. Only evaluate
-# and report read the test worlds. Wall times go to ${paths.timings}/<stage>.json, apart from the
+# and report read the test worlds. ``paths`` is not a stage's param (but check_config's, which validates it):
+# every file a stage reads or writes is one of its deps or outs, whose resolved paths dvc.lock records.
+# Wall times go to ${paths.timings}/<stage>.json, apart from the
 # results, so that two runs of one config give the same bytes everywhere else.
 stages:
   check_config:  # every section validated before any stage runs: one line naming a bad key
@@ -45,7 +47,6 @@ stages:
     params:
       - worlds
       - env.robot.radius
-      - paths
     outs:
       - ${paths.train_worlds}
       - ${paths.test_worlds}
@@ -96,7 +97,6 @@ stages:
         - qlearning.record_last
         - qlearning.init_q
         - qlearning.keep
-        - paths
       outs:
         - ${paths.arms}/${key}/qtable
         - ${paths.arm_reports}/${key}/metrics/qlearn.json:
@@ -141,7 +141,6 @@ stages:
         - seeds
         - env
         - qlearning.export
-        - paths
       outs:
         - ${paths.arms}/${key}/export
         - ${paths.arm_reports}/${key}/metrics/export_qtable.json:
@@ -181,7 +180,6 @@ stages:
         - ann
         - env
         - qlearning.export
-        - paths
       outs:
         - ${paths.arms}/${key}/models/qann
         - ${paths.arm_reports}/${key}/metrics/train_ann.json:
@@ -229,7 +227,6 @@ stages:
         - reward
         - retrain
         - qlearning.gamma
-        - paths
       outs:
         - ${paths.arms}/${key}/models/qann_retrained
         - ${paths.arm_reports}/${key}/metrics/retrain_ann.json:
@@ -278,7 +275,6 @@ stages:
         - reward
         - ann
         - retrain
-        - paths
       outs:
         - ${paths.arms}/${key}/models/ann_only
         - ${paths.arm_reports}/${key}/metrics/ann_only.json:
@@ -313,7 +309,6 @@ stages:
       - env
       - reward
       - dqn
-      - paths
     outs:
       - ${paths.dqn_dir}
       - ${paths.metrics}/train_dqn.json:
@@ -352,7 +347,6 @@ stages:
         - seeds
         - env
         - reward
-        - paths
       outs:
         - ${paths.models}/${key}
         - ${paths.baseline_reports}/${key}/metrics/train_baseline.json:
@@ -402,7 +396,6 @@ stages:
       - env
       - reward
       - evaluate
-      - paths
     outs:
       - ${paths.episodes}:
           cache: false
@@ -482,7 +475,6 @@ stages:
       - dqn.total_timesteps
       - dqn.hyperparams
       - evaluate.max_steps
-      - paths
     outs:
       - ${paths.report}:
           cache: false

@@ -29,7 +29,8 @@ from typing import Any
 
 PACKAGE = Path(__file__).resolve().parents[1]  # qann_pipeline/
 DVC_YAML = PACKAGE.parents[1] / "dvc.yaml"
-CACHE_FORMAT = 3  # of an entry (2: every file a stage writes, plots and metrics included; 3: checksums)
+CACHE_FORMAT = 4  # of an entry (2: every file a stage writes, plots and metrics included; 3: checksums; 4: keyed by
+# the resolved deps and outs)
 
 
 # -- the stages' declared inputs, from dvc.yaml -------------------------------------------------
@@ -150,8 +151,11 @@ def stage_keys(cfg: dict[str, Any], stages) -> dict[str, str]:
         deps = {resolve(d, paths).rstrip("/") for d in spec["deps"]}
         upstream = {up: k for up, k in keys.items() if outs_of[up] & deps}
         code = tuple(d for d in deps if d.startswith("src/"))
+        outs = sorted(resolve(o, paths).rstrip("/") for o in spec["outs"])
+        # the resolved deps and outs too: ``paths`` is no stage's param (dvc.lock records where they are)
         blob = json.dumps({"stage": name, "format": CACHE_FORMAT, "source": source_hash(*code),
-                           "params": {p: _numbers(_get(cfg, p)) for p in spec["params"]}, "upstream": upstream},
+                           "params": {p: _numbers(_get(cfg, p)) for p in spec["params"]}, "upstream": upstream,
+                           "deps": sorted(deps), "outs": outs},
                           sort_keys=True, default=str)
         keys[name] = hashlib.sha256(blob.encode()).hexdigest()[:24]
         outs_of[name] = {resolve(o, paths).rstrip("/") for o in spec["outs"]}
