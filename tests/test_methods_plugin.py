@@ -76,6 +76,8 @@ def test_a_factory_on_the_command_line_reaches_every_table(tmp_path, params, cap
     for m in ("always_forward", "test_methods_plugin:careful"):
         assert summary["methods"][m]["success_rate"]["ci95"] is not None  # the same statistics
         assert f"{m} " in out  # the printed table
+    figures = sorted(p.name for p in (tmp_path / "ev" / "figures").iterdir())
+    assert "summary.png" in figures and any(f.startswith("trajectories_") for f in figures), figures
     assert methods.label("always_forward") == "always forward (a test's plug-in)"
     assert methods.color("always_forward") not in {m.color for m in methods.METHODS}
 

@@ -254,6 +254,30 @@ def cmd_bench_planner(args) -> int:
     return 0
 
 
+def _evaluate_figures(summary: dict, worlds, outputs, e_cfg, folder: Path) -> list[Path]:
+    """``qann evaluate``'s figures, as the report draws them: every method's success, SPL and path
+    ratio with their intervals (``summary.png``), the same under each sensor perturbation
+    (``robustness.png``, when any ran), and each kept task's trajectories (``trajectories_<world>_<task>.png``)."""
+    import pandas as pd
+
+    from .reporting.report import robustness_figure, summary_figure, trajectory_figure
+
+    folder.mkdir(parents=True, exist_ok=True)
+    out = [folder / "summary.png"]
+    summary_figure(summary, out[0])
+    if len(summary.get("robustness", {})) > 1:
+        out.append(folder / "robustness.png")
+        robustness_figure(summary, out[-1])
+    traj = pd.read_csv(outputs.trajectories)
+    by_name = dict(worlds)
+    for (name, task), d in traj.groupby(["world", "task"], sort=False):
+        if name in by_name:
+            out.append(folder / f"trajectories_{name}_{task}.png")
+            trajectory_figure(by_name[name], d, int(task), f"{name} task {task}: every method and the optimal path",
+                              out[-1])
+    return out
+
+
 def _register_sb3(path: Path, algo: str, activation: str | None) -> str:
     """An SB3 ``MlpPolicy`` zip trained elsewhere as a method named ``<algo>_<file stem>``, read
     without unpickling (learners/sb3_models.py); read here once, so a bad zip is one line before
@@ -341,8 +365,9 @@ def cmd_evaluate(args) -> int:
               f"SPL {v['spl']['value']:.2f}  path ratio {'n/a' if pr is None else f'{pr:.3f}'}  (n = {v['n_episodes']})")
     for cname, per in list(summary["robustness"].items())[1:]:
         print(f"under {cname}: " + ", ".join(f"{m} {v['success_rate']['value']:.2f}" for m, v in per.items()))
+    figures = _evaluate_figures(summary, worlds, outputs, e_cfg, Path(args.out) / "figures")
     print(f"wrote {outputs.episodes}, {outputs.trajectories.name}, {outputs.summary.name} ({len(worlds)} worlds, "
-          f"{len(bad)} skipped)")
+          f"{len(bad)} skipped) and {len(figures)} figures in {Path(args.out) / 'figures'}")
     return 0
 
 
