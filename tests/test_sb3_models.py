@@ -101,3 +101,42 @@ def test_broken_or_hostile_zips_are_one_line(zips, tmp_path):
             load_sb3_policy(p, algo)
         assert isinstance(info.value, SB3ModelError) or "no such" in message
         assert str(p) in str(info.value)
+
+
+def test_trust_pickle_runs_what_the_weights_reader_cannot(zips, tmp_path, monkeypatch, capsys):
+    """A PPO with another activation (ELU: not in the weights, so the weights-only reader would
+    run it as tanh) acts as SB3 does only through SB3's own load, behind --trust-pickle, which
+    says in one line what it allows; the flag is refused without --sb3 or with --activation."""
+    import gymnasium as gym
+    import torch
+    from stable_baselines3 import PPO
+
+    from qann_pipeline.learners.sb3_models import TrustedSB3Controller, load_trusted
+
+    model = PPO("MlpPolicy", gym.make("qann/PioneerNav-v0"), seed=1, device="cpu", verbose=0, n_steps=128,
+                batch_size=32, policy_kwargs={"activation_fn": torch.nn.ELU})
+    model.learn(total_timesteps=128)
+    path = tmp_path / "elu.zip"
+    model.save(path)
+    obs = np.random.default_rng(1).uniform(model.observation_space.low, model.observation_space.high,
+                                           (500, 10)).astype(np.float32)
+    theirs, _ = model.predict(obs, deterministic=True)
+    ctl = TrustedSB3Controller(0.3, load_trusted(path, "ppo"))
+    motion = theirs < 4  # a stop outside the goal is the host's rule to replace
+    assert motion.any() and np.array_equal(ctl.motion_actions(obs)[motion], theirs[motion])
+
+    monkeypatch.setattr(methods, "_REGISTERED", {})
+    params = tmp_path / "params.yaml"
+    params.write_text(compose_params(ROOT / "conf", ["experiment=debug"]), encoding="utf-8")
+    base = ["evaluate", "--worlds", str(OFFICE_WORLD), "--methods", "bug2", "--out", str(tmp_path / "ev"),
+            "--params", str(params), "-q"]
+    rc = qann([*base, "--sb3", str(path), "--algo", "ppo", "--trust-pickle"])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    assert err.count("--trust-pickle:") == 1 and "unpickles" in err
+    assert "ppo_elu" in json.loads((tmp_path / "ev" / "evaluate.json").read_text())["methods"]
+    for extra in (["--trust-pickle"], ["--sb3", str(path), "--trust-pickle", "--activation", "relu"]):
+        monkeypatch.setattr(methods, "_REGISTERED", {})
+        rc = qann([*base, *extra])
+        out, err = capsys.readouterr()
+        assert rc == 2 and "Traceback" not in err and len(err.strip().splitlines()) == 1, err

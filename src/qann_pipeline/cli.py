@@ -278,17 +278,24 @@ def _evaluate_figures(summary: dict, worlds, outputs, e_cfg, folder: Path) -> li
     return out
 
 
-def _register_sb3(path: Path, algo: str, activation: str | None) -> str:
-    """An SB3 ``MlpPolicy`` zip trained elsewhere as a method named ``<algo>_<file stem>``, read
-    without unpickling (learners/sb3_models.py); read here once, so a bad zip is one line before
+def _register_sb3(path: Path, algo: str, activation: str | None, trust_pickle: bool = False) -> str:
+    """An SB3 zip trained elsewhere as a method named ``<algo>_<file stem>``: an ``MlpPolicy`` read
+    without unpickling (learners/sb3_models.py), or with ``--trust-pickle`` any policy through
+    SB3's own ``load`` (which unpickles the zip). Read here once, so a bad zip is one line before
     any world is planned."""
     from .evaluation.methods import register
-    from .learners.sb3_models import SB3PolicyController, load_sb3_policy
+    from .learners.sb3_models import SB3PolicyController, TrustedSB3Controller, load_sb3_policy, load_trusted
 
-    load_sb3_policy(path, algo, activation)
+    if trust_pickle:
+        load_trusted(path, algo)
 
-    def factory(env_cfg, eval_cfg):
-        return SB3PolicyController(env_cfg.goal_radius, *load_sb3_policy(path, algo, activation))
+        def factory(env_cfg, eval_cfg):
+            return TrustedSB3Controller(env_cfg.goal_radius, load_trusted(path, algo))
+    else:
+        load_sb3_policy(path, algo, activation)
+
+        def factory(env_cfg, eval_cfg):
+            return SB3PolicyController(env_cfg.goal_radius, *load_sb3_policy(path, algo, activation))
 
     return register(f"{algo}_{path.stem}", factory, f"{algo.upper()} ({path.name})")
 
@@ -303,7 +310,14 @@ def _evaluate_methods(args, e_data: dict) -> None:
     if args.methods:
         e_data["methods"] = [register_factory(m) if ":" in m else m
                              for m in (t.strip() for t in args.methods.split(",")) if m]
-    sb3 = [_register_sb3(Path(p), args.algo, args.activation) for p in args.sb3 or ()]
+    if args.trust_pickle:
+        if not args.sb3:
+            raise QannError("--trust-pickle applies to --sb3 models only, and none was given")
+        if args.activation:
+            raise QannError("--activation is for the weights-only reader; with --trust-pickle SB3's policy runs itself")
+        print("--trust-pickle: the --sb3 zips are loaded with SB3's load(), which unpickles them and so runs any "
+              "code they hold: use it only for files you trust", file=sys.stderr)
+    sb3 = [_register_sb3(Path(p), args.algo, args.activation, args.trust_pickle) for p in args.sb3 or ()]
     if sb3:
         e_data["methods"] = [*(e_data.get("methods") or EvaluateConfig().methods), *sb3]
 
@@ -685,6 +699,10 @@ def _evaluate_parser(sub) -> None:
     ev.add_argument("--activation", choices=["tanh", "relu"],
                     help="the --sb3 policies' activation (default: SB3's for --algo: tanh for ppo and a2c, relu "
                          "for dqn)")
+    ev.add_argument("--trust-pickle", action="store_true",
+                    help="load the --sb3 zips with SB3's own load(), which unpickles them (runs any code they "
+                         "hold): for a policy the weights-only reader cannot rebuild (not an MlpPolicy, another "
+                         "activation function); never a config key")
     ev.add_argument("--out", required=True, help="folder for the episodes, trajectories and summary files")
     ev.add_argument("--on-invalid", choices=["skip", "refuse"], help="invalid world files: skip them (default) "
                                                                       "or refuse to run")

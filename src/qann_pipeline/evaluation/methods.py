@@ -193,9 +193,11 @@ def register(name: str, factory: Callable, label: str | None = None, color: str 
 def register_baselines(algos: dict[str, str]) -> list[str]:
     """Register the config's further baselines (name -> algo, :mod:`..learners.baselines`) as
     learned methods of those names, each loading ``paths.baseline_file(name)`` of a seed; returns
-    their names. Registering the same set again is a no-op."""
+    their names. They replace the ones registered before (one config's set at a time: a sweep
+    process runs job after job)."""
     from ..learners.baselines import LABELS
 
+    _BASELINES.clear()
     for k, (name, algo) in enumerate(algos.items()):
         if name in BY_NAME or name in _REGISTERED or name in installed():
             raise MethodError(f"baselines.{name}: the name is already a method's")

@@ -157,3 +157,60 @@ class _SB3Batch(BatchPolicy):
 
     def motion_actions(self, obs, slots):
         return self.c.motion_actions(obs)
+
+
+# -- --trust-pickle: SB3's own loader, on the user's explicit word ------------------------------
+
+
+def load_trusted(path: str | Path, algo: str):
+    """The SB3 model of ``path`` through ``<ALGO>.load`` (device cpu), which unpickles the zip:
+    only behind ``qann evaluate --trust-pickle``. Its observation space must be the env's 10
+    values and its action space discrete with 4 or 5 actions."""
+    from gymnasium import spaces
+
+    path = Path(path)
+    if algo not in ALGOS:
+        raise SB3ModelError(f"--algo: one of {', '.join(ALGOS)}, got {algo!r}")
+    if not path.is_file():
+        raise MissingInputError(path, "no such SB3 model file")
+    from stable_baselines3 import A2C, DQN, PPO
+
+    try:
+        model = {"ppo": PPO, "a2c": A2C, "dqn": DQN}[algo].load(path, device="cpu")
+    except Exception as exc:  # SB3's loader raises whatever the zip's pickles raise
+        raise SB3ModelError(f"{path}: SB3's {algo.upper()}.load failed ({type(exc).__name__}: {str(exc)[:120]})") from None
+    obs, act = model.observation_space, model.action_space
+    if not (isinstance(obs, spaces.Box) and obs.shape == (N_OBS,)):
+        raise SB3ModelError(f"{path}: the policy observes {obs}, not the env's {N_OBS} values")
+    if not (isinstance(act, spaces.Discrete) and int(act.n) in (4, 5)):
+        raise SB3ModelError(f"{path}: the policy acts in {act}; the env has 4 motion actions and stop")
+    return model
+
+
+class TrustedSB3Controller(Controller):
+    """An SB3 model loaded by SB3 itself: the best of its first 4 action scores (the Q values of a
+    DQN, the action probabilities of PPO or A2C) on the env's observation as it is given."""
+
+    name = "sb3_trusted"
+
+    def __init__(self, goal_radius: float, model):
+        super().__init__(goal_radius)
+        self.model = model
+
+    def motion_actions(self, obs: np.ndarray) -> np.ndarray:
+        import torch
+
+        policy = self.model.policy
+        with torch.no_grad():
+            x, _ = policy.obs_to_tensor(np.asarray(obs, dtype=np.float32))
+            if hasattr(policy, "q_net"):
+                scores = policy.q_net(x)
+            else:
+                scores = policy.get_distribution(x).distribution.probs
+        return scores[:, :N_MOTION_ACTIONS].argmax(dim=1).cpu().numpy()
+
+    def motion_action(self, obs) -> int:
+        return int(self.motion_actions(np.asarray(obs, dtype=np.float64)[None, :])[0])
+
+    def batch(self, n_slots: int) -> BatchPolicy:
+        return _SB3Batch(self)
