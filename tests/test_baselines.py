@@ -27,6 +27,8 @@ TINY = {
     "ppo": {"n_steps": 64, "batch_size": 32, "n_epochs": 2, "policy_kwargs": {"net_arch": [16, 16]}},
     "a2c": {"n_steps": 8, "policy_kwargs": {"net_arch": [16, 16]}},
     "dqn": {"learning_starts": 50, "buffer_size": 500, "batch_size": 16, "policy_kwargs": {"net_arch": [16, 16]}},
+    "qrdqn": {"learning_starts": 50, "buffer_size": 500, "batch_size": 16,
+              "policy_kwargs": {"net_arch": [16, 16], "n_quantiles": 7}},
 }
 
 
@@ -55,9 +57,11 @@ def _config(debug: dict, baselines: dict) -> dict:
 
 def test_conf_entries_are_valid_baselines():
     """Every file of conf/baseline/ composes into a valid baseline (experiment=baselines: PPO, A2C)."""
-    cfg = yaml.safe_load(compose_params(ROOT / "conf", ["experiment=baselines", "+baseline@baselines.dqn2=dqn"]))
+    cfg = yaml.safe_load(compose_params(ROOT / "conf", ["experiment=baselines", "+baseline@baselines.dqn2=dqn",
+                                                         "+baseline@baselines.qrdqn=qrdqn"]))
     checked = load_config(cfg)
-    assert {n: b["algo"] for n, b in checked.baselines.items()} == {"ppo": "ppo", "a2c": "a2c", "dqn2": "dqn"}
+    assert {n: b["algo"] for n, b in checked.baselines.items()} == {"ppo": "ppo", "a2c": "a2c", "dqn2": "dqn",
+                                                                   "qrdqn": "qrdqn"}
     # the dqn entry is the pipeline's own DQN config
     assert {k: v for k, v in cfg["baselines"]["dqn2"].items() if k != "algo"} == cfg["dqn"]
     assert yaml.safe_load(compose_params(ROOT / "conf", []))["baselines"] == {}
@@ -70,6 +74,10 @@ def test_conf_entries_are_valid_baselines():
     ({"ppo": {"algo": "ppo", "hyperparams": {"policy_kwargs": {"net_arch": [0]}}}},
      "baselines.ppo.hyperparams.policy_kwargs.net_arch"),
     ({"ppo": {"algo": "ppo", "hyperparams": {"n_steps": 8, "batch_size": 64}}}, "baselines.ppo.hyperparams.batch_size"),
+    ({"ppo": {"algo": "ppo", "hyperparams": {"policy_kwargs": {"n_quantiles": 5}}}},
+     "baselines.ppo.hyperparams.policy_kwargs"),
+    ({"q": {"algo": "qrdqn", "hyperparams": {"policy_kwargs": {"n_quantiles": 0}}}},
+     "baselines.q.hyperparams.policy_kwargs.n_quantiles"),
     ({"q_only": {"algo": "ppo"}}, "baselines.q_only"),
     ({"dqn": {"algo": "dqn"}}, "baselines.dqn"),
     ({"Bad-Name": {"algo": "ppo"}}, "baselines.Bad-Name"),
@@ -80,7 +88,7 @@ def test_bad_baselines_name_their_key(debug_cfg, baselines, key):
     assert str(e.value).startswith(key), str(e.value)
 
 
-@pytest.mark.parametrize("algo", ["ppo", "a2c", "dqn"])
+@pytest.mark.parametrize("algo", ["ppo", "a2c", "dqn", "qrdqn"])
 def test_trained_baseline_reads_back_and_acts_as_sb3(tmp_path, algo):
     """Trained on the shared env, saved, read back from qann_meta.json and policy.pth alone: our
     numpy forward pass picks exactly SB3's deterministic actions on the scaled observations; the
@@ -92,7 +100,7 @@ def test_trained_baseline_reads_back_and_acts_as_sb3(tmp_path, algo):
     assert kept in (128, 256) and wall > 0
     low, high = obs_bounds(env.sonar, worlds)
     path = tmp_path / f"{algo}.zip"
-    save_baseline(model, path, algo, low, high)
+    save_baseline(model, path, algo, low, high, 7 if algo == "qrdqn" else 1)
     ctl = load_baseline(path, env.goal_radius)
     rng = np.random.default_rng(0)
     lo, hi = np.array(low), np.array(high)

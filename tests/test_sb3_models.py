@@ -32,7 +32,10 @@ def zips(tmp_path_factory):
 
     d = tmp_path_factory.mktemp("sb3")
     out = {}
-    for name, algo, kw in (("ppo", PPO, {"n_steps": 128, "batch_size": 32}), ("dqn", DQN, {"learning_starts": 50})):
+    from sb3_contrib import QRDQN
+
+    for name, algo, kw in (("ppo", PPO, {"n_steps": 128, "batch_size": 32}), ("dqn", DQN, {"learning_starts": 50}),
+                           ("qrdqn", QRDQN, {"learning_starts": 50, "policy_kwargs": {"n_quantiles": 9}})):
         model = algo("MlpPolicy", gym.make("qann/PioneerNav-v0"), seed=0, device="cpu", verbose=0, **kw)
         model.learn(total_timesteps=256)
         model.save(d / f"{name}_nav.zip")
@@ -40,7 +43,7 @@ def zips(tmp_path_factory):
     return out
 
 
-@pytest.mark.parametrize("algo", ["ppo", "dqn"])
+@pytest.mark.parametrize("algo", ["ppo", "dqn", "qrdqn"])
 def test_the_policy_read_without_unpickling_acts_as_sb3_does(zips, algo):
     path, model = zips[algo]
     layers, act, n_actions = load_sb3_policy(path, algo)
@@ -48,7 +51,7 @@ def test_the_policy_read_without_unpickling_acts_as_sb3_does(zips, algo):
     space = model.observation_space
     obs = np.random.default_rng(0).uniform(space.low, space.high, (500, 10)).astype(np.float32)
     theirs, _ = model.predict(obs, deterministic=True)
-    ours = sb3_scores(layers, act, n_actions, obs).argmax(axis=1)
+    ours = sb3_scores(layers, act, n_actions, obs, layers[-1][0].shape[0] // n_actions).argmax(axis=1)
     assert np.array_equal(ours, theirs)
 
 

@@ -694,7 +694,7 @@ def _evaluate_parser(sub) -> None:
     ev.add_argument("--sb3", action="append", metavar="ZIP",
                     help="an SB3 MlpPolicy model saved elsewhere (model.save), trained on qann/PioneerNav-v0's "
                          "observations; read without unpickling; repeat for several")
-    ev.add_argument("--algo", choices=["ppo", "a2c", "dqn"], default="ppo",
+    ev.add_argument("--algo", choices=["ppo", "a2c", "dqn", "qrdqn"], default="ppo",
                     help="the --sb3 models' algorithm (default ppo)")
     ev.add_argument("--activation", choices=["tanh", "relu"],
                     help="the --sb3 policies' activation (default: SB3's for --algo: tanh for ppo and a2c, relu "

@@ -1,4 +1,4 @@
-"""Further deep-RL baselines: any of stable-baselines3's DQN, PPO and A2C, by config.
+"""Further deep-RL baselines: any of stable-baselines3's DQN, PPO and A2C, or sb3-contrib's QR-DQN, by config.
 
 ``baselines`` in the config maps a name to a :class:`BaselineConfig` (``conf/baseline/``, in the
 manner of rl-baselines3-zoo's hyperparameter files: ``algo`` and SB3's own keyword arguments).
@@ -41,9 +41,9 @@ from ..envs.observation import N_OBS, obs_bounds, scale
 from ..worlds import task_cycle
 from .controllers import BatchPolicy, Controller
 
-ALGOS = ("dqn", "ppo", "a2c")
-LABELS = {"dqn": "DQN", "ppo": "PPO", "a2c": "A2C"}
-ACTIVATION = {"dqn": "relu", "ppo": "tanh", "a2c": "tanh"}  # SB3's MlpPolicy defaults
+ALGOS = ("dqn", "ppo", "a2c", "qrdqn")
+LABELS = {"dqn": "DQN", "ppo": "PPO", "a2c": "A2C", "qrdqn": "QR-DQN"}
+ACTIVATION = {"dqn": "relu", "ppo": "tanh", "a2c": "tanh", "qrdqn": "relu"}  # SB3's MlpPolicy defaults
 META_NAME = "qann_meta.json"
 META_FORMAT = "qann-sb3-baseline/1"
 MAX_META = 1 << 16
@@ -60,6 +60,8 @@ ALLOWED = {
     "a2c": {"learning_rate", "n_steps", "gamma", "gae_lambda", "ent_coef", "vf_coef", "max_grad_norm",
             "rms_prop_eps", "use_rms_prop", "normalize_advantage", "policy_kwargs"},
 }
+ALLOWED["qrdqn"] = ALLOWED["dqn"]  # sb3-contrib's QR-DQN takes DQN's, and n_quantiles in policy_kwargs
+MAX_QUANTILES = 1024
 MAX_LAYERS, MAX_WIDTH = 8, 4096
 
 
@@ -67,7 +69,7 @@ MAX_LAYERS, MAX_WIDTH = 8, 4096
 class BaselineConfig:
     """One baseline: an SB3 algorithm, its budget and selection schedule, its hyperparameters."""
 
-    algo: str = "ppo"  # dqn | ppo | a2c (SB3's MlpPolicy)
+    algo: str = "ppo"  # dqn | ppo | a2c (SB3's MlpPolicy) | qrdqn (sb3-contrib's)
     total_timesteps: int = 100_000  # env steps of training per seed
     max_steps: int = 500  # per training episode
     eval_freq: int = 5_000  # env steps between the validation evaluations (the best is kept)
@@ -87,8 +89,12 @@ class BaselineConfig:
             require(k in allowed, f"{prefix}.hyperparams.{k}",
                     f"not a {self.algo.upper()} hyperparameter we pass (allowed: {sorted(allowed)})")
         pk = self.hyperparams.get("policy_kwargs", {}) or {}
-        require(isinstance(pk, dict) and set(pk) <= {"net_arch"}, f"{prefix}.hyperparams.policy_kwargs",
-                "only net_arch is supported")
+        keys = {"net_arch", "n_quantiles"} if self.algo == "qrdqn" else {"net_arch"}
+        require(isinstance(pk, dict) and set(pk) <= keys, f"{prefix}.hyperparams.policy_kwargs",
+                f"only {' and '.join(sorted(keys))} supported")
+        q = pk.get("n_quantiles", 200)
+        require(type(q) is int and 1 <= q <= MAX_QUANTILES, f"{prefix}.hyperparams.policy_kwargs.n_quantiles",
+                f"must be an integer in [1, {MAX_QUANTILES}], got {q!r}")
         arch = pk.get("net_arch", [64, 64])
         require(isinstance(arch, (list, tuple)) and 1 <= len(arch) <= MAX_LAYERS
                 and all(type(u) is int and 1 <= u <= MAX_WIDTH for u in arch),
@@ -144,11 +150,20 @@ def train_baseline(worlds, env_cfg, reward_cfg, cfg: BaselineConfig, validation=
                       eval_tasks=cfg.eval_tasks, n_envs=cfg.n_envs,
                       hyperparams={"policy_kwargs": {"net_arch": net_arch(cfg)}, **cfg.hyperparams})
         return train_dqn(worlds, env_cfg, reward_cfg, d, progress=progress, validation=validation, seed=seed)
-    return _train_on_policy(worlds, env_cfg, reward_cfg, cfg, validation, seed, progress)
+    return _train_sb3(worlds, env_cfg, reward_cfg, cfg, validation, seed, progress)
 
 
-def _train_on_policy(worlds, env_cfg, reward_cfg, cfg: BaselineConfig, validation, seed: int, progress: bool):
-    """PPO or A2C (SB3's, unchanged) with the engine's validation evaluations as a callback."""
+def n_quantiles(cfg_or_algo, hyperparams: dict | None = None) -> int:
+    """QR-DQN's quantiles per action (sb3-contrib's default 200); 1 for the other algorithms."""
+    algo = cfg_or_algo.algo if isinstance(cfg_or_algo, BaselineConfig) else cfg_or_algo
+    hp = cfg_or_algo.hyperparams if isinstance(cfg_or_algo, BaselineConfig) else (hyperparams or {})
+    return int((hp.get("policy_kwargs") or {}).get("n_quantiles", 200)) if algo == "qrdqn" else 1
+
+
+def _train_sb3(worlds, env_cfg, reward_cfg, cfg: BaselineConfig, validation, seed: int, progress: bool):
+    """PPO, A2C (SB3's) or QR-DQN (sb3-contrib's), unchanged, with the engine's validation
+    evaluations as a callback."""
+    from sb3_contrib import QRDQN
     from stable_baselines3 import A2C, PPO
     from stable_baselines3.common.callbacks import BaseCallback
 
@@ -162,8 +177,10 @@ def _train_on_policy(worlds, env_cfg, reward_cfg, cfg: BaselineConfig, validatio
     every = max(1, cfg.eval_freq // cfg.n_envs)
     hp = dict(cfg.hyperparams)
     hp["policy_kwargs"] = {"net_arch": net_arch(cfg)}
-    model = {"ppo": PPO, "a2c": A2C}[cfg.algo]("MlpPolicy", env, device="cpu", verbose=0,
-                                               seed=int_seed(seed, "baselines.train"), **hp)
+    if cfg.algo == "qrdqn":
+        hp["policy_kwargs"]["n_quantiles"] = n_quantiles(cfg)
+    model = {"ppo": PPO, "a2c": A2C, "qrdqn": QRDQN}[cfg.algo]("MlpPolicy", env, device="cpu", verbose=0,
+                                                               seed=int_seed(seed, "baselines.train"), **hp)
     kept = BestKeeper(ties="later", score=-1.0, step=cfg.total_timesteps, value=None)
     curve: list[dict] = []
 
@@ -194,6 +211,7 @@ class _Evaluations:
     noisy: bool
     seed: int
     algo: str
+    quantiles: int
     goal_radius: float
     low: Any
     high: Any
@@ -205,13 +223,14 @@ class _Evaluations:
         tasks = task_cycle(selection)[:cfg.eval_tasks]
         engine = RolloutEngine(selection, ecfg, reward_cfg, n_slots=len(tasks))
         s = ecfg.sonar
-        return cls(engine, tasks, s.noise_std > 0 or s.dropout > 0, seed, cfg.algo, ecfg.goal_radius, low, high)
+        return cls(engine, tasks, s.noise_std > 0 or s.dropout > 0, seed, cfg.algo, n_quantiles(cfg), ecfg.goal_radius,
+                   low, high)
 
     def evaluate(self, state: dict, index: int, timestep: int) -> dict:
         from .controllers import run_episodes
 
-        ctl = BaselineController(motion_layers(state, self.algo, "the policy in training"), ACTIVATION[self.algo],
-                                 self.low, self.high, self.goal_radius)
+        ctl = BaselineController(motion_layers(state, self.algo, "the policy in training", self.quantiles),
+                                 ACTIVATION[self.algo], self.low, self.high, self.goal_radius, self.quantiles)
         seeds = [int_seed(self.seed, "baselines.eval_noise", index, w, t) if self.noisy else None
                  for w, t in self.tasks]
         res = run_episodes(self.engine, ctl, [(w, t, sd) for (w, t), sd in zip(self.tasks, seeds)])
@@ -223,7 +242,7 @@ class _Evaluations:
 # -- the file ---------------------------------------------------------------------------------
 
 
-def save_baseline(model, path: str | Path, algo: str, input_low, input_high) -> None:
+def save_baseline(model, path: str | Path, algo: str, input_low, input_high, quantiles: int = 1) -> None:
     """SB3's zip with ``qann_meta.json`` inside, its member timestamps fixed and its wall-clock
     and host fields dropped (as the DQN's file: :func:`.dqn.save_dqn`), written atomically."""
     from ..core.io import atomic_write_bytes
@@ -232,7 +251,7 @@ def save_baseline(model, path: str | Path, algo: str, input_low, input_high) -> 
     raw = io.BytesIO()
     model.save(raw, exclude=list(TIME_DEPENDENT))
     out = io.BytesIO()
-    meta = {"format": META_FORMAT, "algo": algo, "activation": ACTIVATION[algo],
+    meta = {"format": META_FORMAT, "algo": algo, "activation": ACTIVATION[algo], "quantiles": int(quantiles),
             "input_low": list(map(float, input_low)), "input_high": list(map(float, input_high))}
     with zipfile.ZipFile(io.BytesIO(raw.getvalue())) as src, zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as dst:
         clean = {"data": lambda b: ADDRESS.sub(b"", b), "system_info.txt": lambda b: HOST_OS.sub(b"- OS: Linux", b)}
@@ -259,6 +278,9 @@ def _read_meta(path: Path, raw: bytes) -> dict:
         if not (isinstance(v, list) and len(v) == N_OBS and all(isinstance(x, (int, float)) and np.isfinite(x)
                                                                  for x in v)):
             raise SB3ModelError(f"{path}: {META_NAME}: {key} must be {N_OBS} finite numbers")
+    q = meta.get("quantiles", 1)
+    if not (type(q) is int and 1 <= q <= MAX_QUANTILES and (q == 1 or meta["algo"] == "qrdqn")):
+        raise SB3ModelError(f"{path}: {META_NAME}: quantiles must be 1, or in [1, {MAX_QUANTILES}] for qrdqn")
     if not all(h > lo for lo, h in zip(meta["input_low"], meta["input_high"])):
         raise SB3ModelError(f"{path}: {META_NAME}: input_high must exceed input_low everywhere")
     return meta
@@ -280,18 +302,20 @@ def load_baseline(path: str | Path, goal_radius: float) -> BaselineController:
                             "(a zip from elsewhere: qann evaluate --sb3)") from None
     except ZIP_ERRORS as exc:
         raise SB3ModelError(f"{path}: unreadable baseline zip, truncated or altered ({reason(exc)})") from None
-    layers = motion_layers(policy_state(path), meta["algo"], str(path))
-    return BaselineController(layers, meta["activation"], meta["input_low"], meta["input_high"], goal_radius)
+    q = meta.get("quantiles", 1)
+    layers = motion_layers(policy_state(path), meta["algo"], str(path), q)
+    return BaselineController(layers, meta["activation"], meta["input_low"], meta["input_high"], goal_radius, q)
 
 
-def motion_layers(state: dict, algo: str, where: str) -> list[tuple[np.ndarray, np.ndarray]]:
-    """The greedy actor's (weight, bias) layers of an SB3 MlpPolicy state dict, on 10 inputs and 4 actions."""
+def motion_layers(state: dict, algo: str, where: str, quantiles: int = 1) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The greedy actor's (weight, bias) layers of an SB3 MlpPolicy state dict, on 10 inputs and 4
+    actions (QR-DQN: 4 x ``quantiles`` outputs)."""
     from .sb3_models import SB3ModelError, actor_layers
 
     layers = actor_layers(Path(where), state, algo)
-    if layers[-1][0].shape[0] != N_MOTION_ACTIONS:
-        raise SB3ModelError(f"{where}: the policy has {layers[-1][0].shape[0]} actions; a baseline has the "
-                            f"{N_MOTION_ACTIONS} motion actions")
+    if layers[-1][0].shape[0] != N_MOTION_ACTIONS * quantiles:
+        raise SB3ModelError(f"{where}: the policy has {layers[-1][0].shape[0]} outputs; a baseline has the "
+                            f"{N_MOTION_ACTIONS} motion actions" + (f" x {quantiles} quantiles" if quantiles > 1 else ""))
     return layers
 
 
@@ -301,9 +325,9 @@ class BaselineController(Controller):
 
     name = "baseline"
 
-    def __init__(self, layers, activation: str, input_low, input_high, goal_radius: float):
+    def __init__(self, layers, activation: str, input_low, input_high, goal_radius: float, quantiles: int = 1):
         super().__init__(goal_radius)
-        self.layers, self.activation = layers, activation
+        self.layers, self.activation, self.quantiles = layers, activation, quantiles
         # the training wrapper's scaling (sb3_env.ScaledObservation), in float32 as it is there
         self.low = np.asarray(input_low, dtype=np.float32)
         self.span = np.asarray(input_high, dtype=np.float32) - self.low
@@ -313,7 +337,7 @@ class BaselineController(Controller):
         from .sb3_models import sb3_scores
 
         x = scale(np.asarray(obs, dtype=np.float32), self.low, self.span).astype(np.float32)
-        return sb3_scores(self.layers, self.activation, N_MOTION_ACTIONS, x)
+        return sb3_scores(self.layers, self.activation, N_MOTION_ACTIONS, x, self.quantiles)
 
     def motion_actions(self, obs: np.ndarray) -> np.ndarray:
         return self.scores(obs).argmax(axis=1)

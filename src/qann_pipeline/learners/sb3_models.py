@@ -33,11 +33,12 @@ from ..envs.config import N_MOTION_ACTIONS
 from ..envs.observation import N_OBS
 from .controllers import BatchPolicy, Controller
 
-ALGOS = ("ppo", "a2c", "dqn")
-# where each algorithm's MlpPolicy keeps the layers of its greedy action
-ACTOR_PREFIX = {"ppo": "mlp_extractor.policy_net.", "a2c": "mlp_extractor.policy_net.", "dqn": "q_net.q_net."}
+ALGOS = ("ppo", "a2c", "dqn", "qrdqn")
+# where each algorithm's MlpPolicy keeps the layers of its greedy action (QR-DQN: sb3-contrib's)
+ACTOR_PREFIX = {"ppo": "mlp_extractor.policy_net.", "a2c": "mlp_extractor.policy_net.", "dqn": "q_net.q_net.",
+                "qrdqn": "quantile_net.quantile_net."}
 HEAD = {"ppo": "action_net.", "a2c": "action_net."}  # the actor's last layer, apart from the extractor
-DEFAULT_ACTIVATION = {"ppo": "tanh", "a2c": "tanh", "dqn": "relu"}
+DEFAULT_ACTIVATION = {"ppo": "tanh", "a2c": "tanh", "dqn": "relu", "qrdqn": "relu"}
 ACTIVATIONS = ("tanh", "relu")
 MAX_POLICY_BYTES = 64 << 20  # policy.pth: an MlpPolicy of millions of weights fits
 SB3_LIMITS = ZipLimits(members=32, member=MAX_POLICY_BYTES, total=4 * MAX_POLICY_BYTES,
@@ -114,20 +115,26 @@ def load_sb3_policy(path: str | Path, algo: str, activation: str | None = None):
         raise MissingInputError(path, "no such SB3 model file")
     layers = actor_layers(path, policy_state(path), algo)
     n_actions = layers[-1][0].shape[0]
+    if algo == "qrdqn":  # quantiles x the registered env's 5 actions (the quantile count is not in the weights)
+        if n_actions % 5:
+            raise SB3ModelError(f"{path}: the quantile layer has {n_actions} outputs, not a multiple of the "
+                                "registered env's 5 actions")
+        return layers, act, 5
     if n_actions not in (4, 5):
         raise SB3ModelError(f"{path}: the policy has {n_actions} actions; the env has 4 motion actions and stop")
     return layers, act, n_actions
 
 
-def sb3_scores(layers, activation: str, n_actions: int, obs: np.ndarray) -> np.ndarray:
-    """Each action's score (logit or Q value) for observations ``obs`` (n, 10)."""
+def sb3_scores(layers, activation: str, n_actions: int, obs: np.ndarray, quantiles: int = 1) -> np.ndarray:
+    """Each action's score (logit or Q value) for observations ``obs`` (n, 10); with
+    ``quantiles`` > 1 (QR-DQN, whose last layer is quantiles x actions) the mean over quantiles."""
     h = np.asarray(obs, dtype=np.float64)
     f = np.tanh if activation == "tanh" else (lambda z: np.maximum(z, 0.0))
     for k, (w, b) in enumerate(layers):
         h = h @ w.T + b
         if k < len(layers) - 1:
             h = f(h)
-    return h
+    return h if quantiles == 1 else h.reshape(len(h), quantiles, n_actions).mean(axis=1)
 
 
 class SB3PolicyController(Controller):
@@ -139,9 +146,10 @@ class SB3PolicyController(Controller):
     def __init__(self, goal_radius: float, layers, activation: str, n_actions: int):
         super().__init__(goal_radius)
         self.layers, self.activation, self.n_actions = layers, activation, n_actions
+        self.quantiles = layers[-1][0].shape[0] // n_actions  # 1 but for QR-DQN
 
     def motion_actions(self, obs: np.ndarray) -> np.ndarray:
-        scores = sb3_scores(self.layers, self.activation, self.n_actions, obs)
+        scores = sb3_scores(self.layers, self.activation, self.n_actions, obs, self.quantiles)
         return scores[:, :N_MOTION_ACTIONS].argmax(axis=1)
 
     def motion_action(self, obs) -> int:
@@ -173,10 +181,11 @@ def load_trusted(path: str | Path, algo: str):
         raise SB3ModelError(f"--algo: one of {', '.join(ALGOS)}, got {algo!r}")
     if not path.is_file():
         raise MissingInputError(path, "no such SB3 model file")
+    from sb3_contrib import QRDQN
     from stable_baselines3 import A2C, DQN, PPO
 
     try:
-        model = {"ppo": PPO, "a2c": A2C, "dqn": DQN}[algo].load(path, device="cpu")
+        model = {"ppo": PPO, "a2c": A2C, "dqn": DQN, "qrdqn": QRDQN}[algo].load(path, device="cpu")
     except Exception as exc:  # SB3's loader raises whatever the zip's pickles raise
         raise SB3ModelError(f"{path}: SB3's {algo.upper()}.load failed ({type(exc).__name__}: {str(exc)[:120]})") from None
     obs, act = model.observation_space, model.action_space
@@ -205,6 +214,8 @@ class TrustedSB3Controller(Controller):
             x, _ = policy.obs_to_tensor(np.asarray(obs, dtype=np.float32))
             if hasattr(policy, "q_net"):
                 scores = policy.q_net(x)
+            elif hasattr(policy, "quantile_net"):
+                scores = policy.quantile_net(x).mean(dim=1)
             else:
                 scores = policy.get_distribution(x).distribution.probs
         return scores[:, :N_MOTION_ACTIONS].argmax(dim=1).cpu().numpy()

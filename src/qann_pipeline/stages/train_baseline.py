@@ -17,7 +17,7 @@ from ..core.paths import Paths
 from ..envs.config import EnvConfig
 from ..envs.observation import obs_bounds
 from ..envs.reward import RewardConfig
-from ..learners.baselines import net_arch, save_baseline, train_baseline
+from ..learners.baselines import n_quantiles, net_arch, save_baseline, train_baseline
 from ..worlds import load_split
 from .common import inline_progress, run_seeds, stage_main, with_seed
 
@@ -47,7 +47,7 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True, name: str | No
     def one(seed: int):
         model, curve, kept_step, wall = train_baseline(worlds, env, reward, b, validation=validation, seed=seed,
                                                        progress=bars)
-        save_baseline(model, paths.baseline_file(name, seed), b.algo, low, high)
+        save_baseline(model, paths.baseline_file(name, seed), b.algo, low, high, n_quantiles(b))
         final = curve[-1] if curve else {}
         best = max((c["success_rate"] for c in curve if c["success_rate"] is not None), default=None)
         m = {"algo": b.algo, "total_timesteps": b.total_timesteps, "evaluations": len(curve),
