@@ -254,10 +254,15 @@ def cmd_bench_planner(args) -> int:
     return 0
 
 
+TRAJECTORY_FIGURES = 3  # as many as the report draws
+
+
 def _evaluate_figures(summary: dict, worlds, outputs, e_cfg, folder: Path) -> list[Path]:
     """``qann evaluate``'s figures, as the report draws them: every method's success, SPL and path
     ratio with their intervals (``summary.png``), the same under each sensor perturbation
-    (``robustness.png``, when any ran), and each kept task's trajectories (``trajectories_<world>_<task>.png``)."""
+    (``robustness.png``, when any ran), and the trajectories of the first kept tasks
+    (``trajectories_<world>_<task>.png``, at most :data:`TRAJECTORY_FIGURES`; every kept task's
+    path is in the trajectories CSV)."""
     import pandas as pd
 
     from .reporting.report import robustness_figure, summary_figure, trajectory_figure
@@ -270,8 +275,10 @@ def _evaluate_figures(summary: dict, worlds, outputs, e_cfg, folder: Path) -> li
         robustness_figure(summary, out[-1])
     traj = pd.read_csv(outputs.trajectories)
     by_name = dict(worlds)
+    drawn = 0
     for (name, task), d in traj.groupby(["world", "task"], sort=False):
-        if name in by_name:
+        if name in by_name and drawn < TRAJECTORY_FIGURES:
+            drawn += 1
             out.append(folder / f"trajectories_{name}_{task}.png")
             trajectory_figure(by_name[name], d, int(task), f"{name} task {task}: every method and the optimal path",
                               out[-1])
