@@ -38,8 +38,7 @@ from ..core.seeds import int_seed
 from ..core.selection import BestKeeper
 from ..envs.config import N_MOTION_ACTIONS
 from ..envs.observation import N_OBS, obs_bounds, scale
-from ..worlds import task_cycle
-from .controllers import BatchPolicy, Controller
+from .sb3_models import SB3PolicyController
 
 ALGOS = ("dqn", "ppo", "a2c", "qrdqn")
 LABELS = {"dqn": "DQN", "ppo": "PPO", "a2c": "A2C", "qrdqn": "QR-DQN"}
@@ -102,7 +101,8 @@ class BaselineConfig:
                 f"must be 1 to {MAX_LAYERS} integers in [1, {MAX_WIDTH}], got {str(arch)[:60]}")
         if self.algo in ("ppo", "a2c"):
             n_steps = int(self.hyperparams.get("n_steps", 2048 if self.algo == "ppo" else 5))
-            require(n_steps >= 2 or self.algo == "a2c", f"{prefix}.hyperparams.n_steps", "must be >= 2")
+            least = 2 if self.algo == "ppo" else 1  # PPO's advantage normalisation needs two steps
+            require(n_steps >= least, f"{prefix}.hyperparams.n_steps", f"must be >= {least}")
             if self.algo == "ppo" and "batch_size" in self.hyperparams:
                 require(1 < int(self.hyperparams["batch_size"]) <= n_steps * self.n_envs,
                         f"{prefix}.hyperparams.batch_size", f"must be in [2, n_steps x n_envs = {n_steps * self.n_envs}]")
@@ -167,13 +167,15 @@ def _train_sb3(worlds, env_cfg, reward_cfg, cfg: BaselineConfig, validation, see
     from stable_baselines3 import A2C, PPO
     from stable_baselines3.common.callbacks import BaseCallback
 
+    from .dqn import EngineValidation
     from .sb3_env import training_env
 
     deterministic_torch()
     ecfg = replace(env_cfg, max_steps=cfg.max_steps)
     low, high = obs_bounds(env_cfg.sonar, worlds)
     env = training_env(worlds, ecfg, reward_cfg, cfg.n_envs, low, high)
-    evals = _Evaluations.build(validation or worlds, ecfg, reward_cfg, cfg, seed, low, high)
+    evals = EngineValidation.build(validation or worlds, ecfg, reward_cfg, cfg.eval_tasks, seed, "baselines.eval_noise")
+    q = n_quantiles(cfg)
     every = max(1, cfg.eval_freq // cfg.n_envs)
     hp = dict(cfg.hyperparams)
     hp["policy_kwargs"] = {"net_arch": net_arch(cfg)}
@@ -189,7 +191,9 @@ def _train_sb3(worlds, env_cfg, reward_cfg, cfg: BaselineConfig, validation, see
             if self.n_calls % every:
                 return True
             state = self.model.policy.state_dict()
-            row = evals.evaluate(state, len(curve), int(self.num_timesteps))
+            ctl = BaselineController(motion_layers(state, cfg.algo, "the policy in training", q), ACTIVATION[cfg.algo],
+                                     low, high, env_cfg.goal_radius)
+            row = evals.evaluate(ctl, len(curve), int(self.num_timesteps))
             curve.append(row)
             kept.offer(int(self.num_timesteps), row["success_rate"], lambda: copy.deepcopy(state))
             return True
@@ -200,43 +204,6 @@ def _train_sb3(worlds, env_cfg, reward_cfg, cfg: BaselineConfig, validation, see
     if kept.value is not None:
         model.policy.load_state_dict(kept.value)
     return model, curve, kept.step, wall
-
-
-@dataclass(frozen=True)
-class _Evaluations:
-    """The validation evaluations: the tasks on one engine, all at once."""
-
-    engine: Any
-    tasks: list
-    noisy: bool
-    seed: int
-    algo: str
-    quantiles: int
-    goal_radius: float
-    low: Any
-    high: Any
-
-    @classmethod
-    def build(cls, selection, ecfg, reward_cfg, cfg: BaselineConfig, seed: int, low, high) -> _Evaluations:
-        from ..envs.engine import RolloutEngine
-
-        tasks = task_cycle(selection)[:cfg.eval_tasks]
-        engine = RolloutEngine(selection, ecfg, reward_cfg, n_slots=len(tasks))
-        s = ecfg.sonar
-        return cls(engine, tasks, s.noise_std > 0 or s.dropout > 0, seed, cfg.algo, n_quantiles(cfg), ecfg.goal_radius,
-                   low, high)
-
-    def evaluate(self, state: dict, index: int, timestep: int) -> dict:
-        from .controllers import run_episodes
-
-        ctl = BaselineController(motion_layers(state, self.algo, "the policy in training", self.quantiles),
-                                 ACTIVATION[self.algo], self.low, self.high, self.goal_radius, self.quantiles)
-        seeds = [int_seed(self.seed, "baselines.eval_noise", index, w, t) if self.noisy else None
-                 for w, t in self.tasks]
-        res = run_episodes(self.engine, ctl, [(w, t, sd) for (w, t), sd in zip(self.tasks, seeds)])
-        return {"timestep": timestep, "mean_reward": float(np.mean([r.reward for r in res])),
-                "mean_length": float(np.mean([r.steps for r in res])),
-                "success_rate": float(np.mean([r.success for r in res]))}
 
 
 # -- the file ---------------------------------------------------------------------------------
@@ -304,7 +271,7 @@ def load_baseline(path: str | Path, goal_radius: float) -> BaselineController:
         raise SB3ModelError(f"{path}: unreadable baseline zip, truncated or altered ({reason(exc)})") from None
     q = meta.get("quantiles", 1)
     layers = motion_layers(policy_state(path), meta["algo"], str(path), q)
-    return BaselineController(layers, meta["activation"], meta["input_low"], meta["input_high"], goal_radius, q)
+    return BaselineController(layers, meta["activation"], meta["input_low"], meta["input_high"], goal_radius)
 
 
 def motion_layers(state: dict, algo: str, where: str, quantiles: int = 1) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -319,39 +286,18 @@ def motion_layers(state: dict, algo: str, where: str, quantiles: int = 1) -> lis
     return layers
 
 
-class BaselineController(Controller):
+class BaselineController(SB3PolicyController):
     """Greedy on a baseline's actor (numpy forward pass on the scaled observation): the argmax of
-    the logits (PPO, A2C) or Q values (DQN) over the 4 motion actions."""
+    the logits (PPO, A2C), Q values (DQN) or mean quantiles (QR-DQN) over the 4 motion actions."""
 
     name = "baseline"
 
-    def __init__(self, layers, activation: str, input_low, input_high, goal_radius: float, quantiles: int = 1):
-        super().__init__(goal_radius)
-        self.layers, self.activation, self.quantiles = layers, activation, quantiles
+    def __init__(self, layers, activation: str, input_low, input_high, goal_radius: float):
+        super().__init__(goal_radius, layers, activation, N_MOTION_ACTIONS)
         # the training wrapper's scaling (sb3_env.ScaledObservation), in float32 as it is there
         self.low = np.asarray(input_low, dtype=np.float32)
         self.span = np.asarray(input_high, dtype=np.float32) - self.low
 
-    def scores(self, obs: np.ndarray) -> np.ndarray:
-        """Each motion action's score (logit or Q value) for observations ``obs`` (n, 10) in env units."""
-        from .sb3_models import sb3_scores
-
-        x = scale(np.asarray(obs, dtype=np.float32), self.low, self.span).astype(np.float32)
-        return sb3_scores(self.layers, self.activation, N_MOTION_ACTIONS, x, self.quantiles)
-
     def motion_actions(self, obs: np.ndarray) -> np.ndarray:
-        return self.scores(obs).argmax(axis=1)
-
-    def motion_action(self, obs) -> int:
-        return int(self.motion_actions(np.asarray(obs, dtype=np.float64)[None, :])[0])
-
-    def batch(self, n_slots: int) -> BatchPolicy:
-        return _Batch(self)
-
-
-class _Batch(BatchPolicy):
-    def __init__(self, c: BaselineController):
-        self.c = c
-
-    def motion_actions(self, obs, slots):
-        return self.c.motion_actions(obs)
+        """The greedy motion actions for observations ``obs`` (n, 10) in env units."""
+        return super().motion_actions(scale(np.asarray(obs, dtype=np.float32), self.low, self.span).astype(np.float32))

@@ -113,8 +113,7 @@ def train_dqn(worlds, env_cfg, reward_cfg, cfg: DQNConfig, progress: bool = Fals
     ecfg = replace(env_cfg, max_steps=cfg.max_steps)
     low, high = obs_bounds(env_cfg.sonar, worlds)
     env = training_env(worlds, ecfg, reward_cfg, cfg.n_envs, low, high)
-    evals = _Validation.build(validation or worlds, ecfg, reward_cfg, cfg.eval_tasks, seed, env_cfg.goal_radius,
-                              low, high)
+    evals = EngineValidation.build(validation or worlds, ecfg, reward_cfg, cfg.eval_tasks, seed, "dqn.eval_noise")
     every = max(1, cfg.eval_freq // cfg.n_envs)  # callback calls are vector steps of n_envs env steps
     hp = dict(cfg.hyperparams)
     hp["policy_kwargs"] = {"net_arch": net_arch(cfg), "optimizer_kwargs": {"foreach": True}}
@@ -131,7 +130,8 @@ def train_dqn(worlds, env_cfg, reward_cfg, cfg: DQNConfig, progress: bool = Fals
         def _on_step(self) -> bool:
             if self.n_calls % every:
                 return True
-            row = evals.evaluate(self.model.policy, len(curve), int(self.num_timesteps))
+            ctl = DQNController(self.model.policy, env_cfg.goal_radius, low, high)
+            row = evals.evaluate(ctl, len(curve), int(self.num_timesteps))
             curve.append(row)
             kept.offer(int(self.num_timesteps), row["success_rate"],
                        lambda: copy.deepcopy(self.model.policy.state_dict()))
@@ -149,21 +149,19 @@ def train_dqn(worlds, env_cfg, reward_cfg, cfg: DQNConfig, progress: bool = Fals
 
 
 @dataclass(frozen=True)
-class _Validation:
-    """The validation evaluations of :func:`train_dqn`: the tasks, the engine that runs them all
-    at once, whether its sonar is noisy (then each evaluation draws its own episode seeds), and
-    the policy's input scaling."""
+class EngineValidation:
+    """The validation evaluations of an SB3 learner (:func:`train_dqn`, and the further baselines
+    of :mod:`.baselines`): the tasks, the engine that runs them all at once, and whether its sonar
+    is noisy (then each evaluation draws its own episode seeds from ``stream``)."""
 
     engine: Any
     tasks: list
     noisy: bool
     seed: int
-    goal_radius: float
-    low: Any
-    high: Any
+    stream: str
 
     @classmethod
-    def build(cls, selection, ecfg, reward_cfg, n_tasks: int, seed: int, goal_radius: float, low, high) -> _Validation:
+    def build(cls, selection, ecfg, reward_cfg, n_tasks: int, seed: int, stream: str) -> EngineValidation:
         """At most ``n_tasks`` tasks of the ``selection`` worlds (interleaved) on one engine."""
         from ..envs.engine import RolloutEngine
 
@@ -171,17 +169,15 @@ class _Validation:
         engine = RolloutEngine(selection, ecfg, reward_cfg, n_slots=len(eval_tasks))
         s = ecfg.sonar
         noisy = s.noise_std > 0 or s.dropout > 0
-        return cls(engine, eval_tasks, noisy, seed, goal_radius, low, high)
+        return cls(engine, eval_tasks, noisy, seed, stream)
 
-    def evaluate(self, policy, index: int, timestep: int) -> dict:
-        """The ``index``-th evaluation, at ``timestep``, of the greedy ``policy`` through
-        :class:`DQNController`: its row of the evaluation curve."""
+    def evaluate(self, controller: Controller, index: int, timestep: int) -> dict:
+        """The ``index``-th evaluation, at ``timestep``, of the greedy ``controller``: its row of
+        the evaluation curve."""
         from .controllers import run_episodes
 
-        ctl = DQNController(policy, self.goal_radius, self.low, self.high)
-        seeds = [int_seed(self.seed, "dqn.eval_noise", index, w, t) if self.noisy else None
-                 for w, t in self.tasks]
-        res = run_episodes(self.engine, ctl, [(w, t, sd) for (w, t), sd in zip(self.tasks, seeds)])
+        seeds = [int_seed(self.seed, self.stream, index, w, t) if self.noisy else None for w, t in self.tasks]
+        res = run_episodes(self.engine, controller, [(w, t, sd) for (w, t), sd in zip(self.tasks, seeds)])
         rate = float(np.mean([r.success for r in res]))
         return {"timestep": timestep, "mean_reward": float(np.mean([r.reward for r in res])),
                 "mean_length": float(np.mean([r.steps for r in res])), "success_rate": rate}

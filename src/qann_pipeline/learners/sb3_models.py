@@ -137,7 +137,29 @@ def sb3_scores(layers, activation: str, n_actions: int, obs: np.ndarray, quantil
     return h if quantiles == 1 else h.reshape(len(h), quantiles, n_actions).mean(axis=1)
 
 
-class SB3PolicyController(Controller):
+class _BatchRows(Controller):
+    """A controller whose :meth:`motion_actions` takes rows of observations: one observation is a
+    batch of one, and its batch form is that same call."""
+
+    def motion_actions(self, obs: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def motion_action(self, obs) -> int:
+        return int(self.motion_actions(np.asarray(obs, dtype=np.float64)[None, :])[0])
+
+    def batch(self, n_slots: int) -> BatchPolicy:
+        return _SB3Batch(self)
+
+
+class _SB3Batch(BatchPolicy):
+    def __init__(self, c: _BatchRows):
+        self.c = c
+
+    def motion_actions(self, obs, slots):
+        return self.c.motion_actions(obs)
+
+
+class SB3PolicyController(_BatchRows):
     """An SB3 policy's greedy motion action: the best of the first 4 scores (its stop, when it
     has one, is the host's rule)."""
 
@@ -151,20 +173,6 @@ class SB3PolicyController(Controller):
     def motion_actions(self, obs: np.ndarray) -> np.ndarray:
         scores = sb3_scores(self.layers, self.activation, self.n_actions, obs, self.quantiles)
         return scores[:, :N_MOTION_ACTIONS].argmax(axis=1)
-
-    def motion_action(self, obs) -> int:
-        return int(self.motion_actions(np.asarray(obs, dtype=np.float64)[None, :])[0])
-
-    def batch(self, n_slots: int) -> BatchPolicy:
-        return _SB3Batch(self)
-
-
-class _SB3Batch(BatchPolicy):
-    def __init__(self, c: SB3PolicyController):
-        self.c = c
-
-    def motion_actions(self, obs, slots):
-        return self.c.motion_actions(obs)
 
 
 # -- --trust-pickle: SB3's own loader, on the user's explicit word ------------------------------
@@ -196,7 +204,7 @@ def load_trusted(path: str | Path, algo: str):
     return model
 
 
-class TrustedSB3Controller(Controller):
+class TrustedSB3Controller(_BatchRows):
     """An SB3 model loaded by SB3 itself: the best of its first 4 action scores (the Q values of a
     DQN, the action probabilities of PPO or A2C) on the env's observation as it is given."""
 
@@ -219,9 +227,3 @@ class TrustedSB3Controller(Controller):
             else:
                 scores = policy.get_distribution(x).distribution.probs
         return scores[:, :N_MOTION_ACTIONS].argmax(dim=1).cpu().numpy()
-
-    def motion_action(self, obs) -> int:
-        return int(self.motion_actions(np.asarray(obs, dtype=np.float64)[None, :])[0])
-
-    def batch(self, n_slots: int) -> BatchPolicy:
-        return _SB3Batch(self)
