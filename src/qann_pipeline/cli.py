@@ -380,16 +380,21 @@ def cmd_evaluate(args) -> int:
     except EvaluationError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
+    _print_summary(summary)
+    figures = _evaluate_figures(summary, worlds, outputs, e_cfg, Path(args.out) / "figures")
+    print(f"wrote {outputs.episodes}, {outputs.trajectories.name}, {outputs.summary.name} ({len(worlds)} worlds, "
+          f"{len(bad)} skipped) and {len(figures)} figures in {Path(args.out) / 'figures'}")
+    return 0
+
+
+def _print_summary(summary: dict) -> None:
+    """``qann evaluate``'s table: a line per method, then each sensor perturbation's success rates."""
     for m, v in summary["methods"].items():
         pr = v["path_ratio"]["value"]
         print(f"{m:18s} success {v['success_rate']['value']:.2f}  collisions {v['collision_rate']['value']:.2f}  "
               f"SPL {v['spl']['value']:.2f}  path ratio {'n/a' if pr is None else f'{pr:.3f}'}  (n = {v['n_episodes']})")
     for cname, per in list(summary["robustness"].items())[1:]:
         print(f"under {cname}: " + ", ".join(f"{m} {v['success_rate']['value']:.2f}" for m, v in per.items()))
-    figures = _evaluate_figures(summary, worlds, outputs, e_cfg, Path(args.out) / "figures")
-    print(f"wrote {outputs.episodes}, {outputs.trajectories.name}, {outputs.summary.name} ({len(worlds)} worlds, "
-          f"{len(bad)} skipped) and {len(figures)} figures in {Path(args.out) / 'figures'}")
-    return 0
 
 
 def cmd_sweep_report(args) -> int:
