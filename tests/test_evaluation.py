@@ -123,6 +123,7 @@ def test_dqn_file_loads_without_pickle_and_matches_sb3(debug_pipeline):
         load_policy(broken)
 
 
+@pytest.mark.slow  # about 5 s: qann evaluate end to end, its figures included
 def test_qann_evaluate_on_user_files(debug_pipeline, tmp_path, capsys):
     _, paths, _ = debug_pipeline
     models = tmp_path / "models"

@@ -164,6 +164,7 @@ def test_the_office_example_imports_validates_and_is_reproducible(tmp_path):
     assert qann(["world", "validate", str(out)]) == 0
 
 
+@pytest.mark.slow  # about 5 s: qann evaluate end to end, its figures included
 def test_qann_evaluate_runs_every_method_on_the_imported_office(debug_pipeline, tmp_path):
     cfg, paths, _ = debug_pipeline
     world = tmp_path / "worlds" / "office.json"
