@@ -6,16 +6,16 @@
 # on `jobs` joblib processes, each seed in its own seed_<s>/ of the stage's folder. Only evaluate
 # and report read the test worlds. ``paths`` is not a stage's param (but check_config's, which validates it):
 # every file a stage reads or writes is one of its deps or outs, whose resolved paths dvc.lock records.
-# Wall times go to ${paths.timings}/<stage>.json, apart from the
-# results, so that two runs of one config give the same bytes everywhere else.
+# Wall times go to ${paths.timings}/<stage>.json (logs/timings/), which is not an output: an
+# identical rerun gives the same bytes in every output, so dvc.lock and git stay unchanged.
 stages:
   check_config:  # every section validated before any stage runs: one line naming a bad key
     cmd: python -m qann_pipeline.stages.check_config
     deps:
       - src/qann_pipeline/stages/check_config.py
       - src/qann_pipeline  # it imports every section's module; its output is the same for every valid config
+      - params.yaml  # the whole file, so that `paths` (validated here, but not a parameter) is no params column
     params:
-      - paths
       - env
       - reward
       - worlds
@@ -53,8 +53,6 @@ stages:
       - ${paths.validation_worlds}
       - ${paths.structured_worlds}
       - ${paths.metrics}/generate_worlds.json:
-          cache: false
-      - ${paths.timings}/generate_worlds.json:
           cache: false
 
   qlearn:
@@ -101,17 +99,25 @@ stages:
         - ${paths.arms}/${key}/qtable
         - ${paths.arm_reports}/${key}/metrics/qlearn.json:
             cache: false
-        - ${paths.arm_reports}/${key}/timings/qlearn.json:
+        - ${paths.arm_reports}/${key}/plots/qlearn_curve.csv:  # per episode (the report's figure); its windows are the plot
             cache: false
       plots:
-        - ${paths.arm_reports}/${key}/plots/qlearn_curve.csv:
+        - ${paths.arm_reports}/${key}/plots/qlearn_windows.csv:
             cache: false
             x: episode
             y: return
+            template: seeds
+            title: "Q-learning, ${key} arm: return per training episode (mean of 100 episodes)"
+            x_label: "training episode"
+            y_label: "episode return (sum of eq. (4)-(5) rewards)"
         - ${paths.arm_reports}/${key}/plots/qlearn_greedy.csv:
             cache: false
             x: episode
             y: success_rate
+            template: seeds
+            title: "Q-learning, ${key} arm: the greedy table on the validation tasks"
+            x_label: "training episode"
+            y_label: "validation success rate (0-1)"
 
   export_qtable:
     foreach: ${arms}  # once per arm (conf/arm/): its overlay applied, its folders
@@ -144,8 +150,6 @@ stages:
       outs:
         - ${paths.arms}/${key}/export
         - ${paths.arm_reports}/${key}/metrics/export_qtable.json:
-            cache: false
-        - ${paths.arm_reports}/${key}/timings/export_qtable.json:
             cache: false
 
   train_ann:
@@ -184,13 +188,15 @@ stages:
         - ${paths.arms}/${key}/models/qann
         - ${paths.arm_reports}/${key}/metrics/train_ann.json:
             cache: false
-        - ${paths.arm_reports}/${key}/timings/train_ann.json:
-            cache: false
       plots:
         - ${paths.arm_reports}/${key}/plots/train_ann_curve.csv:
             cache: false
             x: epoch
             y: val_accuracy
+            template: seeds
+            title: "Q-ANN supervised training, ${key} arm: copy accuracy on the validation samples"
+            x_label: "epoch (of each DAgger round)"
+            y_label: "validation accuracy (0-1, share of the table's actions)"
 
   retrain_ann:
     foreach: ${arms}  # once per arm (conf/arm/): its overlay applied, its folders
@@ -231,17 +237,23 @@ stages:
         - ${paths.arms}/${key}/models/qann_retrained
         - ${paths.arm_reports}/${key}/metrics/retrain_ann.json:
             cache: false
-        - ${paths.arm_reports}/${key}/timings/retrain_ann.json:
-            cache: false
       plots:
         - ${paths.arm_reports}/${key}/plots/retrain_ann_curve.csv:
             cache: false
             x: episode
             y: return
+            template: seeds
+            title: "Q-ANN retraining, ${key} arm: return per retraining episode"
+            x_label: "retraining episode"
+            y_label: "episode return (sum of eq. (4)-(5) rewards)"
         - ${paths.arm_reports}/${key}/plots/retrain_ann_evals.csv:
             cache: false
             x: steps
             y: success_rate
+            template: seeds
+            title: "Q-ANN retraining, ${key} arm: validation evaluations"
+            x_label: "retraining env steps"
+            y_label: "validation success rate (0-1)"
 
   ann_only:
     foreach: ${arms}  # once per arm (conf/arm/): its overlay applied, its folders
@@ -279,13 +291,15 @@ stages:
         - ${paths.arms}/${key}/models/ann_only
         - ${paths.arm_reports}/${key}/metrics/ann_only.json:
             cache: false
-        - ${paths.arm_reports}/${key}/timings/ann_only.json:
-            cache: false
       plots:
         - ${paths.arm_reports}/${key}/plots/ann_only_evals.csv:
             cache: false
             x: steps
             y: success_rate
+            template: seeds
+            title: "ANN-only, ${key} arm: validation evaluations"
+            x_label: "env steps"
+            y_label: "validation success rate (0-1)"
 
   train_dqn:
     cmd: python -m qann_pipeline.stages.train_dqn
@@ -313,13 +327,15 @@ stages:
       - ${paths.dqn_dir}
       - ${paths.metrics}/train_dqn.json:
           cache: false
-      - ${paths.timings}/train_dqn.json:
-          cache: false
     plots:
       - ${paths.train_dqn_curve}:
           cache: false
           x: timestep
           y: success_rate
+          template: seeds
+          title: "DQN (stable-baselines3): validation evaluations"
+          x_label: "env steps"
+          y_label: "validation success rate (0-1)"
 
   train_baseline:
     foreach: ${baselines}  # once per further SB3 baseline (conf/baseline/; none by default: experiment=baselines)
@@ -351,13 +367,15 @@ stages:
         - ${paths.models}/${key}
         - ${paths.baseline_reports}/${key}/metrics/train_baseline.json:
             cache: false
-        - ${paths.baseline_reports}/${key}/timings/train_baseline.json:
-            cache: false
       plots:
         - ${paths.baseline_reports}/${key}/plots/train_baseline_curve.csv:
             cache: false
             x: timestep
             y: success_rate
+            template: seeds
+            title: "Baseline ${key} (stable-baselines3): validation evaluations"
+            x_label: "env steps"
+            y_label: "validation success rate (0-1)"
 
   evaluate:
     cmd: python -m qann_pipeline.stages.evaluate
@@ -406,8 +424,6 @@ stages:
       - ${paths.families}:
           cache: false
       - ${paths.metrics}/evaluate.json:
-          cache: false
-      - ${paths.timings}/evaluate.json:
           cache: false
 
   report:
@@ -478,12 +494,17 @@ stages:
     outs:
       - ${paths.report}:
           cache: false
-      - ${paths.figures}:
+    plots:
+      - ${paths.figures}:  # the report's PNGs, as image plots (dvc plots diff shows them side by side)
           cache: false
       - ${paths.learning_speed}:
           cache: false
-      - ${paths.timings}/report.json:
-          cache: false
+          x: steps
+          y: mean
+          template: methods
+          title: "Learning speed: test success against the training env steps each method used"
+          x_label: "training env steps (per seed)"
+          y_label: "test success rate (0-1, mean over seeds)"
     metrics:
       - ${paths.headline}:
           cache: false

@@ -14,7 +14,7 @@ paths:
   reports: reports
   metrics: reports/metrics
   headline: reports/headline
-  timings: reports/timings
+  timings: logs/timings
   plots: reports/plots
   eval: reports/eval
   families: reports/eval/families
@@ -34,6 +34,7 @@ paths:
   robustness: reports/eval/robustness.csv
   report: reports/report.md
   qlearn_curve: reports/plots/qlearn_curve.csv
+  qlearn_windows: reports/plots/qlearn_windows.csv
   qlearn_greedy: reports/plots/qlearn_greedy.csv
   train_ann_curve: reports/plots/train_ann_curve.csv
   retrain_ann_curve: reports/plots/retrain_ann_curve.csv

@@ -71,7 +71,7 @@ def test_arm_paths_keep_each_chain_apart(params):
     assert p.seed(3).qtable == Path("data/arms/faithful/qtable/seed_3/qtable.npz")
     assert p.seed(0).qann_retrained == Path("data/arms/faithful/models/qann_retrained/seed_0/qann_retrained.pt")
     assert p.metrics_file("qlearn") == Path("reports/arms/faithful/metrics/qlearn.json")
-    assert p.timings_file("qlearn") == Path("reports/arms/faithful/timings/qlearn.json")
+    assert p.timings_file("qlearn") == Path("logs/timings/arms/faithful/qlearn.json")
     assert p.ann_only_evals == Path("reports/arms/faithful/plots/ann_only_evals.csv")
     # shared: the worlds, DQN, the evaluation
     assert p.train_worlds == Path("data/worlds/train") and p.seed(0).dqn == Path("data/models/dqn/seed_0/dqn.zip")

@@ -213,8 +213,7 @@ def test_dvc_yaml_baseline_outs_are_where_the_stage_writes():
     cfg = yaml.safe_load((ROOT / "params.yaml").read_text())
     body = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]["train_baseline"]["do"]
     p = Paths(cfg).baseline("ppo")
-    wanted = {str(Paths(cfg).models / "ppo"), str(p.metrics_file("train_baseline")),
-              str(p.timings_file("train_baseline")), str(p.train_baseline_curve)}
+    wanted = {str(Paths(cfg).models / "ppo"), str(p.metrics_file("train_baseline")), str(p.train_baseline_curve)}
     got = set()
     for item in body["outs"] + body["plots"]:
         raw = (next(iter(item)) if isinstance(item, dict) else item).replace("${key}", "ppo")
@@ -223,3 +222,5 @@ def test_dvc_yaml_baseline_outs_are_where_the_stage_writes():
         got.add(raw)
     assert got == wanted
     assert Paths(cfg).seed(3).baseline_file("ppo") == Path("data/models/ppo/seed_3/ppo.zip")
+    # the wall times are local logs, not outputs (an identical rerun leaves dvc.lock unchanged)
+    assert p.timings_file("train_baseline") == Path("logs/timings/baselines/ppo/train_baseline.json")

@@ -134,6 +134,19 @@ def test_only_evaluate_and_report_read_the_test_worlds():
 
 
 
+def test_no_stage_output_holds_wall_times():
+    """The wall times (``paths.timings``) are logs, not outputs: an identical rerun must leave
+    dvc.lock unchanged, so no out, metric or plot of any stage may lie under them."""
+    timings = yaml.safe_load((ROOT / "params.yaml").read_text())["paths"]["timings"]
+    assert not timings.startswith(("reports", "data"))  # git- or DVC-tracked folders
+    for name, st in stages().items():
+        for key in ("outs", "metrics", "plots"):
+            for item in st.get(key, []):
+                raw = next(iter(item)) if isinstance(item, dict) else item
+                assert "paths.timings" not in raw and "/timings/" not in raw, f"{name}.{key}: {raw}"
+    assert f"/{timings.split('/')[0]}/" in (ROOT / ".gitignore").read_text().split()  # and git ignores them
+
+
 def test_selection_stages_read_the_validation_worlds():
     for name in ("qlearn", "export_qtable", "retrain_ann", "ann_only", "train_dqn"):
         assert "${paths.validation_worlds}" in stages()[name]["deps"], name

@@ -114,6 +114,46 @@ def test_the_evaluation_reports_every_seed(debug_pipeline):
     assert ev["methods"]["random"]["n_seeds"] == 1
 
 
+def _slow_square(s: int) -> int:
+    import time
+
+    time.sleep(0.3 if s == 3 else 0.0)  # seed 3 finishes after seeds 1 and 2
+    return s * s
+
+
+def test_seed_progress_off_a_terminal_is_a_line_per_seed_as_it_finishes(capsys):
+    """Without a terminal, progress over the seeds is one line per finished seed, in the order
+    they finish, with its time, the count and the elapsed time: no bar (whose carriage returns
+    would make one long line in a log). The results keep the seeds' order."""
+    assert per_seed(_slow_square, [3, 1, 2], jobs=2, desc="qlearn", progress=True) == [9, 1, 4]
+    err = capsys.readouterr().err
+    assert "\r" not in err
+    lines = err.strip().splitlines()
+    assert lines[0] == "qlearn: 3 seeds on 2 processes"
+    done = [ln.split(":")[1].split()[1] for ln in lines[1:]]
+    assert len(lines) == 4 and sorted(done) == ["1", "2", "3"] and done[-1] == "3"
+    assert all(f"({k}/3 seeds, " in ln and " s elapsed)" in ln for k, ln in enumerate(lines[1:], start=1))
+    assert per_seed(_square, [1], jobs=1, desc="x", progress=False) == [1] and capsys.readouterr().err == ""
+
+
+def test_seed_progress_on_a_terminal_is_one_bar():
+    import io
+
+    from qann_pipeline.core.progress import SeedProgress
+
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+
+    out = Tty()
+    bar = SeedProgress("train_dqn", [0, 1], 2, True, stream=out)
+    bar.seed_done(1, 2.0)
+    bar.seed_done(0, 3.0)
+    bar.close()
+    text = out.getvalue()
+    assert "train_dqn seeds" in text and "2/2" in text and "seed 0 done" in text and "\n" not in text.rstrip("\n")
+
+
 def test_forked_workers_run_closures_raise_errors_and_do_not_nest():
     """The workers are forked: a local closure (which loky could not pickle) runs there; a seed's
     error reaches the caller with its message; per_seed inside a worker runs its seeds in-process

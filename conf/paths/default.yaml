@@ -21,13 +21,15 @@ arms: data/arms                # the paper's arms: each arm's Q-ANN chain in <ar
 reports: reports
 metrics: reports/metrics          # one JSON per stage (committed)
 headline: reports/headline        # one JSON per method: what `dvc metrics show` shows
-timings: reports/timings          # wall times per stage: the only outputs that differ between reruns
+timings: logs/timings             # wall times per stage (<stage>.json; an arm's in arms/<arm>/, a baseline's in
+                                  # baselines/<name>/): local logs, neither DVC outputs nor committed, so that an
+                                  # identical rerun leaves dvc.lock and git unchanged
 plots: reports/plots
 eval: reports/eval
 families: reports/eval/families   # evaluate on the structured family (structured/episodes.csv) and the
                                   # difficulty metrics of every test task (difficulty.csv)
-arm_reports: reports/arms        # each arm's stage metrics, timings and curves: <arm>/metrics, <arm>/timings, <arm>/plots
-baseline_reports: reports/baselines  # each further baseline's: <name>/metrics, <name>/timings, <name>/plots
+arm_reports: reports/arms        # each arm's stage metrics and curves: <arm>/metrics, <arm>/plots
+baseline_reports: reports/baselines  # each further baseline's: <name>/metrics, <name>/plots
 figures: ${.reports}/figures
 # Files. A training seed's file lives in its folder's seed_<s>/ (data/qtable/seed_0/qtable.npz);
 # a user's folder of models (qann evaluate --models DIR) holds them under these names.
@@ -44,6 +46,7 @@ trajectories: ${.eval}/trajectories.csv
 robustness: ${.eval}/robustness.csv
 report: ${.reports}/report.md
 qlearn_curve: ${.plots}/qlearn_curve.csv
+qlearn_windows: ${.plots}/qlearn_windows.csv   # qlearn_curve as means over 100-episode windows: dvc plots' curve
 qlearn_greedy: ${.plots}/qlearn_greedy.csv
 train_ann_curve: ${.plots}/train_ann_curve.csv
 retrain_ann_curve: ${.plots}/retrain_ann_curve.csv

@@ -20,12 +20,13 @@ STAGES = ("check_config", "generate_worlds", "qlearn", "export_qtable", "train_a
 PER_SEED = ("qtable", "tables", "samples", "validation_samples", "qann", "qann_retrained", "ann_only", "dqn")
 # The stages trained once per arm (qann_pipeline.core.arms; dvc.yaml's foreach stages), and what each
 # arm keeps in its own folders: the data under ``arms``/<arm>/ (the same layout as under the data
-# folder), its stages' metrics, timings and curves under ``arm_reports``/<arm>/
+# folder), its stages' metrics and curves under ``arm_reports``/<arm>/, its timings under
+# ``timings``/arms/<arm>/
 ARM_STAGES = ("qlearn", "export_qtable", "train_ann", "retrain_ann", "ann_only")
 ARM_DATA = ("qtable_dir", "export_dir", "qann_dir", "qann_retrained_dir", "ann_only_dir", "qtable", "tables", "samples",
             "validation_samples", "qann", "qann_retrained", "ann_only")
-ARM_FOLDERS = ("metrics", "timings", "plots")
-ARM_PLOTS = ("qlearn_curve", "qlearn_greedy", "train_ann_curve", "retrain_ann_curve", "retrain_ann_evals",
+ARM_FOLDERS = ("metrics", "plots")
+ARM_PLOTS = ("qlearn_curve", "qlearn_windows", "qlearn_greedy", "train_ann_curve", "retrain_ann_curve", "retrain_ann_evals",
              "ann_only_evals")
 
 
@@ -45,12 +46,12 @@ class PathsConfig:
     dqn_dir: str  # train_dqn: SB3's DQN zips
     models: str  # the folder of dqn_dir and of every further baseline's (<name>/seed_<s>/<name>.zip)
     arms: str  # each arm's Q-ANN chain (<arm>/ holds what the data folder holds for one chain)
-    arm_reports: str  # each arm's stage metrics, timings and curves (<arm>/metrics, <arm>/timings, <arm>/plots)
-    baseline_reports: str  # each further baseline's metrics, timings and curve (<name>/metrics, ...)
+    arm_reports: str  # each arm's stage metrics and curves (<arm>/metrics, <arm>/plots)
+    baseline_reports: str  # each further baseline's metrics and curve (<name>/metrics, <name>/plots)
     reports: str  # report.md and figures/ (committed)
     metrics: str  # one JSON per stage (committed)
     headline: str  # one small JSON per method: what `dvc metrics show` shows
-    timings: str  # one JSON of wall times per stage (the only outputs that differ between reruns)
+    timings: str  # one JSON of wall times per stage: local logs, not DVC outputs (they differ between reruns)
     plots: str  # CSV curves (committed)
     eval: str  # per-episode results and trajectories (committed)
     families: str  # evaluation on the other test families (<family>/episodes.csv) and every test task's difficulty
@@ -68,6 +69,7 @@ class PathsConfig:
     robustness: str  # evaluation: one row per episode under each sensor perturbation (CSV)
     report: str  # the generated report (markdown)
     qlearn_curve: str  # Q-learning: one row per training episode
+    qlearn_windows: str  # the same as means over windows of episodes (what `dvc plots` draws)
     qlearn_greedy: str  # Q-learning: one row per greedy evaluation
     train_ann_curve: str  # supervised ANN training: one row per epoch
     retrain_ann_curve: str  # retraining: one row per episode
@@ -107,13 +109,14 @@ class Paths:
         return out
 
     def baseline(self, name: str) -> "Paths":
-        """The paths of the further baseline ``name`` (conf/baseline/): its stage's metrics,
-        timings and curve under ``baseline_reports``/<name>/; its models in
-        :meth:`baseline_file`."""
+        """The paths of the further baseline ``name`` (conf/baseline/): its stage's metrics and
+        curve under ``baseline_reports``/<name>/, its timings under ``timings``/baselines/<name>/;
+        its models in :meth:`baseline_file`."""
         out = self._copy()
         reports = self.root / self.cfg.baseline_reports / name
         for key in ARM_FOLDERS:
             setattr(out, key, reports / Path(getattr(self.cfg, key)).name)
+        out.timings = self.timings / "baselines" / name
         out.train_baseline_curve = out.plots / Path(self.cfg.train_baseline_curve).relative_to(self.cfg.plots)
         return out
 
@@ -127,8 +130,9 @@ class Paths:
 
     def arm(self, name: str) -> "Paths":
         """The paths of arm ``name``'s chain: its data under ``arms``/<name>/ (``data/qtable``
-        -> ``data/arms/<name>/qtable``), its stages' metrics, timings and curves under
-        ``arm_reports``/<name>/ (``reports/arms/<name>/metrics/qlearn.json``); the worlds, DQN,
+        -> ``data/arms/<name>/qtable``), its stages' metrics and curves under
+        ``arm_reports``/<name>/ (``reports/arms/<name>/metrics/qlearn.json``), its timings under
+        ``timings``/arms/<name>/; the worlds, DQN,
         the evaluation and the report stay shared."""
         if self.arm_name is not None:
             raise ValueError(f"these paths are arm {self.arm_name!r}'s already")
@@ -146,6 +150,7 @@ class Paths:
         reports = self.root / self.cfg.arm_reports / name
         for key in ARM_FOLDERS:
             setattr(out, key, reports / Path(getattr(self.cfg, key)).name)
+        out.timings = self.timings / "arms" / name
         plots = Path(self.cfg.plots)
         for key in ARM_PLOTS:
             p = Path(getattr(self.cfg, key))

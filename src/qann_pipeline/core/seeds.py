@@ -36,32 +36,45 @@ def jobs_of(cfg: Any) -> int:
 
 
 def per_seed(fn: Callable[[int], Any], seeds: Sequence[int], jobs: int, desc: str = "", progress: bool = False) -> list:
-    """``[fn(s) for s in seeds]``, on ``min(jobs, len(seeds))`` worker processes (a line per
-    finished seed when ``progress``). The workers die with this process
+    """``[fn(s) for s in seeds]``, on ``min(jobs, len(seeds))`` worker processes; with ``progress``,
+    a bar over the seeds on a terminal, else a line per finished seed (:class:`~.progress.SeedProgress`). The workers die with this process
     (:mod:`qann_pipeline.core.lifeline`): a killed stage leaves none behind to write outputs.
 
     On Linux the workers are forked from this process (:func:`_forked`): they start with its
     modules imported and its compiled kernels loaded, where a fresh (loky) worker spends seconds
     importing and loading them again, each stage. Elsewhere, joblib's loky workers."""
+    import time
+
+    from .progress import SeedProgress
+
     n = min(jobs, len(seeds))
-    if n <= 1 or _FORKED["fn"] is not None:  # a forked worker runs its own seeds in-process
+    nested = _FORKED["fn"] is not None  # a forked worker runs its own seeds in-process, silently
+    bar = SeedProgress(desc, list(seeds), max(1, n), progress and not nested)
+    try:
+        if n <= 1 or nested:
+            out = []
+            for s in seeds:
+                t0 = time.perf_counter()
+                out.append(fn(s))
+                bar.seed_done(s, time.perf_counter() - t0)
+            return out
+        import os
+
+        from .lifeline import in_worker
+
+        parent = os.getpid()
+        if _can_fork():
+            return _forked(fn, list(seeds), n, bar)
+        from joblib import Parallel, delayed
+
         out = []
-        for s in seeds:
-            out.append(fn(s))
-            if progress:
-                print(f"{desc}: seed {s} done", flush=True)
+        for s, r in zip(seeds, Parallel(n_jobs=n, backend="loky", return_as="generator")(
+                delayed(in_worker)(fn, s, parent) for s in seeds)):
+            out.append(r)
+            bar.seed_done(s)
         return out
-    import os
-
-    from .lifeline import in_worker
-
-    parent = os.getpid()
-    if _can_fork():
-        return _forked(fn, list(seeds), n, desc, progress)
-    from joblib import Parallel, delayed
-
-    return Parallel(n_jobs=n, backend="loky", verbose=10 if progress else 0)(
-        delayed(in_worker)(fn, s, parent) for s in seeds)
+    finally:
+        bar.close()
 
 
 _FORKED: dict[str, Any] = {"fn": None, "parent": None, "threads": None}  # in a forked worker: what it runs
@@ -75,6 +88,8 @@ def _can_fork() -> bool:
 
 
 def _run_forked(seed: int):
+    import time
+
     from threadpoolctl import threadpool_limits
 
     from .lifeline import in_worker
@@ -82,25 +97,32 @@ def _run_forked(seed: int):
     # each worker's BLAS and OpenMP pools at cpu_count // workers threads, as joblib gives loky's
     # workers (a forked one inherits the parent's: two workers of 2 threads each on 2 cores made
     # the beyond arm's numpy training 1.4x slower)
+    t0 = time.perf_counter()
     with threadpool_limits(limits=_FORKED["threads"]):
-        return in_worker(_FORKED["fn"], seed, _FORKED["parent"])
+        return in_worker(_FORKED["fn"], seed, _FORKED["parent"]), time.perf_counter() - t0
 
 
-def _forked(fn: Callable[[int], Any], seeds: list[int], n: int, desc: str, progress: bool) -> list:
+def _forked(fn: Callable[[int], Any], seeds: list[int], n: int, bar) -> list:
     """``fn`` on ``n`` processes forked from this one: ``fn`` itself is inherited, not pickled
-    (the seed goes in and the result comes back pickled). A seed's exception is raised here."""
+    (the seed goes in and the result comes back pickled). A seed's exception is raised here.
+    ``bar`` (a :class:`~.progress.SeedProgress`) hears of each seed as it finishes, in any order."""
     import multiprocessing
     import os
+    import queue
 
     _FORKED.update(fn=fn, parent=os.getpid(), threads=max(1, (os.cpu_count() or 1) // n))
+    finished: queue.SimpleQueue = queue.SimpleQueue()
     try:
         with multiprocessing.get_context("fork").Pool(n) as pool:
-            pending = {s: pool.apply_async(_run_forked, (s,)) for s in seeds}
-            out = []
-            for s in seeds:
-                out.append(pending[s].get())
-                if progress:
-                    print(f"{desc}: seed {s} done", flush=True)
+            pending = {s: pool.apply_async(_run_forked, (s,), callback=lambda r, s=s: finished.put((s, r[1])),
+                                           error_callback=lambda e, s=s: finished.put((s, None)))
+                       for s in seeds}
+            for _ in seeds:  # in the order they finish
+                s, seconds = finished.get()
+                if seconds is None:
+                    pending[s].get()  # raises the seed's exception
+                bar.seed_done(s, seconds)
+            out = [pending[s].get()[0] for s in seeds]
             pool.close()
             pool.join()
         return out

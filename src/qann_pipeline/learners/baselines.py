@@ -140,17 +140,19 @@ def net_arch(cfg: BaselineConfig) -> list[int]:
 
 
 def train_baseline(worlds, env_cfg, reward_cfg, cfg: BaselineConfig, validation=None, seed: int = 0,
-                   progress: bool = False):
+                   progress: bool = False, label: str | None = None):
     """Train baseline ``cfg`` on ``worlds``' tasks; returns (the SB3 model with the kept weights
-    in its policy, the validation curve, the kept step, the wall time [s])."""
+    in its policy, the validation curve, the kept step, the wall time [s]). ``progress``: SB3's
+    bar; ``label``: a progress line per validation evaluation instead."""
     if cfg.algo == "dqn":
         from .dqn import DQNConfig, train_dqn
 
         d = DQNConfig(total_timesteps=cfg.total_timesteps, max_steps=cfg.max_steps, eval_freq=cfg.eval_freq,
                       eval_tasks=cfg.eval_tasks, n_envs=cfg.n_envs,
                       hyperparams={"policy_kwargs": {"net_arch": net_arch(cfg)}, **cfg.hyperparams})
-        return train_dqn(worlds, env_cfg, reward_cfg, d, progress=progress, validation=validation, seed=seed)
-    return _train_sb3(worlds, env_cfg, reward_cfg, cfg, validation, seed, progress)
+        return train_dqn(worlds, env_cfg, reward_cfg, d, progress=progress, validation=validation, seed=seed,
+                         label=label)
+    return _train_sb3(worlds, env_cfg, reward_cfg, cfg, validation, seed, progress, label)
 
 
 def n_quantiles(cfg_or_algo, hyperparams: dict | None = None) -> int:
@@ -160,7 +162,8 @@ def n_quantiles(cfg_or_algo, hyperparams: dict | None = None) -> int:
     return int((hp.get("policy_kwargs") or {}).get("n_quantiles", 200)) if algo == "qrdqn" else 1
 
 
-def _train_sb3(worlds, env_cfg, reward_cfg, cfg: BaselineConfig, validation, seed: int, progress: bool):
+def _train_sb3(worlds, env_cfg, reward_cfg, cfg: BaselineConfig, validation, seed: int, progress: bool,
+               label: str | None = None):
     """PPO, A2C (SB3's) or QR-DQN (sb3-contrib's), unchanged, with the engine's validation
     evaluations as a callback."""
     from sb3_contrib import QRDQN
@@ -196,6 +199,7 @@ def _train_sb3(worlds, env_cfg, reward_cfg, cfg: BaselineConfig, validation, see
             row = evals.evaluate(ctl, len(curve), int(self.num_timesteps))
             curve.append(row)
             kept.offer(int(self.num_timesteps), row["success_rate"], lambda: copy.deepcopy(state))
+            evals.line(label, row, cfg.total_timesteps, start)
             return True
 
     start = time.perf_counter()

@@ -95,13 +95,15 @@ def net_arch(cfg: DQNConfig) -> list[int]:
     return list((cfg.hyperparams.get("policy_kwargs") or {}).get("net_arch", [64, 64]))
 
 
-def train_dqn(worlds, env_cfg, reward_cfg, cfg: DQNConfig, progress: bool = False, validation=None, seed: int = 0):
+def train_dqn(worlds, env_cfg, reward_cfg, cfg: DQNConfig, progress: bool = False, validation=None, seed: int = 0,
+              label: str | None = None):
     """Train SB3's DQN; every ``cfg.eval_freq`` steps the greedy policy runs on (at most
     ``cfg.eval_tasks`` of) the ``validation`` worlds' tasks (the training worlds' when None), all
     at once on the batched rollout engine, through :class:`DQNController` (the float64 forward
     pass the evaluation uses); the policy of the best success rate (ties: the later) is the one
-    kept. Returns the model (the kept weights in its policy), the evaluation curve, the kept step
-    and the wall time."""
+    kept. ``progress``: SB3's bar; ``label``: a line per evaluation instead (:meth:`EngineValidation.line`,
+    for a seed trained in a worker process). Returns the model (the kept weights in its policy), the
+    evaluation curve, the kept step and the wall time."""
     import copy
 
     from stable_baselines3 import DQN
@@ -135,6 +137,7 @@ def train_dqn(worlds, env_cfg, reward_cfg, cfg: DQNConfig, progress: bool = Fals
             curve.append(row)
             kept.offer(int(self.num_timesteps), row["success_rate"],
                        lambda: copy.deepcopy(self.model.policy.state_dict()))
+            evals.line(label, row, cfg.total_timesteps, start)
             return True
 
     start = time.perf_counter()
@@ -181,6 +184,16 @@ class EngineValidation:
         rate = float(np.mean([r.success for r in res]))
         return {"timestep": timestep, "mean_reward": float(np.mean([r.reward for r in res])),
                 "mean_length": float(np.mean([r.steps for r in res])), "success_rate": rate}
+
+    def line(self, label: str | None, row: dict, total: int, start: float) -> None:
+        """A progress line for the evaluation ``row`` (none when ``label`` is None): the steps
+        done of ``total``, the validation success and the seconds since ``start``."""
+        if label is None:
+            return
+        from ..core.progress import progress_line
+
+        progress_line(f"{label}: {row['timestep']:,}/{total:,} steps, validation success "
+                      f"{row['success_rate']:.2f} on {len(self.tasks)} tasks, {time.perf_counter() - start:.0f} s")
 
 
 def _lean_policy_calls(policy) -> None:

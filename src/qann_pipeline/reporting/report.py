@@ -547,8 +547,6 @@ def _studies_lines(paths) -> list[str]:
 
 def _setup_lines(cfg, paths, inp: _Inputs) -> list[str]:
     """The report's set-up: the worlds, the key settings, where the wall times are, the package versions."""
-    import os
-
     arms = inp.arms
     lines = ["", "## Set-up", ""]
     gw = inp.shared["generate_worlds"]
@@ -561,9 +559,10 @@ def _setup_lines(cfg, paths, inp: _Inputs) -> list[str]:
               f"- `env.sonar (model, cone_deg, noise_std)`: {[cfg.env.sonar.model, cfg.env.sonar.cone_deg, cfg.env.sonar.noise_std]}",
               f"- `dqn (total_timesteps, net_arch)`: {[cfg.dqn.total_timesteps, (cfg.dqn.hyperparams.get('policy_kwargs') or {}).get('net_arch')]}",
               f"- `evaluate.max_steps`: {cfg.evaluate.max_steps}"]
-    lines += ["", f"Stage wall times: [{paths.cfg.timings}/]({os.path.relpath(paths.timings, paths.report.parent)}/)"
-              + ("" if arms == [None] else f" and each arm's in `{paths.cfg.arm_reports}/<arm>/timings/`")
-              + " (kept apart, so that reruns compare byte for byte).", "",
+    lines += ["", f"Stage wall times: in `{paths.cfg.timings}/`"
+              + ("" if arms == [None] else f" (each arm's in `{paths.cfg.timings}/arms/<arm>/`)")
+              + ", local logs of the run that wrote them: not DVC outputs and not committed, so that an identical"
+              " rerun changes no tracked byte.", "",
               "Package versions: " + ", ".join(f"{k} {v}" for k, v in _versions().items()), ""]
     return lines
 

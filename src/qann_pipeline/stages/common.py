@@ -96,6 +96,31 @@ def inline_progress(cfg: Any, progress: bool) -> bool:
     return progress and jobs_of(cfg) == 1
 
 
+def seed_label(stage: str, name: str | None, seed: int, progress: bool) -> str | None:
+    """The label of a seed's progress lines (``train_dqn seed 2``), or None without ``progress``
+    (pass ``progress and not bars``: where the learner draws its own bar (``inline_progress``),
+    the bar; in a worker process, where bars are off, a line per event)."""
+    if not progress:
+        return None
+    return f"{stage}{'' if name is None else '@' + name} seed {seed}"
+
+
+def windows(rows: list[dict], x: str, width: int, fields: tuple[str, ...]) -> list[dict]:
+    """A per-episode curve thinned for plotting: the mean of each of ``fields`` over consecutive
+    windows of ``width`` values of ``x`` (``x`` // ``width``); each row carries the window's last
+    and first ``x`` and its row count."""
+    groups: dict[int, list[dict]] = {}
+    for r in rows:
+        groups.setdefault(int(r[x]) // width, []).append(r)
+    out = []
+    for k in sorted(groups):
+        g = groups[k]
+        row = {x: int(g[-1][x]), f"first_{x}": int(g[0][x]), "rows": len(g)}
+        row.update({c: sum(float(r[c]) for r in g) / len(g) for c in fields})
+        out.append(row)
+    return out
+
+
 def with_seed(seed: int, rows: list[dict]) -> list[dict]:
     """Curve rows tagged with their training seed (the curves of all seeds share one CSV)."""
     return [{"seed": seed, **r} for r in rows]

@@ -2,8 +2,10 @@
 
 Reads ``env``, ``reward``, ``quantization``, ``qlearning`` (all but ``qlearning.export``),
 ``seeds``, the training and validation worlds; writes ``paths.qtable`` per seed,
-``paths.metrics``/qlearn.json and the curves ``paths.qlearn_curve`` (per episode) and
-``paths.qlearn_greedy`` (per greedy evaluation on the validation tasks), with a ``seed`` column.
+``paths.metrics``/qlearn.json and the curves ``paths.qlearn_curve`` (per episode),
+``paths.qlearn_windows`` (its means over 100-episode windows: the curve ``dvc plots`` draws, a
+few hundred rows where the per-episode one has tens of thousands) and ``paths.qlearn_greedy``
+(per greedy evaluation on the validation tasks), with a ``seed`` column.
 """
 
 from __future__ import annotations
@@ -18,7 +20,10 @@ from ..envs.reward import RewardConfig
 from ..learners.qlearning import QLearningConfig, summary, timings, train
 from ..learners.quantize import QuantizationConfig
 from ..worlds import load_split
-from .common import inline_progress, run_seeds, stage_main, with_seed
+from .common import inline_progress, run_seeds, stage_main, windows, with_seed
+
+WINDOW = 100  # training episodes per row of paths.qlearn_windows
+WINDOW_FIELDS = ("return", "steps", "success", "collision", "epsilon")  # their means over the window
 
 
 def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, Any]:
@@ -37,9 +42,11 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
         m = summary(result)
         m["training_tasks"] = sum(len(w.tasks) for w in worlds)
         m["validation_tasks"] = sum(len(w.tasks) for w in validation)
-        return m, with_seed(seed, result.curve), with_seed(seed, result.greedy_curve), timings(result)
+        return (m, with_seed(seed, result.curve), with_seed(seed, windows(result.curve, "episode", WINDOW, WINDOW_FIELDS)),
+                with_seed(seed, result.greedy_curve), timings(result))
 
-    return run_seeds("qlearn", cfg, paths, one, progress, curves=(paths.qlearn_curve, paths.qlearn_greedy), timing=3)
+    return run_seeds("qlearn", cfg, paths, one, progress,
+                     curves=(paths.qlearn_curve, paths.qlearn_windows, paths.qlearn_greedy), timing=4)
 
 
 def describe(m: dict) -> str:

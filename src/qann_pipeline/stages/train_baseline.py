@@ -19,7 +19,7 @@ from ..envs.observation import obs_bounds
 from ..envs.reward import RewardConfig
 from ..learners.baselines import n_quantiles, net_arch, save_baseline, train_baseline
 from ..worlds import load_split
-from .common import inline_progress, run_seeds, stage_main, with_seed
+from .common import inline_progress, run_seeds, seed_label, stage_main, with_seed
 
 STAGE = "train_baseline"
 EMPTY_CURVE = [{"timestep": 0, "mean_reward": None, "mean_length": None, "success_rate": None}]
@@ -46,7 +46,7 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True, name: str | No
 
     def one(seed: int):
         model, curve, kept_step, wall = train_baseline(worlds, env, reward, b, validation=validation, seed=seed,
-                                                       progress=bars)
+                                                       progress=bars, label=seed_label(STAGE, name, seed, progress and not bars))
         save_baseline(model, paths.baseline_file(name, seed), b.algo, low, high, n_quantiles(b))
         final = curve[-1] if curve else {}
         best = max((c["success_rate"] for c in curve if c["success_rate"] is not None), default=None)

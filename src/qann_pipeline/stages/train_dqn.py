@@ -17,7 +17,7 @@ from ..envs.observation import obs_bounds
 from ..envs.reward import RewardConfig
 from ..learners.dqn import DQNConfig, net_arch, save_dqn, train_dqn
 from ..worlds import load_split
-from .common import inline_progress, run_seeds, stage_main, with_seed
+from .common import inline_progress, run_seeds, seed_label, stage_main, with_seed
 
 EMPTY_CURVE = [{"timestep": 0, "mean_reward": None, "mean_length": None, "success_rate": None}]
 
@@ -32,8 +32,8 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
     low, high = obs_bounds(env.sonar, worlds)
 
     def one(seed: int):
-        model, curve, kept_step, wall = train_dqn(worlds, env, reward, d_cfg, progress=bars,
-                                                  validation=validation, seed=seed)
+        model, curve, kept_step, wall = train_dqn(worlds, env, reward, d_cfg, progress=bars, validation=validation,
+                                                  seed=seed, label=seed_label("train_dqn", None, seed, progress and not bars))
         save_dqn(model, paths.seed(seed).dqn, low, high, net_arch(d_cfg))
         final = curve[-1] if curve else {}
         best = max((c["success_rate"] for c in curve if c["success_rate"] is not None), default=None)

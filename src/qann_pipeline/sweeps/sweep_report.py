@@ -855,11 +855,14 @@ def _pilot_figure(rows: pd.DataFrame, where: str, claim: str, a: str, b: str, fi
 
 
 def _stage_times(job: Path) -> dict[str, float]:
-    """The wall time [s] of each of the chain's per-seed stages (:data:`PILOT_STAGES`) the job timed."""
+    """The wall time [s] of each of the chain's per-seed stages (:data:`PILOT_STAGES`) the job timed
+    (in its ``logs/timings/``, or ``reports/timings/`` for a job run before the timings left the
+    outputs)."""
     times = {}
     for stage in PILOT_STAGES:
-        f = job / "reports" / "timings" / f"{stage}.json"
-        if f.is_file():
+        f = next((d / f"{stage}.json" for d in (job / "logs" / "timings", job / "reports" / "timings")
+                  if (d / f"{stage}.json").is_file()), None)
+        if f is not None:
             try:
                 times[stage] = float(json.loads(f.read_text())["wall_time_s"])
             except (ValueError, KeyError, TypeError) as exc:
