@@ -101,6 +101,9 @@ stages:
             cache: false
         - ${paths.arm_reports}/${key}/plots/qlearn_curve.csv:  # per episode (the report's figure); its windows are the plot
             cache: false
+      metrics:  # the means over seeds that `dvc exp show` and `dvc metrics diff` compare
+        - ${paths.arm_reports}/${key}/summaries/qlearn.json:
+            cache: false
       plots:
         - ${paths.arm_reports}/${key}/plots/qlearn_windows.csv:
             cache: false
@@ -188,6 +191,9 @@ stages:
         - ${paths.arms}/${key}/models/qann
         - ${paths.arm_reports}/${key}/metrics/train_ann.json:
             cache: false
+      metrics:  # the means over seeds that `dvc exp show` and `dvc metrics diff` compare
+        - ${paths.arm_reports}/${key}/summaries/train_ann.json:
+            cache: false
       plots:
         - ${paths.arm_reports}/${key}/plots/train_ann_curve.csv:
             cache: false
@@ -236,6 +242,9 @@ stages:
       outs:
         - ${paths.arms}/${key}/models/qann_retrained
         - ${paths.arm_reports}/${key}/metrics/retrain_ann.json:
+            cache: false
+      metrics:  # the means over seeds that `dvc exp show` and `dvc metrics diff` compare
+        - ${paths.arm_reports}/${key}/summaries/retrain_ann.json:
             cache: false
       plots:
         - ${paths.arm_reports}/${key}/plots/retrain_ann_curve.csv:
@@ -291,6 +300,9 @@ stages:
         - ${paths.arms}/${key}/models/ann_only
         - ${paths.arm_reports}/${key}/metrics/ann_only.json:
             cache: false
+      metrics:  # the means over seeds that `dvc exp show` and `dvc metrics diff` compare
+        - ${paths.arm_reports}/${key}/summaries/ann_only.json:
+            cache: false
       plots:
         - ${paths.arm_reports}/${key}/plots/ann_only_evals.csv:
             cache: false
@@ -326,6 +338,9 @@ stages:
     outs:
       - ${paths.dqn_dir}
       - ${paths.metrics}/train_dqn.json:
+          cache: false
+    metrics:  # the means over seeds that `dvc exp show` and `dvc metrics diff` compare
+      - ${paths.summaries}/train_dqn.json:
           cache: false
     plots:
       - ${paths.train_dqn_curve}:
@@ -366,6 +381,9 @@ stages:
       outs:
         - ${paths.models}/${key}
         - ${paths.baseline_reports}/${key}/metrics/train_baseline.json:
+            cache: false
+      metrics:
+        - ${paths.baseline_reports}/${key}/summaries/train_baseline.json:
             cache: false
       plots:
         - ${paths.baseline_reports}/${key}/plots/train_baseline_curve.csv:

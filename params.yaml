@@ -13,6 +13,7 @@ paths:
   arms: data/arms
   reports: reports
   metrics: reports/metrics
+  summaries: reports/summaries
   headline: reports/headline
   timings: logs/timings
   plots: reports/plots

@@ -72,6 +72,7 @@ def test_arm_paths_keep_each_chain_apart(params):
     assert p.seed(0).qann_retrained == Path("data/arms/faithful/models/qann_retrained/seed_0/qann_retrained.pt")
     assert p.metrics_file("qlearn") == Path("reports/arms/faithful/metrics/qlearn.json")
     assert p.timings_file("qlearn") == Path("logs/timings/arms/faithful/qlearn.json")
+    assert p.summary_file("qlearn") == Path("reports/arms/faithful/summaries/qlearn.json")
     assert p.ann_only_evals == Path("reports/arms/faithful/plots/ann_only_evals.csv")
     # shared: the worlds, DQN, the evaluation
     assert p.train_worlds == Path("data/worlds/train") and p.seed(0).dqn == Path("data/models/dqn/seed_0/dqn.zip")
@@ -93,10 +94,10 @@ def test_dvc_yaml_arm_outs_are_where_the_stages_write(params):
     for arm in params["arms"]:
         p = Paths(params).arm(arm)
         known = {str(getattr(p, f.name)) for f in fields(PathsConfig)}
-        known |= {str(p.metrics_file(s)) for s in ARM_STAGES} | {str(p.timings_file(s)) for s in ARM_STAGES}
+        known |= {str(p.metrics_file(s)) for s in ARM_STAGES} | {str(p.summary_file(s)) for s in ARM_STAGES}
         for name in ARM_STAGES:
             body = stages[name]["do"]
-            for item in body.get("outs", []) + body.get("plots", []):
+            for item in body.get("outs", []) + body.get("plots", []) + body.get("metrics", []):
                 raw = next(iter(item)) if isinstance(item, dict) else item
                 path = raw.replace("${key}", arm)
                 for k, v in pc.items():

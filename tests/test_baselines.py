@@ -213,9 +213,10 @@ def test_dvc_yaml_baseline_outs_are_where_the_stage_writes():
     cfg = yaml.safe_load((ROOT / "params.yaml").read_text())
     body = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]["train_baseline"]["do"]
     p = Paths(cfg).baseline("ppo")
-    wanted = {str(Paths(cfg).models / "ppo"), str(p.metrics_file("train_baseline")), str(p.train_baseline_curve)}
+    wanted = {str(Paths(cfg).models / "ppo"), str(p.metrics_file("train_baseline")), str(p.summary_file("train_baseline")),
+              str(p.train_baseline_curve)}
     got = set()
-    for item in body["outs"] + body["plots"]:
+    for item in body["outs"] + body["plots"] + body["metrics"]:
         raw = (next(iter(item)) if isinstance(item, dict) else item).replace("${key}", "ppo")
         for k, v in cfg["paths"].items():
             raw = raw.replace("${paths.%s}" % k, v)

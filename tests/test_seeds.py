@@ -136,6 +136,17 @@ def test_seed_progress_off_a_terminal_is_a_line_per_seed_as_it_finishes(capsys):
     assert per_seed(_square, [1], jobs=1, desc="x", progress=False) == [1] and capsys.readouterr().err == ""
 
 
+def test_a_stage_summary_is_the_mean_over_seeds_of_the_named_figures():
+    from qann_pipeline.stages.common import seed_summary
+
+    per_seed = {"0": {"after": {"success_rate": 0.2}, "kept_episode": 10, "x": None},
+                "1": {"after": {"success_rate": 0.5}, "kept_episode": 30, "x": None}}
+    got = seed_summary(per_seed, {"val_success": "after.success_rate", "kept_episode": "kept_episode", "x": "x"})
+    assert got == {"seeds": 2, "val_success": 0.35, "kept_episode": 20.0}  # a figure no seed has is left out
+    with pytest.raises(ValueError, match="kept_episode missing for seeds"):
+        seed_summary({**per_seed, "2": {"after": {"success_rate": 0.1}}}, {"kept_episode": "kept_episode"})
+
+
 def test_seed_progress_on_a_terminal_is_one_bar():
     import io
 

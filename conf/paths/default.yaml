@@ -20,6 +20,7 @@ arms: data/arms                # the paper's arms: each arm's Q-ANN chain in <ar
                               # (data/arms/faithful/qtable/seed_0/qtable.npz)
 reports: reports
 metrics: reports/metrics          # one JSON per stage (committed)
+summaries: reports/summaries      # per learner stage, a few means over seeds: the stage metrics DVC sees
 headline: reports/headline        # one JSON per method: what `dvc metrics show` shows
 timings: logs/timings             # wall times per stage (<stage>.json; an arm's in arms/<arm>/, a baseline's in
                                   # baselines/<name>/): local logs, neither DVC outputs nor committed, so that an

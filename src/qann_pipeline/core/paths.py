@@ -25,7 +25,7 @@ PER_SEED = ("qtable", "tables", "samples", "validation_samples", "qann", "qann_r
 ARM_STAGES = ("qlearn", "export_qtable", "train_ann", "retrain_ann", "ann_only")
 ARM_DATA = ("qtable_dir", "export_dir", "qann_dir", "qann_retrained_dir", "ann_only_dir", "qtable", "tables", "samples",
             "validation_samples", "qann", "qann_retrained", "ann_only")
-ARM_FOLDERS = ("metrics", "plots")
+ARM_FOLDERS = ("metrics", "summaries", "plots")
 ARM_PLOTS = ("qlearn_curve", "qlearn_windows", "qlearn_greedy", "train_ann_curve", "retrain_ann_curve", "retrain_ann_evals",
              "ann_only_evals")
 
@@ -50,6 +50,7 @@ class PathsConfig:
     baseline_reports: str  # each further baseline's metrics and curve (<name>/metrics, <name>/plots)
     reports: str  # report.md and figures/ (committed)
     metrics: str  # one JSON per stage (committed)
+    summaries: str  # per learner stage, a few means over its seeds (dvc.yaml's stage metrics)
     headline: str  # one small JSON per method: what `dvc metrics show` shows
     timings: str  # one JSON of wall times per stage: local logs, not DVC outputs (they differ between reruns)
     plots: str  # CSV curves (committed)
@@ -164,6 +165,11 @@ class Paths:
     def metrics_file(self, stage: str) -> Path:
         """The stage's metrics (``metrics``/<stage>.json)."""
         return self.metrics / f"{stage}.json"
+
+    def summary_file(self, stage: str) -> Path:
+        """The stage's summary over its seeds (``summaries``/<stage>.json): what `dvc metrics` and
+        `dvc exp show` read of it."""
+        return self.summaries / f"{stage}.json"
 
     def timings_file(self, stage: str) -> Path:
         """The stage's wall times (``timings``/<stage>.json)."""

@@ -35,8 +35,10 @@ class SeedProgress:
     """Progress over a stage's training seeds: one bar on a terminal, else a line per finished
     seed with its own time, the count done and the elapsed time. Disabled: silent."""
 
-    def __init__(self, desc: str, seeds: list[int], processes: int, enabled: bool, stream=None):
-        self.desc, self.n, self.enabled = desc, len(seeds), enabled
+    def __init__(self, desc: str, seeds: list, processes: int, enabled: bool, stream=None, name=None,
+                 unit: str = "seed"):
+        self.desc, self.n, self.enabled, self.unit = desc, len(seeds), enabled, unit
+        self.name = name or (lambda s: f"seed {s}")
         self.start = time.perf_counter()
         self.done = 0
         self.bar = None
@@ -45,22 +47,23 @@ class SeedProgress:
         if is_terminal(stream):
             from tqdm import tqdm
 
-            self.bar = tqdm(total=self.n, desc=f"{desc} seeds", unit="seed", file=stream or sys.stderr)
+            self.bar = tqdm(total=self.n, desc=f"{desc} {unit}s", unit=unit, file=stream or sys.stderr)
         else:
-            progress_line(f"{desc}: {self.n} seed{'s' * (self.n != 1)} on {processes} "
+            progress_line(f"{desc}: {self.n} {unit}{'s' * (self.n != 1)} on {processes} "
                           f"process{'es' * (processes != 1)}")
 
-    def seed_done(self, seed: int, seconds: float | None = None) -> None:
-        """Seed ``seed`` finished (in ``seconds`` of its own, when known)."""
+    def seed_done(self, seed, seconds: float | None = None) -> None:
+        """Seed ``seed`` (or any work item, named by ``name``) finished (in ``seconds`` of its own,
+        when known)."""
         self.done += 1
         if not self.enabled:
             return
         if self.bar is not None:
-            self.bar.set_postfix_str(f"seed {seed} done")
+            self.bar.set_postfix_str(f"{self.name(seed)} done")
             self.bar.update(1)
             return
         own = "" if seconds is None else f" in {seconds:.1f} s"
-        progress_line(f"{self.desc}: seed {seed} done{own} ({self.done}/{self.n} seeds, "
+        progress_line(f"{self.desc}: {self.name(seed)} done{own} ({self.done}/{self.n} {self.unit}s, "
                       f"{time.perf_counter() - self.start:.0f} s elapsed)")
 
     def close(self) -> None:

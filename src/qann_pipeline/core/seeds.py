@@ -35,9 +35,11 @@ def jobs_of(cfg: Any) -> int:
     return data
 
 
-def per_seed(fn: Callable[[int], Any], seeds: Sequence[int], jobs: int, desc: str = "", progress: bool = False) -> list:
+def per_seed(fn: Callable[[int], Any], seeds: Sequence[int], jobs: int, desc: str = "", progress: bool = False,
+             name: Callable[[Any], str] | None = None, unit: str = "seed") -> list:
     """``[fn(s) for s in seeds]``, on ``min(jobs, len(seeds))`` worker processes; with ``progress``,
-    a bar over the seeds on a terminal, else a line per finished seed (:class:`~.progress.SeedProgress`). The workers die with this process
+    a bar over the seeds on a terminal, else a line per finished seed (:class:`~.progress.SeedProgress`;
+    ``name`` and ``unit`` word its lines where the items are not plain seeds). The workers die with this process
     (:mod:`qann_pipeline.core.lifeline`): a killed stage leaves none behind to write outputs.
 
     On Linux the workers are forked from this process (:func:`_forked`): they start with its
@@ -49,7 +51,7 @@ def per_seed(fn: Callable[[int], Any], seeds: Sequence[int], jobs: int, desc: st
 
     n = min(jobs, len(seeds))
     nested = _FORKED["fn"] is not None  # a forked worker runs its own seeds in-process, silently
-    bar = SeedProgress(desc, list(seeds), max(1, n), progress and not nested)
+    bar = SeedProgress(desc, list(seeds), max(1, n), progress and not nested, name=name, unit=unit)
     try:
         if n <= 1 or nested:
             out = []

@@ -436,7 +436,13 @@ def evaluate_all(worlds, files_by_seed: dict[int, dict[str, Path]], env_cfg, rew
             tr = tr[tr["method"] != OPTIMAL.name]
         return tuple(d.assign(seed=key, arm=arm) for d in (ep, tr, pe))
 
-    results = per_seed(one, units, jobs, "evaluate", progress)
+    def name(unit) -> str:
+        arm, key = unit
+        if key == REFERENCE_SEED:
+            return "the references"
+        return f"{'the shared methods' if arm == SHARED else f'arm {arm}'}, seed {key}"
+
+    results = per_seed(one, units, jobs, "evaluate", progress, name=name, unit="evaluation")
     episodes, traj, perturbed = (pd.concat([r[k] for r in results], ignore_index=True) for k in range(3))
     if arm_files is None:  # one chain: no arm column
         episodes, traj, perturbed = (d.drop(columns="arm") for d in (episodes, traj, perturbed))

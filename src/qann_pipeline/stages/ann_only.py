@@ -89,7 +89,8 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
                      "start": arm.ann_only_start}
         return m, with_seed(seed, res.evals)
 
-    metrics = run_seeds("ann_only", cfg, paths, one, progress, curves=(paths.ann_only_evals,))
+    metrics = run_seeds("ann_only", cfg, paths, one, progress, curves=(paths.ann_only_evals,),
+                        summary={"val_success": "after.success_rate", "kept_episode": "kept_episode"})
     learned = time.perf_counter()
     metrics = with_status(metrics, validation, env, reward, r_cfg, seeds, paths)
     atomic_write_json(paths.metrics_file("ann_only"), metrics)

@@ -74,11 +74,12 @@ class Timer:
 
 
 def run_seeds(stage: str, cfg: Any, paths: Paths, one: Callable[[int], tuple], progress: bool, curves=(),
-              timing: int | None = None) -> dict:
+              timing: int | None = None, summary: dict[str, str] | None = None) -> dict:
     """A learner's stage: ``one(seed)`` for every training seed, on ``jobs`` processes. ``one``
     returns (the seed's metrics, then one list of curve rows per path of ``curves``, then
     optionally a timings dict at index ``timing``). Writes ``metrics``/<stage>.json as
-    ``{"seeds": {seed: metrics}}``, every curve (all seeds in one CSV) and the stage's timings."""
+    ``{"seeds": {seed: metrics}}``, every curve (all seeds in one CSV), the stage's timings and,
+    with ``summary``, ``summaries``/<stage>.json (:func:`seed_summary`)."""
     seeds, jobs = seeds_of(cfg), jobs_of(cfg)
     with Timer() as t:
         results = per_seed(one, seeds, jobs, stage, progress)
@@ -86,9 +87,35 @@ def run_seeds(stage: str, cfg: Any, paths: Paths, one: Callable[[int], tuple], p
     for k, path in enumerate(curves, start=1):
         atomic_write_csv(path, [row for r in results for row in r[k]])
     atomic_write_json(paths.metrics_file(stage), metrics)
+    if summary:
+        atomic_write_json(paths.summary_file(stage), seed_summary(metrics["seeds"], summary))
     extra = {} if timing is None else {"seeds": {str(s): r[timing] for s, r in zip(seeds, results)}}
     write_timings(paths, stage, t.seconds, **extra)
     return metrics
+
+
+SB3_SUMMARY = {"val_success": "kept_eval_success_rate", "kept_step": "kept_timestep"}  # DQN's and the baselines'
+
+
+def seed_summary(per_seed: dict[str, dict], fields: dict[str, str]) -> dict:
+    """A stage's figures that matter, as means over its seeds: ``fields`` maps a short name (a
+    column of `dvc exp show`) to a dotted key of each seed's metrics (``after.success_rate``);
+    a figure no seed has is left out, one some seed lacks is an error."""
+    out: dict[str, Any] = {"seeds": len(per_seed)}
+    for name, key in fields.items():
+        values = []
+        for seed, m in per_seed.items():
+            v: Any = m
+            for part in key.split("."):
+                v = v.get(part) if isinstance(v, dict) else None
+            values.append((seed, v))
+        present = [v for _, v in values if v is not None]
+        if not present:
+            continue
+        if len(present) < len(values):
+            raise ValueError(f"seed_summary: {key} missing for seeds {[s for s, v in values if v is None]}")
+        out[name] = round(sum(float(v) for v in present) / len(present), 4)
+    return out
 
 
 def inline_progress(cfg: Any, progress: bool) -> bool:

@@ -46,7 +46,9 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
                 with_seed(seed, result.greedy_curve), timings(result))
 
     return run_seeds("qlearn", cfg, paths, one, progress,
-                     curves=(paths.qlearn_curve, paths.qlearn_windows, paths.qlearn_greedy), timing=4)
+                     curves=(paths.qlearn_curve, paths.qlearn_windows, paths.qlearn_greedy), timing=4,
+                     summary={"val_success": "greedy_success_rate", "kept_episode": "kept_episode",
+                              "visited_share": "states_visited_share"})
 
 
 def describe(m: dict) -> str:

@@ -51,7 +51,8 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
             m["non_finite_evaluations"] = res.non_finite_evaluations
         return m, with_seed(seed, res.curve), with_seed(seed, res.evals)
 
-    return run_seeds("retrain_ann", cfg, paths, one, progress, curves=(paths.retrain_ann_curve, paths.retrain_ann_evals))
+    return run_seeds("retrain_ann", cfg, paths, one, progress, curves=(paths.retrain_ann_curve, paths.retrain_ann_evals),
+                     summary={"val_success": "after.success_rate", "kept_episode": "kept_episode"})
 
 
 def describe(m: dict) -> str:

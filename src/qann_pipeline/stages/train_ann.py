@@ -84,7 +84,8 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
             "dagger_rounds": rounds,
         }, with_seed(seed, curve)
 
-    return run_seeds("train_ann", cfg, paths, one, progress, curves=(paths.train_ann_curve,))
+    return run_seeds("train_ann", cfg, paths, one, progress, curves=(paths.train_ann_curve,),
+                     summary={"copy_accuracy": "val_accuracy", "best_epoch": "best_epoch"})
 
 
 def describe(m: dict) -> str:

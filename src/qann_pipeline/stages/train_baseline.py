@@ -19,7 +19,7 @@ from ..envs.observation import obs_bounds
 from ..envs.reward import RewardConfig
 from ..learners.baselines import n_quantiles, net_arch, save_baseline, train_baseline
 from ..worlds import load_split
-from .common import inline_progress, run_seeds, seed_label, stage_main, with_seed
+from .common import SB3_SUMMARY, inline_progress, run_seeds, seed_label, stage_main, with_seed
 
 STAGE = "train_baseline"
 EMPTY_CURVE = [{"timestep": 0, "mean_reward": None, "mean_length": None, "success_rate": None}]
@@ -55,7 +55,8 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True, name: str | No
              "final_eval_success_rate": final.get("success_rate"), "net_arch": net_arch(b)}
         return m, with_seed(seed, curve or EMPTY_CURVE), {"wall_time_s": wall, "steps_per_s": b.total_timesteps / wall}
 
-    metrics = run_seeds(STAGE, cfg, own, one, progress, curves=(own.train_baseline_curve,), timing=2)
+    metrics = run_seeds(STAGE, cfg, own, one, progress, curves=(own.train_baseline_curve,), timing=2,
+                        summary=SB3_SUMMARY)
     return {"name": name, **metrics}
 
 

@@ -17,7 +17,7 @@ from ..envs.observation import obs_bounds
 from ..envs.reward import RewardConfig
 from ..learners.dqn import DQNConfig, net_arch, save_dqn, train_dqn
 from ..worlds import load_split
-from .common import inline_progress, run_seeds, seed_label, stage_main, with_seed
+from .common import SB3_SUMMARY, inline_progress, run_seeds, seed_label, stage_main, with_seed
 
 EMPTY_CURVE = [{"timestep": 0, "mean_reward": None, "mean_length": None, "success_rate": None}]
 
@@ -42,7 +42,8 @@ def run(cfg: dict[str, Any], paths: Paths, progress: bool = True) -> dict[str, A
              "net_arch": net_arch(d_cfg)}
         return m, with_seed(seed, curve or EMPTY_CURVE), {"wall_time_s": wall, "steps_per_s": d_cfg.total_timesteps / wall}
 
-    return run_seeds("train_dqn", cfg, paths, one, progress, curves=(paths.train_dqn_curve,), timing=2)
+    return run_seeds("train_dqn", cfg, paths, one, progress, curves=(paths.train_dqn_curve,), timing=2,
+                     summary=SB3_SUMMARY)
 
 
 def describe(m: dict) -> str:
