@@ -4,6 +4,7 @@ browser with the network cut off."""
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib.util
 import json
@@ -37,8 +38,13 @@ def _plot_entries():
             yield name, path, props or {}
 
 
+@functools.lru_cache(maxsize=1)
+def _paths() -> dict:
+    return yaml.safe_load((ROOT / "params.yaml").read_text())["paths"]
+
+
 def _resolve(path: str, key: str | None) -> Path:
-    paths = yaml.safe_load((ROOT / "params.yaml").read_text())["paths"]
+    paths = _paths()
     out = re.sub(r"\$\{paths\.([a-z_]+)\}", lambda m: paths[m.group(1)], path)
     return ROOT / (out.replace("${key}", key) if key else out)
 
@@ -59,9 +65,9 @@ def test_every_curve_is_titled_labelled_and_drawn_per_seed():
             data = pd.read_csv(_resolve(path, arm), nrows=5)
             group = "seed" if props["template"] == "seeds" else "method"
             assert {props["x"], props["y"], group} <= set(data.columns), f"{where} ({arm}): {list(data.columns)}"
-    for path in (ROOT / "reports").rglob("*.csv"):
-        if any(_resolve(p, a) == path for _, p, props in curves for a in arms + [None]):
-            assert sum(1 for _ in path.open()) < 5000, f"{path}: a plot of over 5,000 rows (thin it)"
+    plotted = {_resolve(p, a) for _, p, _ in curves for a in (arms if "${key}" in p else [None])}
+    for path in sorted(f for f in plotted if f.is_file()):
+        assert sum(1 for _ in path.open()) < 5000, f"{path}: a plot of over 5,000 rows (thin it)"
 
 
 def test_the_templates_colour_by_seed_or_method_and_dash_by_revision():
