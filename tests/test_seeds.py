@@ -147,6 +147,21 @@ def test_a_stage_summary_is_the_mean_over_seeds_of_the_named_figures():
         seed_summary({**per_seed, "2": {"after": {"success_rate": 0.1}}}, {"kept_episode": "kept_episode"})
 
 
+def test_no_bar_is_drawn_off_a_terminal(capsys):
+    """A tqdm bar written to a file or pipe is one ever longer line of carriage returns: off a
+    terminal the package's bars draw nothing."""
+    from qann_pipeline.core.progress import progress_bar
+    from qann_pipeline.worlds import generate_split
+    from qann_pipeline.worlds.splits import WorldsConfig
+
+    bar = progress_bar(True, total=3, desc="x")
+    for _ in range(3):
+        bar.update(1)
+    bar.close()
+    assert len(generate_split(WorldsConfig(), "train", 0.25, progress=True)) == 5
+    assert capsys.readouterr().err == ""
+
+
 def test_seed_progress_on_a_terminal_is_one_bar():
     import io
 

@@ -12,12 +12,14 @@ import time
 
 
 def progress_bar(enabled: bool, **kwargs):
-    """A tqdm bar refreshed at most once a second, or None when ``enabled`` is false."""
+    """A tqdm bar refreshed at most once a second, or None when ``enabled`` is false; off a
+    terminal a disabled bar (tqdm's ``disable=None``: it draws nothing). Every bar of
+    the package is made with ``disable=None``."""
     if not enabled:
         return None
     from tqdm import tqdm
 
-    return tqdm(mininterval=1.0, **kwargs)
+    return tqdm(mininterval=1.0, disable=None, **kwargs)
 
 
 def is_terminal(stream=None) -> bool:
@@ -47,7 +49,7 @@ class SeedProgress:
         if is_terminal(stream):
             from tqdm import tqdm
 
-            self.bar = tqdm(total=self.n, desc=f"{desc} {unit}s", unit=unit, file=stream or sys.stderr)
+            self.bar = tqdm(total=self.n, desc=f"{desc} {unit}s", unit=unit, file=stream or sys.stderr, disable=False)
         else:
             progress_line(f"{desc}: {self.n} {unit}{'s' * (self.n != 1)} on {processes} "
                           f"process{'es' * (processes != 1)}")

@@ -228,7 +228,7 @@ def _run_conditions(ws: list, conds: list, controllers: dict, jobs: list, keep: 
         from tqdm import tqdm
 
         it = tqdm(units, desc=f"evaluate ({len(ws)} worlds, {len(conds)} sensor conditions)", unit="method",
-                  mininterval=1.0)
+                  mininterval=1.0, disable=None)  # disable=None: no bar off a terminal (core.progress)
     results, engines = {}, {}
     for cname, c, m in it:
         if cname not in engines:

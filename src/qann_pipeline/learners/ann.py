@@ -534,7 +534,8 @@ def train_ann(x: np.ndarray, y: np.ndarray, state_ids: np.ndarray, cfg: ANNConfi
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(epochs, desc=f"train_ann [{cfg.trainer}, n={model.n_hidden}]", unit="epoch", mininterval=1.0)
+        bar = tqdm(epochs, desc=f"train_ann [{cfg.trainer}, n={model.n_hidden}]", unit="epoch", mininterval=1.0,
+                   disable=None)
         epochs = bar
     for epoch in epochs:
         total_loss = trainer.epoch(torch.randperm(len(d.yt), generator=gen))

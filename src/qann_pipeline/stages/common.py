@@ -119,8 +119,11 @@ def seed_summary(per_seed: dict[str, dict], fields: dict[str, str]) -> dict:
 
 
 def inline_progress(cfg: Any, progress: bool) -> bool:
-    """Progress bars inside a seed's run only when the seeds run in this process."""
-    return progress and jobs_of(cfg) == 1
+    """Progress bars inside a seed's run only when the seeds run in this process and stderr is a
+    terminal (elsewhere a seed reports in lines: :func:`seed_label`)."""
+    from ..core.progress import is_terminal
+
+    return progress and jobs_of(cfg) == 1 and is_terminal()
 
 
 def seed_label(stage: str, name: str | None, seed: int, progress: bool) -> str | None:

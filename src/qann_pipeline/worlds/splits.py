@@ -74,7 +74,7 @@ def generate_split(cfg: WorldsConfig, split: str, robot_radius: float, progress:
     if progress:
         from tqdm import tqdm
 
-        it = tqdm(it, desc=f"{split} worlds", unit="world")
+        it = tqdm(it, desc=f"{split} worlds", unit="world", disable=None)  # no bar off a terminal
     return [
         generate_world(split_rng(cfg.seed, split, i), cfg.generator, robot_radius, spl.goals_per_world,
                        spl.starts_per_goal)

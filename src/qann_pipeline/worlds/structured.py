@@ -382,7 +382,7 @@ def generate_structured(cfg: StructuredConfig, seed: int, robot_radius: float,
     if progress:
         from tqdm import tqdm
 
-        it = tqdm(it, desc="structured worlds", unit="world")
+        it = tqdm(it, desc="structured worlds", unit="world", disable=None)  # no bar off a terminal
     out = []
     for i in it:
         kind = cfg.kinds[i % len(cfg.kinds)]
