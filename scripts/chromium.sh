@@ -3,6 +3,7 @@
 # a browser download is impossible here). Needs root and apt-get; prints the version it finds.
 set -euo pipefail
 if ! command -v chromium >/dev/null; then
-  DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium >/dev/null
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium >/dev/null \
+    || { apt-get update -q >/dev/null && DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium >/dev/null; }
 fi
 chromium --version 2>/dev/null | grep -i chromium
