@@ -7,4 +7,8 @@ Importing the package registers ``qann/PioneerNav-v0`` with gymnasium; without a
 
 __version__ = "0.1.0"
 
+from .core.reproducible import pin_float_kernels  # noqa: E402
+
+pin_float_kernels()  # before torch runs a kernel: the same float paths on every CPU (core/reproducible.py)
+
 from . import envs as _envs  # noqa: E402,F401  (registers the environments)

@@ -79,6 +79,7 @@ from torch import nn
 from ..core.config import require
 from ..core.errors import MissingInputError, QannError
 from ..core.io import atomic_torch_save
+from ..core.progress import progress_bar
 from ..core.reproducible import deterministic_torch
 from ..core.safezip import UNPICKLE_ERRORS, ZIP_ERRORS, ZipLimits, open_model_zip, reason, short
 from ..core.seeds import int_seed, rng
@@ -530,12 +531,8 @@ def train_ann(x: np.ndarray, y: np.ndarray, state_ids: np.ndarray, cfg: ANNConfi
     best = BestKeeper(ties="earlier", score=-1.0, step=0)  # the first of equal validation accuracies
     curve = []
     epochs = range(cfg.epochs if epochs is None else epochs)
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(epochs, desc=f"train_ann [{cfg.trainer}, n={model.n_hidden}]", unit="epoch", mininterval=1.0,
-                   disable=None)
+    bar = progress_bar(progress, iterable=epochs, desc=f"train_ann [{cfg.trainer}, n={model.n_hidden}]", unit="epoch")
+    if bar is not None:
         epochs = bar
     for epoch in epochs:
         total_loss = trainer.epoch(torch.randperm(len(d.yt), generator=gen))

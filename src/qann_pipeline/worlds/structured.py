@@ -41,6 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.config import check_range, require
+from ..core.progress import progress_bar
 from ..core.seeds import rng
 from .generator import GenerationError
 from .model import CLEARANCE_MARGIN, Rect, Task, World
@@ -378,11 +379,7 @@ def generate_structured(cfg: StructuredConfig, seed: int, robot_radius: float,
                         progress: bool = False) -> list[tuple[str, World]]:
     """[(name, World)]: world i is of kind cfg.kinds[i % len(cfg.kinds)], named f"{kind}_{i:03d}", from
     the stream ``worlds.structured`` with key i."""
-    it = range(cfg.n_worlds)
-    if progress:
-        from tqdm import tqdm
-
-        it = tqdm(it, desc="structured worlds", unit="world", disable=None)  # no bar off a terminal
+    it = progress_bar(progress, iterable=range(cfg.n_worlds), desc="structured worlds", unit="world") or range(cfg.n_worlds)
     out = []
     for i in it:
         kind = cfg.kinds[i % len(cfg.kinds)]
