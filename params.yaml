@@ -373,56 +373,56 @@ power:
     worlds: 20
     level: 0.95
     power: 0.8
-    wall_s_per_seed: 16.94
+    wall_s_per_seed: 4.51
   figures:
     C1_success_vs_q_only:
       delta: 0.03
-      mean: -0.031
-      var_seed: 0.035406
-      var_world: 0.016058
-      var_resid: 0.055194
-      per_seed_var_test: 0.035958
-      world_floor_var_test: 0.000161
-      seeds_needed: null
-      min_worlds: 209
-      worlds_planned: 418
-      seeds_needed_at_planned_worlds: 917
+      mean: 0.017
+      var_seed: 0.010681
+      var_world: 0.005425
+      var_resid: 0.048186
+      per_seed_var_test: 0.011163
+      world_floor_var_test: 5.4e-05
+      seeds_needed: 487
+      min_worlds: 71
+      worlds_planned: 142
+      seeds_needed_at_planned_worlds: 283
     C1_spl_vs_q_only:
       delta: 0.03
-      mean: -0.046014
-      var_seed: 0.018687
-      var_world: 0.009402
-      var_resid: 0.032158
-      per_seed_var_test: 0.019008
-      world_floor_var_test: 9.4e-05
-      seeds_needed: null
-      min_worlds: 122
-      worlds_planned: 244
-      seeds_needed_at_planned_worlds: 488
+      mean: -0.01951
+      var_seed: 0.004565
+      var_world: 0.003452
+      var_resid: 0.026791
+      per_seed_var_test: 0.004833
+      world_floor_var_test: 3.5e-05
+      seeds_needed: 114
+      min_worlds: 45
+      worlds_planned: 100
+      seeds_needed_at_planned_worlds: 114
     C1_success_vs_ann_only:
       delta: 0.03
-      mean: -0.037
-      var_seed: 0.063504
-      var_world: 0.006255
-      var_resid: 0.058829
-      per_seed_var_test: 0.064092
-      world_floor_var_test: 6.3e-05
-      seeds_needed: 4383
-      min_worlds: 82
-      worlds_planned: 164
-      seeds_needed_at_planned_worlds: 1637
+      mean: -0.061
+      var_seed: 0.063722
+      var_world: 0.001315
+      var_resid: 0.066212
+      per_seed_var_test: 0.064384
+      world_floor_var_test: 1.3e-05
+      seeds_needed: 1006
+      min_worlds: 18
+      worlds_planned: 100
+      seeds_needed_at_planned_worlds: 1006
     C1_spl_vs_ann_only:
       delta: 0.03
-      mean: -0.040097
-      var_seed: 0.048606
-      var_world: 0.0028
-      var_resid: 0.033418
-      per_seed_var_test: 0.048941
-      world_floor_var_test: 2.8e-05
-      seeds_needed: 996
-      min_worlds: 37
+      mean: -0.059853
+      var_seed: 0.050163
+      var_world: 0.001728
+      var_resid: 0.035483
+      per_seed_var_test: 0.050518
+      world_floor_var_test: 1.7e-05
+      seeds_needed: 844
+      min_worlds: 23
       worlds_planned: 100
-      seeds_needed_at_planned_worlds: 996
+      seeds_needed_at_planned_worlds: 844
 seeds:
 - 0
 - 1

@@ -22,11 +22,12 @@ defaults:
   - variant: null      # e.g. variant=base: a named variant of the Q-ANN (conf/variant/), for studies
 
 # Training seeds: every learner is trained once per seed. Set once from the power analysis's pilot
-# (conf/power/default.yaml, seeds 100-109): on the 100 test worlds no number of seeds decides the primary
-# comparison against +-3 points at 80 % power (the worlds' own spread, shared by every seed, is too wide
-# below 209 worlds); on 418 worlds it would take about 917 seeds of the faithful arm (4.3 h of training
-# here), far beyond the 10-minute budget of `dvc repro`. No affordable count decides it, so every learner
-# keeps 5 seeds (DQN's spread is not what limits any claim) and the report says what deciding would take.
+# (conf/power/default.yaml, seeds 100-109; rerun on 2026-12-25 after torch's float kernels were pinned):
+# deciding the primary comparison against +-3 points at 80 % power on the 100 test worlds takes about
+# 487 seeds of the faithful arm by the rerun (the first pilot: no number of seeds on 100 worlds, about
+# 917 on 418), 0.6 h of training at the least, far beyond the 10-minute budget of `dvc repro`. No affordable
+# count decides it, so every learner keeps 5 seeds (DQN's spread is not what limits any claim) and the
+# report says what deciding would take.
 seeds: [0, 1, 2, 3, 4]
 primary_arm: faithful   # the arm whose claims the report's headline judges
 # Further SB3 baselines beside the DQN (conf/baseline/: ppo, a2c, dqn), name -> its config; each is trained
