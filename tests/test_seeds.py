@@ -162,6 +162,16 @@ def test_no_bar_is_drawn_off_a_terminal(capsys):
     assert capsys.readouterr().err == ""
 
 
+def test_progress_iter_is_the_iterable_or_a_bar_over_the_same_items(capsys):
+    from qann_pipeline.core.progress import progress_iter
+
+    items = [3, 1, 2]
+    assert progress_iter(False, items, desc="x") is items
+    bar = progress_iter(True, items, desc="x")
+    assert bar is not items and list(bar) == items
+    assert capsys.readouterr().err == ""  # off a terminal: no bar drawn
+
+
 def test_seed_progress_on_a_terminal_is_one_bar():
     import io
 

@@ -22,6 +22,12 @@ def progress_bar(enabled: bool, **kwargs):
     return tqdm(mininterval=1.0, disable=None, **kwargs)
 
 
+def progress_iter(enabled: bool, iterable, **kwargs):
+    """``iterable`` itself, or a :func:`progress_bar` over it where ``enabled``."""
+    bar = progress_bar(enabled, iterable=iterable, **kwargs)
+    return iterable if bar is None else bar
+
+
 def is_terminal(stream=None) -> bool:
     """Whether ``stream`` (default stderr) is a terminal, where a bar can redraw in place."""
     stream = sys.stderr if stream is None else stream

@@ -19,7 +19,7 @@ import pandas as pd
 
 from ..core.config import require
 from ..core.errors import QannError
-from ..core.progress import progress_bar
+from ..core.progress import progress_iter
 from ..core.seeds import int_seed
 from .methods import (
     BASELINE,
@@ -224,8 +224,8 @@ def _run_conditions(ws: list, conds: list, controllers: dict, jobs: list, keep: 
     from ..learners.controllers import run_episodes
 
     units = [(cname, c, m) for cname, c in conds for m in controllers]
-    it = progress_bar(progress, iterable=units, desc=f"evaluate ({len(ws)} worlds, {len(conds)} sensor conditions)",
-                      unit="method") or units
+    it = progress_iter(progress, units, desc=f"evaluate ({len(ws)} worlds, {len(conds)} sensor conditions)",
+                       unit="method")
     results, engines = {}, {}
     for cname, c, m in it:
         if cname not in engines:

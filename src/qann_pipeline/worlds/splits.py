@@ -13,7 +13,7 @@ import numpy as np
 
 from ..core.config import require
 from ..core.errors import MissingInputError
-from ..core.progress import progress_bar
+from ..core.progress import progress_iter
 from ..core.seeds import rng
 from .fileformat import WorldError, WorldLimits, load_world, world_files
 from .generator import GeneratorConfig, generate_world
@@ -71,7 +71,7 @@ def split_rng(seed: int, split: str, index: int) -> np.random.Generator:
 
 def generate_split(cfg: WorldsConfig, split: str, robot_radius: float, progress: bool = False) -> list[World]:
     spl: SplitConfig = getattr(cfg, split)
-    it = progress_bar(progress, iterable=range(spl.n_worlds), desc=f"{split} worlds", unit="world") or range(spl.n_worlds)
+    it = progress_iter(progress, range(spl.n_worlds), desc=f"{split} worlds", unit="world")
     return [
         generate_world(split_rng(cfg.seed, split, i), cfg.generator, robot_radius, spl.goals_per_world,
                        spl.starts_per_goal)

@@ -41,7 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.config import check_range, require
-from ..core.progress import progress_bar
+from ..core.progress import progress_iter
 from ..core.seeds import rng
 from .generator import GenerationError
 from .model import CLEARANCE_MARGIN, Rect, Task, World
@@ -379,7 +379,7 @@ def generate_structured(cfg: StructuredConfig, seed: int, robot_radius: float,
                         progress: bool = False) -> list[tuple[str, World]]:
     """[(name, World)]: world i is of kind cfg.kinds[i % len(cfg.kinds)], named f"{kind}_{i:03d}", from
     the stream ``worlds.structured`` with key i."""
-    it = progress_bar(progress, iterable=range(cfg.n_worlds), desc="structured worlds", unit="world") or range(cfg.n_worlds)
+    it = progress_iter(progress, range(cfg.n_worlds), desc="structured worlds", unit="world")
     out = []
     for i in it:
         kind = cfg.kinds[i % len(cfg.kinds)]
